@@ -1,0 +1,379 @@
+"""The residual-vibration (sensitivity) function: the one implementation in the package.
+
+Every other part — the optimiser's constraints, the verifier, plots and tests — evaluates
+vibration through this module, so there is exactly one copy of the formula.
+
+Residual vibration of an impulse sequence ``(A_i, t_i)`` applied to a mode of natural frequency
+``omega`` and damping ratio ``zeta`` (Singhose, *Trajectory Planning for Flexible Robots*,
+Eq. 9.1-9.3; Singer & Seering 1990)::
+
+    V(omega, zeta) = | sum_i A_i exp(-zeta omega (t_n - t_i)) exp(j omega_d t_i) |
+
+with ``t_n`` the time of the last impulse and ``omega_d = omega sqrt(1 - zeta^2)``. ``V`` is the
+ratio of the vibration amplitude left after the sequence to that left by a single unit impulse.
+
+Frequencies are in Hz at every public boundary; damping is the ratio ``damping_ratio``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.optimize import brentq
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .shaper import Shaper
+
+__all__ = [
+    "check_frequency",
+    "check_damping_ratio",
+    "vibration_kernels",
+    "vibration_vector",
+    "residual_vibration",
+    "vibration_derivative",
+    "mode_moments",
+    "insensitivity",
+    "insensitive_band",
+    "sensitivity_curve",
+    "sensitivity_surface",
+]
+
+# Largest number of (grid point x impulse) kernel entries built at once; larger evaluations
+# are chunked so memory stays bounded (about 40 MB of float64 per kernel array).
+_CHUNK = 5_000_000
+
+
+def check_frequency(frequency, name: str = "frequency") -> np.ndarray:
+    """Return ``frequency`` (Hz) as a float array, or raise naming ``name``.
+
+    Raises
+    ------
+    ValueError
+        If any value is not finite or not strictly positive.
+    """
+    f = np.asarray(frequency, dtype=float)
+    if f.size == 0:
+        raise ValueError(f"{name} must not be empty")
+    if not np.all(np.isfinite(f)) or np.any(f <= 0):
+        bad = f[~(np.isfinite(f) & (f > 0))].ravel()[0]
+        raise ValueError(f"{name} must be finite and > 0 Hz, got {bad!r}")
+    return f
+
+
+def check_damping_ratio(damping_ratio, name: str = "damping_ratio") -> np.ndarray:
+    """Return ``damping_ratio`` as a float array, or raise naming ``name``.
+
+    Raises
+    ------
+    ValueError
+        If any value is not finite or outside ``[0, 1)``.
+    """
+    z = np.asarray(damping_ratio, dtype=float)
+    if z.size == 0:
+        raise ValueError(f"{name} must not be empty")
+    ok = np.isfinite(z) & (z >= 0) & (z < 1)
+    if not np.all(ok):
+        bad = z[~ok].ravel()[0]
+        raise ValueError(f"{name} must be in [0, 1), got {bad!r}")
+    return z
+
+
+def _complex_kernel(times, f, z, t_end):
+    """``exp(-zeta omega (t_end - t_j) + j omega_d t_j)``, shape f.shape + (n,); inputs checked."""
+    omega = 2.0 * np.pi * f[..., None]
+    zeta = z[..., None]
+    exponent = (zeta * omega) * (times - t_end) + 1j * (omega * np.sqrt(1.0 - zeta**2)) * times
+    return np.exp(exponent)
+
+
+def _grid(frequency, damping_ratio):
+    f = check_frequency(frequency)
+    z = check_damping_ratio(damping_ratio)
+    return np.broadcast_arrays(f, z)
+
+
+def vibration_kernels(times, frequency, damping_ratio=0.0, end_time=None):
+    """Cosine and sine kernels of the residual-vibration function.
+
+    For grid points ``(omega_k, zeta_k)`` and impulse times ``t_j``::
+
+        c_kj = exp(-zeta_k omega_k (t_end - t_j)) cos(omega_dk t_j)
+        s_kj = exp(-zeta_k omega_k (t_end - t_j)) sin(omega_dk t_j)
+
+    so that ``V_k = || (c_k @ A, s_k @ A) ||_2`` when ``t_end`` is the last impulse time.
+    The optimiser builds its cone constraints from these numbers and the verifier evaluates
+    shapers with them (design.md §2).
+
+    Parameters
+    ----------
+    times : array_like, shape (n,)
+        Impulse (or candidate grid) times in seconds.
+    frequency : array_like
+        Mode frequencies in Hz; broadcast against ``damping_ratio``.
+    damping_ratio : array_like
+        Damping ratios in ``[0, 1)``.
+    end_time : float, optional
+        Time the vibration is measured from; default ``max(times)``.
+
+    Returns
+    -------
+    c, s : ndarray, shape broadcast(frequency, damping_ratio).shape + (n,)
+    """
+    t = np.asarray(times, dtype=float)
+    f, z = _grid(frequency, damping_ratio)
+    t_end = float(t.max()) if end_time is None else float(end_time)
+    kernel = _complex_kernel(t, f, z, t_end)
+    return kernel.real, kernel.imag
+
+
+def _impulses(shaper_or_amplitudes, times=None):
+    if times is None:
+        return (
+            np.asarray(shaper_or_amplitudes.amplitudes, dtype=float),
+            np.asarray(shaper_or_amplitudes.times, dtype=float),
+        )
+    return np.asarray(shaper_or_amplitudes, dtype=float), np.asarray(times, dtype=float)
+
+
+def vibration_vector(shaper: Shaper, frequency, damping_ratio=0.0, derivative: bool = True):
+    """Complex residual-vibration vector and its derivative with respect to frequency.
+
+    ``z = sum_i A_i exp(-zeta omega (t_n - t_i)) exp(j omega_d t_i)``, so ``V = |z|``.
+
+    Parameters
+    ----------
+    shaper : Shaper
+    frequency, damping_ratio : array_like
+        Hz and ratio, broadcast together.
+    derivative : bool
+        Also compute ``dz/df``; otherwise the second output is ``None``.
+
+    Returns
+    -------
+    z : ndarray of complex, shape broadcast(frequency, damping_ratio).shape
+    dz_df : ndarray of complex, same shape, or None
+        Derivative of ``z`` with respect to the frequency in Hz (units 1/Hz).
+    """
+    amplitudes, times = _impulses(shaper)
+    f, z_ = _grid(frequency, damping_ratio)
+    t_end = float(times.max())
+    shape = f.shape
+    f_flat, z_flat = f.ravel(), z_.ravel()
+    vec = np.empty(f_flat.shape, dtype=complex)
+    dvec = np.empty(f_flat.shape, dtype=complex) if derivative else None
+    step = max(1, _CHUNK // max(1, times.size))
+    for lo in range(0, f_flat.size, step):
+        sl = slice(lo, lo + step)
+        kernel = _complex_kernel(times, f_flat[sl], z_flat[sl], t_end)
+        vec[sl] = kernel @ amplitudes
+        if derivative:
+            # d/domega of the exponent; the 2 pi turns d/domega into d/df.
+            zeta = z_flat[sl, None]
+            factor = zeta * (times - t_end) + 1j * np.sqrt(1.0 - zeta**2) * times
+            dvec[sl] = 2.0 * np.pi * ((kernel * factor) @ amplitudes)
+    return vec.reshape(shape), (dvec.reshape(shape) if derivative else None)
+
+
+def residual_vibration(shaper: Shaper, frequency, damping_ratio=0.0):
+    """Residual vibration ``V`` of a shaper (seed Eq. 9.1-9.3).
+
+    Parameters
+    ----------
+    shaper : Shaper
+    frequency : array_like
+        Mode frequency in Hz (> 0).
+    damping_ratio : array_like, default 0
+        Damping ratio in ``[0, 1)``; broadcast against ``frequency``.
+
+    Returns
+    -------
+    float or ndarray
+        ``V`` with the broadcast shape of the inputs (a Python float for scalar inputs);
+        0.05 means 5 % of the vibration an unshaped step would leave.
+
+    Examples
+    --------
+    >>> import shapedesign as sd
+    >>> zvd = sd.library.zvd(1.0)
+    >>> float(sd.residual_vibration(zvd, 1.0)) < 1e-12
+    True
+    """
+    vec, _ = vibration_vector(shaper, frequency, damping_ratio, derivative=False)
+    out = np.abs(vec)
+    return float(out) if out.ndim == 0 else out
+
+
+def vibration_derivative(shaper: Shaper, frequency, damping_ratio=0.0):
+    """Analytic derivative ``dV/df`` of the residual vibration (units 1/Hz).
+
+    ``dV/df = Re(conj(z) dz/df) / |z|``; where ``V = 0`` the modulus has no derivative and
+    0 is returned (the one-sided slopes there are ``±|dz/df|``).
+
+    Parameters
+    ----------
+    shaper : Shaper
+    frequency, damping_ratio : array_like
+        Hz and ratio, broadcast together.
+
+    Returns
+    -------
+    float or ndarray, shape broadcast(frequency, damping_ratio).shape
+    """
+    vec, dvec = vibration_vector(shaper, frequency, damping_ratio)
+    mag = np.abs(vec)
+    safe = np.where(mag > 1e-300, mag, 1.0)
+    out = np.where(mag > 1e-300, np.real(np.conj(vec) * dvec) / safe, 0.0)
+    return float(out) if out.ndim == 0 else out
+
+
+def mode_moments(amplitudes, times, frequency, damping_ratio=0.0, derivatives=0):
+    """Moments ``M_k = sum_j A_j t_j^k exp(s t_j)``, ``s = zeta omega + j omega_d``, k = 0..n.
+
+    ``M_0 = 0`` is the zero-vibration condition at the mode and ``M_k = 0`` for ``k <= n`` the
+    conditions of a shaper with ``n`` zero derivatives (ZVD for n = 1, Singer & Seering 1990).
+    They are returned scaled by ``exp(-zeta omega t_end) / t_end^k`` (``t_end = max(times)``),
+    which makes them dimensionless and of order one, so residuals are comparable with ``V``
+    (for ``k = 0`` the scaled modulus *is* ``V``).
+
+    Parameters
+    ----------
+    amplitudes, times : array_like, shape (n_impulses,)
+    frequency : float
+        Hz.
+    damping_ratio : float
+    derivatives : int
+        Highest derivative order ``n``.
+
+    Returns
+    -------
+    ndarray of complex, shape (derivatives + 1,)
+    """
+    a = np.asarray(amplitudes, dtype=float)
+    t = np.asarray(times, dtype=float)
+    f, z = _grid(float(frequency), float(damping_ratio))
+    t_end = float(t.max()) if t.size else 1.0
+    scale = t_end if t_end > 0 else 1.0
+    base = _complex_kernel(t, f, z, t_end)
+    return np.array([base @ (a * (t / scale) ** k) for k in range(derivatives + 1)])
+
+
+def _band_edge(v, frequency, damping_ratio, limit, direction, max_ratio, steps):
+    """Frequency (Hz) where ``v`` first exceeds ``limit`` moving away from ``frequency``."""
+    if direction > 0:
+        grid = frequency * np.linspace(1.0, max_ratio, steps)
+    else:
+        grid = frequency * np.linspace(1.0, 1.0 / max_ratio, steps)
+    values = v(grid) - limit
+    above = np.nonzero(values > 0)[0]
+    if above.size == 0:
+        return float(grid[-1])
+    k = int(above[0])
+    return float(brentq(lambda x: float(v(x)) - limit, grid[k - 1], grid[k], xtol=1e-12))
+
+
+def insensitive_band(
+    shaper: Shaper,
+    frequency: float,
+    damping_ratio: float = 0.0,
+    tolerance: float = 0.05,
+    slack: float = 1e-6,
+    max_ratio: float = 4.0,
+):
+    """Contiguous band around ``frequency`` on which ``V <= tolerance``.
+
+    Parameters
+    ----------
+    shaper : Shaper
+    frequency : float
+        Design frequency in Hz.
+    damping_ratio : float
+        Damping ratio at which the band is measured.
+    tolerance : float
+        Vibration limit ``Vtol``.
+    slack : float
+        Relative slack on ``tolerance``: optimal shapers touch it exactly (design.md §1).
+    max_ratio : float
+        Search ``[frequency / max_ratio, frequency * max_ratio]``.
+
+    Returns
+    -------
+    (low, high) : tuple of float
+        Band edges in Hz, or ``(frequency, frequency)`` when ``V(frequency) > tolerance``.
+    """
+    f0 = float(check_frequency(frequency))
+    check_damping_ratio(damping_ratio)
+    if not np.isfinite(tolerance) or tolerance <= 0:
+        raise ValueError(f"tolerance must be finite and > 0, got {tolerance!r}")
+    limit = tolerance * (1.0 + slack)
+
+    def v(f):
+        return residual_vibration(shaper, f, damping_ratio)
+
+    if v(f0) > limit:
+        return f0, f0
+    # Resolve features of the sensitivity curve: sample finer than a tenth of the period of
+    # its fastest oscillation in frequency (1 / duration).
+    span = f0 * (max_ratio - 1.0)
+    steps = int(np.clip(10 * span * max(shaper.duration, 1.0 / f0), 2000, 200_000))
+    low = _band_edge(v, f0, damping_ratio, limit, -1, max_ratio, steps)
+    high = _band_edge(v, f0, damping_ratio, limit, +1, max_ratio, steps)
+    return low, high
+
+
+def insensitivity(
+    shaper: Shaper,
+    frequency: float,
+    damping_ratio: float = 0.0,
+    tolerance: float = 0.05,
+    slack: float = 1e-6,
+) -> float:
+    """Insensitivity ``I(Vtol)``: width of the band ``V <= tolerance`` over the design frequency.
+
+    ZVD has about 0.287 and EI about 0.399 at 5 %, undamped (Singhose, Seering & Singer 1994).
+
+    Parameters
+    ----------
+    shaper : Shaper
+    frequency : float
+        Design frequency in Hz.
+    damping_ratio : float
+    tolerance : float
+        ``Vtol``, e.g. 0.05.
+    slack : float
+        Relative slack on ``tolerance`` (default 1e-6).
+
+    Returns
+    -------
+    float
+        Dimensionless width; 0 when ``V`` already exceeds the tolerance at ``frequency``.
+    """
+    low, high = insensitive_band(shaper, frequency, damping_ratio, tolerance, slack)
+    return (high - low) / float(frequency)
+
+
+def sensitivity_curve(shaper: Shaper, frequencies, damping_ratio=0.0):
+    """Sensitivity curve data (seed Fig. 9.13): ``(frequencies, V)``, both shape (n,)."""
+    f = check_frequency(frequencies).ravel()
+    return f, np.atleast_1d(residual_vibration(shaper, f, damping_ratio))
+
+
+def sensitivity_surface(shaper: Shaper, frequencies, damping_ratios):
+    """Sensitivity surface data (seed Fig. 9.14).
+
+    Parameters
+    ----------
+    frequencies : array_like, shape (n_f,)
+        Hz.
+    damping_ratios : array_like, shape (n_z,)
+
+    Returns
+    -------
+    frequencies : ndarray, shape (n_f,)
+    damping_ratios : ndarray, shape (n_z,)
+    vibration : ndarray, shape (n_z, n_f)
+        ``V`` at each (damping ratio, frequency) pair.
+    """
+    f = check_frequency(frequencies).ravel()
+    z = check_damping_ratio(damping_ratios).ravel()
+    return f, z, residual_vibration(shaper, f[None, :], z[:, None])
