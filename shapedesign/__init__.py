@@ -34,8 +34,18 @@ _LAZY = {
     "ShaperSpec": "shapedesign.spec",
     "load_problem": "shapedesign.spec",
 }
-_LAZY_MODULES = ("design", "verify", "spec", "plotting", "plants", "command", "feedforward",
-                 "realtime", "export", "cli")
+_LAZY_MODULES = (
+    "design",
+    "verify",
+    "spec",
+    "plotting",
+    "plants",
+    "command",
+    "feedforward",
+    "realtime",
+    "export",
+    "cli",
+)
 
 __all__ = [
     "Shaper",

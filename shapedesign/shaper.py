@@ -33,7 +33,9 @@ def _as_vector(name: str, values) -> np.ndarray:
         raise ValueError(f"{name} must not be empty")
     bad = ~np.isfinite(arr)
     if bad.any():
-        raise ValueError(f"{name} must be finite, got {arr[bad][0]!r} at index {int(np.argmax(bad))}")
+        raise ValueError(
+            f"{name} must be finite, got {arr[bad][0]!r} at index {int(np.argmax(bad))}"
+        )
     arr.setflags(write=False)
     return arr
 
