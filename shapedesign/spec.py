@@ -1,0 +1,488 @@
+"""Problem specification: pydantic models of a shaper-design problem and the YAML loader.
+
+Pure data. Nothing here imports a solver; the designer (:mod:`shapedesign.design`) turns a
+:class:`ShaperSpec` into a cone program, the verifier (:mod:`shapedesign.verify`) checks a shaper
+against it. Unknown keys are rejected everywhere so a misspelt field is an error, not a default.
+
+Frequencies are in Hz, durations and sample times in seconds (design.md §1).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+__all__ = [
+    "Range",
+    "Mode",
+    "Bounds",
+    "Spectrum",
+    "Resolution",
+    "SolverOptions",
+    "ShaperSpec",
+    "ProblemError",
+    "load_problem",
+    "parse_problem",
+    "problem_schema",
+]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Range(_Model):
+    """A closed interval ``[min, max]``."""
+
+    min: float
+    max: float
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not (math.isfinite(self.min) and math.isfinite(self.max)):
+            raise ValueError("min and max must be finite")
+        if self.min > self.max:
+            raise ValueError(f"min ({self.min}) must not exceed max ({self.max})")
+        return self
+
+    @property
+    def mid(self) -> float:
+        return 0.5 * (self.min + self.max)
+
+
+PositiveFinite = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+
+
+def _as_range(value) -> tuple[float, float]:
+    return (value.min, value.max) if isinstance(value, Range) else (float(value), float(value))
+
+
+class Mode(_Model):
+    """One vibration mode and what the shaper must do to it.
+
+    Either a vibration ``tolerance`` over the whole frequency x damping box (EI, multi-hump EI,
+    specified insensitivity, damping ranges), or ``zero_vibration`` with ``derivatives`` zero
+    derivatives at the nominal mode (ZV for 0, ZVD for 1, ...), or both.
+    """
+
+    frequency: PositiveFinite | Range = Field(
+        description="Mode frequency in Hz: a number, or {min, max} for an uncertain band"
+    )
+    damping_ratio: Annotated[float, Field(ge=0, lt=1)] | Range = Field(
+        default=0.0, description="Damping ratio in [0, 1): a number or {min, max}"
+    )
+    tolerance: Annotated[float, Field(gt=0, lt=1)] | None = Field(
+        default=None, description="Largest residual vibration allowed over the box (0.05 = 5 %)"
+    )
+    zero_vibration: bool = Field(
+        default=False, description="Exact zero residual vibration at the nominal mode"
+    )
+    derivatives: Annotated[int, Field(ge=0, le=8)] = Field(
+        default=0, description="Number of zero derivatives at the nominal mode (1 = ZVD)"
+    )
+    nominal_frequency: PositiveFinite | None = Field(
+        default=None, description="Nominal frequency in Hz for zero_vibration (default: mid-band)"
+    )
+
+    @field_validator("frequency")
+    @classmethod
+    def _positive_band(cls, value):
+        if isinstance(value, Range) and value.min <= 0:
+            raise ValueError(f"frequency min must be > 0 Hz, got {value.min}")
+        return value
+
+    @field_validator("damping_ratio")
+    @classmethod
+    def _damping_band(cls, value):
+        if isinstance(value, Range) and not (0 <= value.min and value.max < 1):
+            raise ValueError(
+                f"damping_ratio range must lie in [0, 1), got [{value.min}, {value.max}]"
+            )
+        return value
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.derivatives and not self.zero_vibration:
+            raise ValueError("derivatives needs zero_vibration: true")
+        if self.nominal_frequency is not None:
+            lo, hi = self.frequency_range
+            if not lo <= self.nominal_frequency <= hi:
+                raise ValueError(f"nominal_frequency must lie in the frequency band [{lo}, {hi}]")
+        return self
+
+    @property
+    def frequency_range(self) -> tuple[float, float]:
+        """``(low, high)`` in Hz (equal for a single frequency)."""
+        return _as_range(self.frequency)
+
+    @property
+    def damping_range(self) -> tuple[float, float]:
+        """``(low, high)`` damping ratios (equal for a single value)."""
+        return _as_range(self.damping_ratio)
+
+    @property
+    def nominal(self) -> tuple[float, float]:
+        """Nominal ``(frequency in Hz, damping ratio)``: the given values or the box centre."""
+        f = self.nominal_frequency
+        if f is None:
+            f = self.frequency.mid if isinstance(self.frequency, Range) else self.frequency
+        z = self.damping_ratio.mid if isinstance(self.damping_ratio, Range) else self.damping_ratio
+        return float(f), float(z)
+
+    @property
+    def has_band(self) -> bool:
+        """True when the mode carries a tolerance over its box."""
+        return self.tolerance is not None
+
+
+class Bounds(_Model):
+    """Lower and upper bounds ``[min, max]`` (amplitudes or partial sums)."""
+
+    min: float = Field(allow_inf_nan=False)
+    max: float = Field(allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if self.min > self.max:
+            raise ValueError(f"min ({self.min}) must not exceed max ({self.max})")
+        return self
+
+
+class Spectrum(_Model):
+    """Weights for ``min-weighted-vibration``: a measured spectrum (e.g. a PSD).
+
+    Give ``frequencies`` and ``weights`` inline, or a CSV ``file`` (resolved relative to the
+    problem file) with a header row; ``frequency_column`` and ``column`` name the columns (the
+    layout of a printer's resonance-measurement CSV: ``freq, psd_x, psd_y, psd_z, psd_xyz``).
+    """
+
+    frequencies: list[PositiveFinite] | None = None
+    weights: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] | None = None
+    file: str | None = None
+    column: str = "psd_xyz"
+    frequency_column: str = "freq"
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        inline = self.frequencies is not None or self.weights is not None
+        if inline == (self.file is not None):
+            raise ValueError("give either frequencies and weights, or file")
+        if inline:
+            if self.frequencies is None or self.weights is None:
+                raise ValueError("frequencies and weights must be given together")
+            if len(self.frequencies) != len(self.weights):
+                raise ValueError(
+                    f"frequencies ({len(self.frequencies)}) and weights ({len(self.weights)}) "
+                    "must have equal lengths"
+                )
+            if len(self.frequencies) == 0:
+                raise ValueError("frequencies must not be empty")
+            if not any(w > 0 for w in self.weights):
+                raise ValueError("weights must not all be zero")
+        return self
+
+
+class Resolution(_Model):
+    """Design-grid resolution; ``None`` means choose automatically."""
+
+    time_step: PositiveFinite | None = Field(
+        default=None, description="Design grid spacing in s (default: shortest period / 200)"
+    )
+    frequency_points: Annotated[int, Field(ge=2, le=2000)] | None = Field(
+        default=None, description="Constraint points across each frequency band"
+    )
+    damping_points: Annotated[int, Field(ge=1, le=200)] | None = Field(
+        default=None, description="Constraint points across each damping range"
+    )
+    verify_factor: Annotated[int, Field(ge=10, le=1000)] = Field(
+        default=20, description="Verifier grid density relative to the design grid (>= 10)"
+    )
+
+
+class SolverOptions(_Model):
+    """Which backend solves the cone program, and whether continuous times are polished."""
+
+    backend: str = Field(default="clarabel", description="Backend name (see `shapedesign list`)")
+    cvxpy_solver: str | None = Field(
+        default=None, description="cvxpy solver name for backend 'cvxpy' (default CLARABEL)"
+    )
+    polish: bool = Field(
+        default=True, description="Polish impulse times with CasADi + IPOPT (no sample_time)"
+    )
+
+
+Objective = Literal["min-duration", "min-vibration", "min-weighted-vibration"]
+
+
+class ShaperSpec(_Model):
+    """A shaper-design problem (the YAML problem file, design.md §3).
+
+    Examples
+    --------
+    >>> spec = ShaperSpec(modes=[{"frequency": {"min": 0.8, "max": 1.2}, "tolerance": 0.05}])
+    >>> spec.modes[0].frequency_range
+    (0.8, 1.2)
+    """
+
+    kind: Literal["shaper"] = "shaper"
+    name: str = ""
+    description: str = ""
+    modes: list[Mode] = Field(default_factory=list)
+    amplitudes: Bounds = Field(default_factory=lambda: Bounds(min=0.0, max=1.0))
+    partial_sums: Bounds | None = None
+    sample_time: PositiveFinite | None = Field(
+        default=None, description="Controller sample period in s: impulses on its grid"
+    )
+    multimode: Literal["concurrent", "convolved"] = "concurrent"
+    objective: Objective = "min-duration"
+    max_duration: PositiveFinite | None = Field(
+        default=None, description="Longest shaper allowed, s (required by min-vibration)"
+    )
+    spectrum: Spectrum | None = None
+    resolution: Resolution = Field(default_factory=Resolution)
+    solver: SolverOptions = Field(default_factory=SolverOptions)
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if not self.modes and self.objective != "min-weighted-vibration":
+            raise ValueError("modes must list at least one mode")
+        if self.objective == "min-duration":
+            for i, mode in enumerate(self.modes):
+                if mode.tolerance is None and not mode.zero_vibration:
+                    raise ValueError(
+                        f"modes[{i}] needs a tolerance or zero_vibration: true "
+                        "for objective min-duration"
+                    )
+        if self.objective in ("min-vibration", "min-weighted-vibration"):
+            if self.max_duration is None:
+                raise ValueError(f"objective {self.objective} needs max_duration")
+        if self.objective == "min-vibration" and not any(
+            not m.zero_vibration or m.tolerance is not None for m in self.modes
+        ):
+            raise ValueError("objective min-vibration needs a mode without zero_vibration")
+        if self.objective == "min-weighted-vibration" and self.spectrum is None:
+            raise ValueError("objective min-weighted-vibration needs spectrum")
+        if self.amplitudes.max <= 0:
+            raise ValueError("amplitudes max must be > 0")
+        if self.partial_sums is not None and not (
+            self.partial_sums.min <= 1.0 <= self.partial_sums.max
+        ):
+            raise ValueError("partial_sums must contain 1 (the shaper's final sum)")
+        return self
+
+    @property
+    def band_modes(self) -> list[Mode]:
+        """Modes that carry a tolerance box."""
+        return [m for m in self.modes if m.has_band]
+
+    @property
+    def highest_frequency(self) -> float:
+        """Largest frequency in Hz over all modes and the spectrum."""
+        highs = [m.frequency_range[1] for m in self.modes]
+        if self.spectrum is not None and self.spectrum.frequencies:
+            highs.append(max(self.spectrum.frequencies))
+        return max(highs)
+
+    @property
+    def lowest_frequency(self) -> float:
+        """Smallest frequency in Hz over all modes and the spectrum."""
+        lows = [m.frequency_range[0] for m in self.modes]
+        if self.spectrum is not None and self.spectrum.frequencies:
+            lows.append(min(w for w in self.spectrum.frequencies))
+        return min(lows)
+
+    @property
+    def allows_negative(self) -> bool:
+        """True when the amplitude bounds admit negative impulses."""
+        return self.amplitudes.min < 0
+
+
+class ProblemError(ValueError):
+    """A problem file or spec that cannot be used; the message names the file and field.
+
+    Attributes
+    ----------
+    path : str or None
+        Problem file.
+    field : str or None
+        Dotted field path, e.g. ``modes.0.tolerance``.
+    line : int or None
+        1-based line in the file, when the YAML parser knows it.
+    """
+
+    def __init__(self, message: str, path=None, field=None, line=None):
+        self.path = None if path is None else str(path)
+        self.field = field
+        self.line = line
+        where = self.path or "problem"
+        if line is not None:
+            where += f":{line}"
+        if field:
+            where += f": {field}"
+        super().__init__(f"{where}: {message}")
+
+
+def _node_line(node, loc) -> int | None:
+    """1-based line of the YAML node at ``loc`` (a pydantic error location), if it exists."""
+    import yaml
+
+    line = node.start_mark.line + 1 if node is not None else None
+    for key in loc:
+        if isinstance(node, yaml.MappingNode):
+            match = [v for k, v in node.value if k.value == str(key)]
+            if not match:
+                return line
+            node = match[0]
+        elif isinstance(node, yaml.SequenceNode) and isinstance(key, int):
+            if key >= len(node.value):
+                return line
+            node = node.value[key]
+        else:
+            continue
+        line = node.start_mark.line + 1
+    return line
+
+
+def _field_path(loc) -> str:
+    # pydantic puts the union member it tried ('float', 'Range', ...) into the location;
+    # users know only their own keys.
+    keep = [str(p) for p in loc if not (isinstance(p, str) and (p[:1].isupper() or "[" in p))]
+    keep = [p for p in keep if p not in ("float", "int", "bool", "str", "constrained-float")]
+    return ".".join(keep)
+
+
+def _most_relevant(errors: list[dict]) -> dict:
+    """First error, preferring the union branch that matches the input's type.
+
+    A field such as ``frequency: {min: 2, max: 1}`` fails both as a number and as a range; the
+    user wrote a range, so the range's complaint is the one to show.
+    """
+    first = _field_path(errors[0]["loc"])
+    same = [e for e in errors if _field_path(e["loc"]) == first]
+    for err in same:
+        branch_is_range = any(isinstance(p, str) and "Range" in p for p in err["loc"])
+        if branch_is_range == isinstance(err.get("input"), dict) or err["type"] == "missing":
+            return err
+    return errors[0]
+
+
+def parse_problem(data, path=None, node=None) -> ShaperSpec:
+    """Validate plain data (a parsed YAML mapping) into a :class:`ShaperSpec`.
+
+    Raises
+    ------
+    ProblemError
+        Naming ``path``, the first offending field (with its line when ``node`` is the YAML
+        node tree) and what was expected.
+    """
+    if not isinstance(data, dict):
+        raise ProblemError(
+            f"expected a mapping of problem fields, got {type(data).__name__}", path=path
+        )
+    try:
+        spec = ShaperSpec.model_validate(data)
+    except ValidationError as exc:
+        err = _most_relevant(exc.errors())
+        loc = tuple(err["loc"])
+        msg = err["msg"].removeprefix("Value error, ")
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key"
+        elif err["type"] == "missing":
+            msg = "required field is missing"
+        raise ProblemError(
+            msg, path=path, field=_field_path(loc) or None, line=_node_line(node, loc)
+        ) from None
+    if spec.spectrum is not None and spec.spectrum.file is not None:
+        spec = _resolve_spectrum(spec, path, node)
+    return spec
+
+
+def _resolve_spectrum(spec: ShaperSpec, path, node) -> ShaperSpec:
+    """Read the spectrum CSV named by ``spectrum.file`` into inline frequencies and weights."""
+    import csv
+
+    spectrum = spec.spectrum
+    base = Path(path).parent if path is not None else Path.cwd()
+    csv_path = (base / spectrum.file).resolve()
+    line = _node_line(node, ("spectrum", "file"))
+
+    def fail(message):
+        return ProblemError(message, path=path, field="spectrum.file", line=line)
+
+    try:
+        with open(csv_path, newline="") as handle:
+            rows = [r for r in csv.reader(handle) if r and not r[0].lstrip().startswith("#")]
+    except OSError as exc:
+        raise fail(f"cannot read spectrum file {csv_path}: {exc.strerror or exc}") from None
+    if len(rows) < 2:
+        raise fail(f"spectrum file {csv_path} has no data rows")
+    header = [h.strip() for h in rows[0]]
+    for col in (spectrum.frequency_column, spectrum.column):
+        if col not in header:
+            raise fail(f"spectrum file {csv_path} has no column {col!r} (columns: {header})")
+    fi, wi = header.index(spectrum.frequency_column), header.index(spectrum.column)
+    freqs, weights = [], []
+    for n, row in enumerate(rows[1:], start=2):
+        try:
+            freqs.append(float(row[fi]))
+            weights.append(float(row[wi]))
+        except (ValueError, IndexError):
+            raise fail(f"spectrum file {csv_path} row {n}: expected numbers, got {row}") from None
+    try:
+        inline = Spectrum(frequencies=freqs, weights=weights)
+    except ValidationError as exc:
+        raise fail(f"spectrum file {csv_path}: {exc.errors()[0]['msg']}") from None
+    return spec.model_copy(update={"spectrum": inline})
+
+
+def load_problem(path) -> ShaperSpec:
+    """Load and validate a YAML problem file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    ShaperSpec
+        With any spectrum file already read into inline frequencies and weights.
+
+    Raises
+    ------
+    ProblemError
+        For a missing or unreadable file, malformed YAML, an unknown key, a wrong type or an
+        out-of-range value; the message names the file, the field and its line.
+    """
+    import yaml
+
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ProblemError(f"cannot read problem file: {exc.strerror or exc}", path=path) from None
+    try:
+        node = yaml.compose(text)
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = mark.line + 1 if mark is not None else None
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ProblemError(f"malformed YAML: {problem}", path=path, line=line) from None
+    if data is None:
+        raise ProblemError("problem file is empty", path=path)
+    return parse_problem(data, path=path, node=node)
+
+
+def problem_schema() -> dict:
+    """JSON Schema of a problem file, from the pydantic models (for editor completion)."""
+    return ShaperSpec.model_json_schema()
