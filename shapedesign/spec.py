@@ -139,6 +139,24 @@ class Mode(_Model):
         z = self.damping_ratio.mid if isinstance(self.damping_ratio, Range) else self.damping_ratio
         return float(f), float(z)
 
+    def grid_counts(self, resolution: Resolution | None = None) -> tuple[int, int]:
+        """Constraint points ``(n_frequency, n_damping)`` of this mode's design grid.
+
+        Defaults scale with the band's relative width (about 100 points per unit of
+        ``(high - low) / high``, at least 12) and one point per 0.01 of damping range (3 to 11);
+        the verifier checks ``resolution.verify_factor`` times more densely in each direction.
+        """
+        resolution = resolution or Resolution()
+        lo, hi = self.frequency_range
+        z_lo, z_hi = self.damping_range
+        n_f = resolution.frequency_points
+        if n_f is None:
+            n_f = 1 if hi == lo else int(min(200, max(12, math.ceil(100 * (hi - lo) / hi) + 8)))
+        n_z = resolution.damping_points
+        if n_z is None:
+            n_z = 1 if z_hi == z_lo else int(min(11, max(3, math.ceil((z_hi - z_lo) / 0.01) + 1)))
+        return (1 if hi == lo else n_f), (1 if z_hi == z_lo else n_z)
+
     @property
     def has_band(self) -> bool:
         """True when the mode carries a tolerance over its box."""
