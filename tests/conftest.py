@@ -1,0 +1,32 @@
+"""Shared test set-up: a headless matplotlib backend and hypothesis settings."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+# Plots must never need a display; set before any test imports matplotlib.
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+try:  # hypothesis is a dev extra; the suite needs it, but keep conftest importable without it
+    from hypothesis import HealthCheck, settings
+except ImportError:  # pragma: no cover
+    pass
+else:
+    settings.register_profile(
+        "shapedesign",
+        max_examples=60,
+        deadline=None,
+        suppress_health_check=[HealthCheck.too_slow],
+    )
+    settings.load_profile("shapedesign")
+
+
+@pytest.fixture
+def close_figures():
+    """Close every matplotlib figure a test opened."""
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
