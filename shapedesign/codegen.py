@@ -1,0 +1,236 @@
+"""C99 source for a controller: the circular-buffer shaper of :mod:`shapedesign.realtime`.
+
+:func:`generate_c` writes a self-contained header/source pair implementing the same algorithm
+as :class:`~shapedesign.realtime.ShaperFilter` (Singhose Fig. 9.17) for one shaper at one
+sample time: the impulse table is a ``static const`` array, the buffer a fixed-size array inside
+a state struct the caller owns, so there is no allocation, no library call beyond ``<stddef.h>``,
+and saving the filter's state is a struct copy. The generated step adds each impulse's share in
+the same order as :meth:`ShaperFilter.step`, so with IEEE doubles (and no fused multiply-add
+contraction) the outputs agree with Python to the last bit or very nearly.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from .realtime import DEFAULT_DISCRETIZE_METHOD, ShaperFilter
+from .shaper import Shaper
+
+__all__ = ["CFilterSource", "generate_c", "C_REAL_TYPES"]
+
+#: Floating-point types the generated code can use, with their literal suffix.
+C_REAL_TYPES = {"double": "", "float": "f"}
+
+_C_KEYWORDS = frozenset(
+    """auto break case char const continue default do double else enum extern float for goto if
+    inline int long register restrict return short signed sizeof static struct switch typedef
+    union unsigned void volatile while _Bool _Complex _Imaginary""".split()
+)
+_IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class CFilterSource:
+    """A generated C99 header/source pair.
+
+    Attributes
+    ----------
+    name : str
+        C identifier prefix of every generated symbol (``<name>_step``, ``<name>_state``, ...).
+    header, source : str
+        Text of ``<name>.h`` and ``<name>.c``.
+    """
+
+    name: str
+    header: str
+    source: str
+
+    @property
+    def header_name(self) -> str:
+        """File name of the header."""
+        return f"{self.name}.h"
+
+    @property
+    def source_name(self) -> str:
+        """File name of the source."""
+        return f"{self.name}.c"
+
+    def write(self, directory) -> tuple[Path, Path]:
+        """Write both files into ``directory`` (created if missing); returns their paths."""
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        h, c = out / self.header_name, out / self.source_name
+        h.write_text(self.header)
+        c.write_text(self.source)
+        return h, c
+
+
+def _literal(x: float, suffix: str) -> str:
+    # repr() is the shortest text that reads back as the same double; C parses it identically.
+    return repr(float(x)) + suffix
+
+
+def _check_name(name) -> str:
+    if not isinstance(name, str) or not _IDENTIFIER.match(name) or name in _C_KEYWORDS:
+        raise ValueError(f"name must be a C identifier (not a keyword), got {name!r}")
+    if name.startswith("__") or re.match(r"^_[A-Z]", name):
+        raise ValueError(f"name must not be a reserved identifier, got {name!r}")
+    return name
+
+
+def generate_c(
+    shaper: Shaper | ShaperFilter,
+    sample_time: float | None = None,
+    name: str = "input_shaper",
+    real: str = "double",
+    method: str = DEFAULT_DISCRETIZE_METHOD,
+    frequency: float | None = None,
+    damping_ratio: float = 0.0,
+) -> CFilterSource:
+    """Generate a C99 header/source pair implementing the streaming shaper.
+
+    Parameters
+    ----------
+    shaper : Shaper or ShaperFilter
+        The shaper (then ``sample_time`` is required) or a filter already built (then
+        ``sample_time`` must be omitted). Off-grid impulses are discretised as by
+        :class:`~shapedesign.realtime.ShaperFilter` (``method``, ``frequency``,
+        ``damping_ratio``).
+    sample_time : float, optional
+        Controller sample period in seconds.
+    name : str
+        Prefix of the generated symbols and files; a C identifier.
+    real : {"double", "float"}
+        Floating-point type of the command and of the buffer.
+
+    Returns
+    -------
+    CFilterSource
+        The header declares ``<name>_state`` (buffer of ``<NAME>_BUFFER_LENGTH`` values and a
+        head index), ``<name>_reset(state, value)``, ``<name>_step(state, u)`` and
+        ``<name>_process(state, in, out, n)``, with the same meaning as
+        :meth:`ShaperFilter.reset`, :meth:`~ShaperFilter.step` and
+        :meth:`~ShaperFilter.process`.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, ``real`` or ``sample_time`` when they are invalid.
+    """
+    if isinstance(shaper, ShaperFilter):
+        if sample_time is not None:
+            raise ValueError("sample_time must be omitted when a ShaperFilter is given")
+        filt = shaper
+    else:
+        if sample_time is None:
+            raise ValueError("sample_time is required when a Shaper is given")
+        filt = ShaperFilter(shaper, sample_time, method, frequency, damping_ratio)
+    name = _check_name(name)
+    if real not in C_REAL_TYPES:
+        raise ValueError(f"real must be one of {tuple(C_REAL_TYPES)}, got {real!r}")
+    suffix = C_REAL_TYPES[real]
+    zero = "0.0" + suffix
+    macro = name.upper()
+    amps = ",\n    ".join(_literal(a, suffix) for a in filt.amplitudes)
+    delays = ",\n    ".join(f"{int(k)}u" for k in filt.delays)
+    impulses = "\n".join(
+        f" *   {i:3d}  A = {a: .17g}  t = {t:.9g} s  ({int(k)} samples)"
+        for i, (a, t, k) in enumerate(
+            zip(filt.amplitudes, filt.shaper.times, filt.delays, strict=True)
+        )
+    )
+    banner = (
+        f"/* Input shaper '{name}': {filt.shaper.n_impulses} impulses at sample time "
+        f"{filt.sample_time!r} s.\n"
+        " * Generated by shapedesign (circular-buffer filter, Singhose Fig. 9.17); do not edit.\n"
+        f"{impulses}\n */\n"
+    )
+    header = f"""{banner}#ifndef {macro}_H
+#define {macro}_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {{
+#endif
+
+#define {macro}_N_IMPULSES {filt.shaper.n_impulses}u
+#define {macro}_DELAY_SAMPLES {filt.delay_samples}u
+#define {macro}_BUFFER_LENGTH {filt.buffer_length}u
+#define {macro}_SAMPLE_TIME {_literal(filt.sample_time, "")}
+
+/* Whole filter state; copy the struct to save it, copy it back to resume. */
+typedef struct {{
+    {real} buffer[{macro}_BUFFER_LENGTH];
+    size_t head;
+}} {name}_state;
+
+/* Bring the filter to rest at `value`, as if `value` had been its input forever. */
+void {name}_reset({name}_state *state, {real} value);
+
+/* Shape one command sample; returns the sample to send now. */
+{real} {name}_step({name}_state *state, {real} u);
+
+/* Shape n consecutive samples; `in` and `out` may be the same array. */
+void {name}_process({name}_state *state, const {real} *in, {real} *out, size_t n);
+
+#ifdef __cplusplus
+}}
+#endif
+
+#endif /* {macro}_H */
+"""
+    source = f"""{banner}#include "{name}.h"
+
+static const {real} {name}_amplitudes[{macro}_N_IMPULSES] = {{
+    {amps}
+}};
+
+static const size_t {name}_delays[{macro}_N_IMPULSES] = {{
+    {delays}
+}};
+
+void {name}_reset({name}_state *state, {real} value)
+{{
+    size_t i, j;
+    for (j = 0; j < {macro}_BUFFER_LENGTH; ++j) {{
+        state->buffer[j] = {zero};
+    }}
+    /* Slot j ahead holds the shares of every impulse delayed by more than j samples. */
+    for (i = 0; i < {macro}_N_IMPULSES; ++i) {{
+        for (j = 0; j < {name}_delays[i]; ++j) {{
+            state->buffer[j] += {name}_amplitudes[i] * value;
+        }}
+    }}
+    state->head = 0u;
+}}
+
+{real} {name}_step({name}_state *state, {real} u)
+{{
+    size_t i;
+    const size_t head = state->head;
+    {real} y;
+    for (i = 0; i < {macro}_N_IMPULSES; ++i) {{
+        size_t slot = head + {name}_delays[i];
+        if (slot >= {macro}_BUFFER_LENGTH) {{
+            slot -= {macro}_BUFFER_LENGTH;
+        }}
+        state->buffer[slot] += {name}_amplitudes[i] * u;
+    }}
+    y = state->buffer[head];
+    state->buffer[head] = {zero};
+    state->head = (head + 1u == {macro}_BUFFER_LENGTH) ? 0u : head + 1u;
+    return y;
+}}
+
+void {name}_process({name}_state *state, const {real} *in, {real} *out, size_t n)
+{{
+    size_t k;
+    for (k = 0; k < n; ++k) {{
+        out[k] = {name}_step(state, in[k]);
+    }}
+}}
+"""
+    return CFilterSource(name=name, header=header, source=source)
