@@ -208,7 +208,9 @@ def vibration_derivative(shaper: Shaper, frequency, damping_ratio=0.0):
     """Analytic derivative ``dV/df`` of the residual vibration (units 1/Hz).
 
     ``dV/df = Re(conj(z) dz/df) / |z|``; where ``V = 0`` the modulus has no derivative and
-    0 is returned (the one-sided slopes there are ``±|dz/df|``).
+    0 is returned (the one-sided slopes there are ``±|dz/df|``). ``V`` counts as 0 below
+    ``1e-13 * sum |A_i|`` (the bound on ``|z|``): an exact zero computes as rounding noise whose
+    direction, and so the sign of the quotient, is arbitrary.
 
     Parameters
     ----------
@@ -222,8 +224,9 @@ def vibration_derivative(shaper: Shaper, frequency, damping_ratio=0.0):
     """
     vec, dvec = vibration_vector(shaper, frequency, damping_ratio)
     mag = np.abs(vec)
-    safe = np.where(mag > 1e-300, mag, 1.0)
-    out = np.where(mag > 1e-300, np.real(np.conj(vec) * dvec) / safe, 0.0)
+    nonzero = mag > 1e-13 * np.abs(np.asarray(shaper.amplitudes, dtype=float)).sum()
+    safe = np.where(nonzero, mag, 1.0)
+    out = np.where(nonzero, np.real(np.conj(vec) * dvec) / safe, 0.0)
     return float(out) if out.ndim == 0 else out
 
 
