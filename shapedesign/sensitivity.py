@@ -57,7 +57,7 @@ def check_frequency(frequency, name: str = "frequency") -> np.ndarray:
         raise ValueError(f"{name} must not be empty")
     if not np.all(np.isfinite(f)) or np.any(f <= 0):
         bad = f[~(np.isfinite(f) & (f > 0))].ravel()[0]
-        raise ValueError(f"{name} must be finite and > 0 Hz, got {bad!r}")
+        raise ValueError(f"{name} must be finite and > 0 Hz, got {float(bad)!r}")
     return f
 
 
@@ -75,7 +75,7 @@ def check_damping_ratio(damping_ratio, name: str = "damping_ratio") -> np.ndarra
     ok = np.isfinite(z) & (z >= 0) & (z < 1)
     if not np.all(ok):
         bad = z[~ok].ravel()[0]
-        raise ValueError(f"{name} must be in [0, 1), got {bad!r}")
+        raise ValueError(f"{name} must be in [0, 1), got {float(bad)!r}")
     return z
 
 

@@ -34,7 +34,7 @@ def _as_vector(name: str, values) -> np.ndarray:
     bad = ~np.isfinite(arr)
     if bad.any():
         raise ValueError(
-            f"{name} must be finite, got {arr[bad][0]!r} at index {int(np.argmax(bad))}"
+            f"{name} must be finite, got {float(arr[bad][0])!r} at index {int(np.argmax(bad))}"
         )
     arr.setflags(write=False)
     return arr
@@ -79,13 +79,13 @@ class Shaper:
                 f"amplitudes and times must have equal lengths, got {a.size} and {t.size}"
             )
         if t[0] != 0.0:
-            raise ValueError(f"times must start at 0, got times[0] = {t[0]!r}")
+            raise ValueError(f"times must start at 0, got times[0] = {float(t[0])!r}")
         steps = np.diff(t)
         if np.any(steps <= 0):
             k = int(np.argmax(steps <= 0)) + 1
             raise ValueError(
-                f"times must be strictly increasing, got times[{k}] = {t[k]!r} "
-                f"after times[{k - 1}] = {t[k - 1]!r}"
+                f"times must be strictly increasing, got times[{k}] = {float(t[k])!r} "
+                f"after times[{k - 1}] = {float(t[k - 1])!r}"
             )
         object.__setattr__(self, "amplitudes", a)
         object.__setattr__(self, "times", t)

@@ -7,7 +7,8 @@ from hypothesis import strategies as st
 
 from shapedesign.shaper import Shaper
 
-amplitude = st.floats(-1.5, 1.5, allow_nan=False, allow_infinity=False)
+# Amplitudes keep clear of 0 so products of shapers (convolution) never vanish entirely.
+amplitude = st.floats(0.01, 1.5) | st.floats(-1.5, -0.01)
 frequency = st.floats(0.05, 50.0, allow_nan=False, allow_infinity=False)
 damping = st.floats(0.0, 0.6, allow_nan=False, allow_infinity=False)
 
