@@ -41,6 +41,18 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+class _FieldError(ValueError):
+    """A cross-field check's failure, naming the field to blame (relative to the model).
+
+    pydantic reports a model validator's error at the model itself; :func:`parse_problem`
+    appends ``field`` so the message and ``ProblemError.field`` name the key the user must fix.
+    """
+
+    def __init__(self, field: tuple, message: str):
+        super().__init__(message)
+        self.field = tuple(field)
+
+
 class Range(_Model):
     """A closed interval ``[min, max]``."""
 
@@ -113,11 +125,14 @@ class Mode(_Model):
     @model_validator(mode="after")
     def _consistent(self):
         if self.derivatives and not self.zero_vibration:
-            raise ValueError("derivatives needs zero_vibration: true")
+            raise _FieldError(("derivatives",), "derivatives needs zero_vibration: true")
         if self.nominal_frequency is not None:
             lo, hi = self.frequency_range
             if not lo <= self.nominal_frequency <= hi:
-                raise ValueError(f"nominal_frequency must lie in the frequency band [{lo}, {hi}]")
+                raise _FieldError(
+                    ("nominal_frequency",),
+                    f"nominal_frequency must lie in the frequency band [{lo}, {hi}]",
+                )
         return self
 
     @property
@@ -273,29 +288,36 @@ class ShaperSpec(_Model):
     @model_validator(mode="after")
     def _consistent(self):
         if not self.modes and self.objective != "min-weighted-vibration":
-            raise ValueError("modes must list at least one mode")
+            raise _FieldError(("modes",), "modes must list at least one mode")
         if self.objective == "min-duration":
             for i, mode in enumerate(self.modes):
                 if mode.tolerance is None and not mode.zero_vibration:
-                    raise ValueError(
+                    raise _FieldError(
+                        ("modes", i),
                         f"modes[{i}] needs a tolerance or zero_vibration: true "
-                        "for objective min-duration"
+                        "for objective min-duration",
                     )
         if self.objective in ("min-vibration", "min-weighted-vibration"):
             if self.max_duration is None:
-                raise ValueError(f"objective {self.objective} needs max_duration")
+                raise _FieldError(
+                    ("max_duration",), f"objective {self.objective} needs max_duration"
+                )
         if self.objective == "min-vibration" and not any(
             not m.zero_vibration or m.tolerance is not None for m in self.modes
         ):
-            raise ValueError("objective min-vibration needs a mode without zero_vibration")
+            raise _FieldError(
+                ("modes",), "objective min-vibration needs a mode without zero_vibration"
+            )
         if self.objective == "min-weighted-vibration" and self.spectrum is None:
-            raise ValueError("objective min-weighted-vibration needs spectrum")
+            raise _FieldError(("spectrum",), "objective min-weighted-vibration needs spectrum")
         if self.amplitudes.max <= 0:
-            raise ValueError("amplitudes max must be > 0")
+            raise _FieldError(("amplitudes", "max"), "amplitudes max must be > 0")
         if self.partial_sums is not None and not (
             self.partial_sums.min <= 1.0 <= self.partial_sums.max
         ):
-            raise ValueError("partial_sums must contain 1 (the shaper's final sum)")
+            raise _FieldError(
+                ("partial_sums",), "partial_sums must contain 1 (the shaper's final sum)"
+            )
         return self
 
     @property
@@ -411,7 +433,7 @@ def parse_problem(data, path=None, node=None) -> ShaperSpec:
         spec = ShaperSpec.model_validate(data)
     except ValidationError as exc:
         err = _most_relevant(exc.errors())
-        loc = tuple(err["loc"])
+        loc = tuple(err["loc"]) + getattr(err.get("ctx", {}).get("error"), "field", ())
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
             msg = "unknown key"
