@@ -43,10 +43,18 @@ __all__ = [
 
 #: Tolerance the published damped fits of the multi-hump EI shapers were made for.
 FIT_TOLERANCE = 0.05
+#: Largest damping ratio accepted by the shapers built from published curve fits. Checked here
+#: on [0, 0.3]: amplitudes stay positive and the humps within 15 % of the tolerance; beyond it
+#: the fits degrade fast (negative EI amplitudes from zeta = 0.31 to 0.58).
+FIT_MAX_DAMPING = 0.3
 
 
-def _mode(frequency, damping_ratio):
-    """Validated ``(f, zeta, K, T_d)``: Hz, ratio, ``exp(-zeta pi / sqrt(1-zeta^2))``, seconds."""
+def _mode(frequency, damping_ratio, fitted: bool = False):
+    """Validated ``(f, zeta, K, T_d)``: Hz, ratio, ``exp(-zeta pi / sqrt(1-zeta^2))``, seconds.
+
+    ``fitted``: the shaper uses a published curve fit when damped, valid up to
+    :data:`FIT_MAX_DAMPING`.
+    """
     f = check_frequency(frequency)
     z = check_damping_ratio(damping_ratio)
     if f.ndim or z.ndim:
@@ -55,6 +63,11 @@ def _mode(frequency, damping_ratio):
             f"got shapes {f.shape} and {z.shape}"
         )
     f, z = float(f), float(z)
+    if fitted and z > FIT_MAX_DAMPING:
+        raise ValueError(
+            f"damping_ratio must be <= {FIT_MAX_DAMPING} for a shaper built from a published "
+            f"curve fit, got {z!r}; design one for heavier damping with sd.design"
+        )
     root = np.sqrt(1.0 - z * z)
     return f, z, float(np.exp(-z * np.pi / root)), 1.0 / (f * root)
 
@@ -167,14 +180,14 @@ def ei(frequency: float, damping_ratio: float = 0.0, tolerance: float = 0.05) ->
     Damped (``damping_ratio > 0``): the published quadratic / cubic curve fit in ``V`` and
     ``zeta``. It is accurate to about 1-2 % and slightly exceeds its own tolerance: at
     ``zeta = 0.1``, 5 % it gives a hump of 0.0506. The fit at ``zeta = 0`` differs from the exact
-    undamped shaper in the fourth decimal, so ``ei`` is marginally discontinuous at 0.
+    undamped shaper by about 3e-4 in ``A_1``, so ``ei`` is marginally discontinuous at 0.
 
     Parameters
     ----------
     frequency : float
         Design frequency in Hz.
     damping_ratio : float
-        Design damping ratio in ``[0, 1)`` (the fit was made for ``zeta <= 0.3``).
+        Design damping ratio in ``[0, 0.3]`` (:data:`FIT_MAX_DAMPING`, the fit's range).
     tolerance : float
         Vibration limit ``Vtol`` in ``(0, 1)``, e.g. 0.05 for 5 %.
 
@@ -183,7 +196,7 @@ def ei(frequency: float, damping_ratio: float = 0.0, tolerance: float = 0.05) ->
     Shaper
         Three positive impulses over one damped period.
     """
-    _, z, _, td = _mode(frequency, damping_ratio)
+    _, z, _, td = _mode(frequency, damping_ratio, fitted=True)
     v = _check_tolerance(tolerance)
     if z == 0.0:
         amps = np.array([(1.0 + v) / 4.0, (1.0 - v) / 2.0, (1.0 + v) / 4.0])
@@ -224,7 +237,7 @@ _EI3_A = (
 
 
 def _multi_hump(name, exact, t_fit, a_fit, frequency, damping_ratio, tolerance):
-    f, z, _, td = _mode(frequency, damping_ratio)
+    f, z, _, td = _mode(frequency, damping_ratio, fitted=True)
     v = _check_tolerance(tolerance)
     if z == 0.0:
         amps = exact(v)
@@ -268,7 +281,7 @@ def ei2(frequency: float, damping_ratio: float = 0.0, tolerance: float = 0.05) -
     frequency : float
         Design frequency in Hz.
     damping_ratio : float
-        Design damping ratio in ``[0, 1)`` (the fit covers ``zeta <= 0.3``).
+        Design damping ratio in ``[0, 0.3]`` (:data:`FIT_MAX_DAMPING`, the fits' range).
     tolerance : float
         ``Vtol`` in ``(0, 1)``; 0.05 when damped.
     """
@@ -291,7 +304,7 @@ def ei3(frequency: float, damping_ratio: float = 0.0, tolerance: float = 0.05) -
     frequency : float
         Design frequency in Hz.
     damping_ratio : float
-        Design damping ratio in ``[0, 1)`` (the fit covers ``zeta <= 0.3``).
+        Design damping ratio in ``[0, 0.3]`` (:data:`FIT_MAX_DAMPING`, the fits' range).
     tolerance : float
         ``Vtol`` in ``(0, 1)``; 0.05 when damped.
     """
@@ -314,9 +327,10 @@ def um_zv(frequency: float, damping_ratio: float = 0.0) -> Shaper:
     Amplitudes ``[1, -1, 1]``, so the shaped step of a bang-bang actuator stays at full
     magnitude (partial sums 1, 0, 1). Undamped, exact: times ``[0, T/6, T/3]``, ``V = 0`` at the
     design frequency, ``I(5%) = 0.05515``. Damped: the published cubic fit of the times in
-    ``zeta`` (in undamped periods), which leaves a small non-zero ``V`` at the design mode.
+    ``zeta`` (in undamped periods), which leaves a small non-zero ``V`` at the design mode
+    (about 2e-4); ``damping_ratio`` up to :data:`FIT_MAX_DAMPING`.
     """
-    f, z, _, _ = _mode(frequency, damping_ratio)
+    f, z, _, _ = _mode(frequency, damping_ratio, fitted=True)
     if z == 0.0:
         times = np.array([0.0, 1.0 / 6.0, 1.0 / 3.0]) / f
     else:
@@ -329,9 +343,9 @@ def um_zvd(frequency: float, damping_ratio: float = 0.0) -> Shaper:
 
     Amplitudes ``[1, -1, 1, -1, 1]``; times from the published cubic fit in ``zeta`` (in
     undamped periods) for every damping ratio, undamped included. A fit, not exact: ``V`` at the
-    design mode is about 2e-4.
+    design mode is about 2e-4. ``damping_ratio`` up to :data:`FIT_MAX_DAMPING`.
     """
-    f, z, _, _ = _mode(frequency, damping_ratio)
+    f, z, _, _ = _mode(frequency, damping_ratio, fitted=True)
     times = np.concatenate([[0.0], _poly(_UM_ZVD_T, z) / f])
     return Shaper([1.0, -1.0, 1.0, -1.0, 1.0], times, name="UM-ZVD")
 
@@ -416,6 +430,8 @@ class ShaperInfo:
     damped : str
         ``"exact"`` (closed form for every damping ratio) or ``"fit"`` (published curve fit
         when damped).
+    max_damping_ratio : float
+        Bound on ``damping_ratio`` (1, excluded, for exact forms; the fit's range otherwise).
     parameters : tuple of str
         Keyword parameters beyond ``frequency`` and ``damping_ratio``.
     defaults : mapping
@@ -431,6 +447,11 @@ class ShaperInfo:
     damped: str
     parameters: tuple[str, ...] = ()
     defaults: Mapping[str, object] = field(default_factory=dict)
+
+    @property
+    def max_damping_ratio(self) -> float:
+        """Bound on ``damping_ratio``: 1 (excluded) when exact, :data:`FIT_MAX_DAMPING` for fits."""
+        return FIT_MAX_DAMPING if self.damped == "fit" else 1.0
 
     def __call__(self, *args, **kwargs) -> Shaper:
         return self.function(*args, **kwargs)

@@ -106,7 +106,7 @@ def test_exact_zero_at_design_mode(name, zeta):
 
 
 @pytest.mark.parametrize("name", list(library.SHAPERS))
-@pytest.mark.parametrize("zeta", [0.0, 0.05, 0.1, 0.2])
+@pytest.mark.parametrize("zeta", [0.0, 0.05, 0.1, 0.2, 0.3])
 def test_registry_metadata_and_unity_gain(name, zeta):
     info = library.SHAPERS[name]
     s = info.example(2.0, zeta)
@@ -117,6 +117,31 @@ def test_registry_metadata_and_unity_gain(name, zeta):
     # Calling the entry and get_shaper build the same shaper.
     again = library.get_shaper(name.upper(), frequency=2.0, damping_ratio=zeta, **info.defaults)
     assert again == s == info(frequency=2.0, damping_ratio=zeta, **info.defaults)
+
+
+@pytest.mark.parametrize("name", list(library.SHAPERS))
+def test_damping_range(name):
+    info = library.SHAPERS[name]
+    if info.damped == "fit":
+        assert info.max_damping_ratio == library.FIT_MAX_DAMPING
+        info.example(1.0, library.FIT_MAX_DAMPING)
+        with pytest.raises(ValueError, match="damping_ratio must be <= 0.3"):
+            info.example(1.0, 0.31)
+    else:
+        # Exact forms hold for any damping below 1, and so does their zero.
+        s = info.example(1.0, 0.9)
+        assert info.max_damping_ratio == 1.0
+        assert residual_vibration(s, 1.0, 0.9) < 1e-10
+        assert s.dc_gain == pytest.approx(1.0, abs=1e-12)
+
+
+def test_fits_stay_near_their_tolerance_over_their_range():
+    # Where the package accepts a fit (zeta <= 0.3), humps stay within 15 % of 5 %.
+    f = np.linspace(0.7, 1.3, 3001)
+    for fn in (library.ei, library.ei2, library.ei3):
+        for zeta in (0.05, 0.15, 0.3):
+            v = residual_vibration(fn(1.0, zeta), f, zeta)
+            assert v[(f > 0.9) & (f < 1.1)].max() < 0.05 * 1.15
 
 
 def test_shapers_scale_with_frequency():
