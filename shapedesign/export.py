@@ -255,15 +255,17 @@ def to_rrf(shaper: Shaper) -> str:
     Raises
     ------
     ValueError
-        When ``sum(A) != 1`` (the format cannot express it) or the shaper is a single impulse.
+        When ``sum(A) != 1`` (the format cannot express it).
+
+    A single unit impulse is no shaping at all and is written ``M593 P"none"``.
     """
-    if shaper.n_impulses < 2:
-        raise ValueError("shaper must have at least two impulses for RepRapFirmware's custom form")
     if abs(shaper.dc_gain - 1.0) > 1e-9:
         raise ValueError(
             f"shaper amplitudes must sum to 1 for RepRapFirmware (they sum to {shaper.dc_gain!r}); "
             "use normalized()"
         )
+    if shaper.n_impulses == 1:
+        return 'M593 P"none" ; shapedesign: a single impulse, no shaping\n'
     h = ":".join(_fixed(x) for x in shaper.partial_sums[:-1])
     t = ":".join(_fixed(x) for x in np.diff(shaper.times))
     label = f" ; shapedesign {shaper.name}" if shaper.name else " ; shapedesign custom shaper"
@@ -276,6 +278,8 @@ def parse_rrf(text: str) -> Shaper:
     if line is None:
         raise ValueError("no M593 line found")
     line = line.split(";", 1)[0]
+    if re.search(r'\bP"none"', line, re.I):
+        return Shaper([1.0], [0.0])
     h = re.search(r"\bH([-0-9.:eE+]+)", line)
     t = re.search(r"\bT([-0-9.:eE+]+)", line)
     if h is None or t is None:
@@ -331,7 +335,7 @@ def parse_klipper(text: str, axis: str | None = None) -> Shaper:
 
     a = entry(f"shaper_a_{which}")
     if a is None:
-        raise ValueError("no shaper_a_<axis> entry found")
+        raise ValueError(f"no shaper_a_{axis or '<axis>'} entry found")
     found = a.group(1)[-1].lower()
     t = entry(f"shaper_t_{found}")
     if t is None:
