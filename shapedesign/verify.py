@@ -21,6 +21,7 @@ import sys
 import types
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -162,19 +163,32 @@ class VerificationReport:
         (always including the mode's largest value), refined between neighbouring grid points,
         largest first, at most 8 per mode; modes in ``spec.modes`` order.
     insensitivity : dict of int to float
-        For each mode with a tolerance: ``I(Vtol)`` at its nominal frequency and damping.
+        For each mode with a tolerance: ``I(Vtol)`` at its nominal frequency and damping
+        (computed on first access: it costs more than the rest of the check).
     grid_sizes : dict of int to (int, int)
         Dense grid ``(n_frequency, n_damping)`` of each evaluated mode.
     shaper : Shaper
+    spec : ShaperSpec
     """
 
     passed: bool
     checks: tuple[Check, ...]
     worst_vibration: float
     worst_points: list[WorstPoint]
-    insensitivity: dict[int, float]
     grid_sizes: dict[int, tuple[int, int]]
     shaper: Shaper = field(repr=False)
+    spec: ShaperSpec = field(repr=False)
+
+    @cached_property
+    def insensitivity(self) -> dict[int, float]:
+        out = {}
+        for i, mode in enumerate(self.spec.modes):
+            if mode.has_band:
+                f0, z0 = mode.nominal
+                out[i] = _insensitivity(
+                    self.shaper, f0, z0, float(mode.tolerance), slack=RELATIVE_SLACK
+                )
+        return out
 
     def __bool__(self) -> bool:
         return self.passed
@@ -510,7 +524,6 @@ def verify(shaper, spec) -> VerificationReport:
     spec = _as_spec(spec)
     checks = _structure_checks(shaper, spec)
     worst_points: list[WorstPoint] = []
-    insens: dict[int, float] = {}
     grids: dict[int, tuple[int, int]] = {}
     worst = 0.0
     for i, mode in enumerate(spec.modes):
@@ -537,8 +550,6 @@ def verify(shaper, spec) -> VerificationReport:
                         where,
                     )
                 )
-                f0, z0 = mode.nominal
-                insens[i] = _insensitivity(shaper, f0, z0, tol, slack=RELATIVE_SLACK)
             else:
                 checks.append(
                     Check(
@@ -560,9 +571,9 @@ def verify(shaper, spec) -> VerificationReport:
         checks=tuple(checks),
         worst_vibration=worst,
         worst_points=worst_points,
-        insensitivity=insens,
         grid_sizes=grids,
         shaper=shaper,
+        spec=spec,
     )
 
 
