@@ -158,9 +158,8 @@ def load_designer():
     return design
 
 
-def run_designer(design, spec: ShaperSpec):
-    """(duration or None, failed?) of one design() call; verified independently again."""
-    result = design(spec)
+def check_designed(result, spec: ShaperSpec):
+    """(duration or None, failed?) of a DesignResult, verified again here (outside the timing)."""
     ok = bool(result.success) and result.shaper is not None and verify(result.shaper, spec).passed
     return (result.shaper.duration if ok else None), not ok
 
@@ -203,7 +202,8 @@ def main(argv=None):
             d_fail = "-"
             if design is not None:
                 try:
-                    (d_dur, failed), d_time = timed(lambda s=spec: run_designer(design, s), repeats)
+                    result, d_time = timed(lambda s=spec: design(s), repeats)
+                    d_dur, failed = check_designed(result, spec)
                     d_fail = "yes" if failed else "no"
                 except Exception as exc:  # a crash of the designer is a failure, not a stop
                     d_fail = f"err: {type(exc).__name__}"
