@@ -167,6 +167,17 @@ YAML_CASES = [
     ("modes:\n  - frequency: 1.0\n    tolerance: 0.05\n    damping: 0.1\n", 4, "modes.0.damping"),
     ("modes:\n  - frequency: 1.0\n    damping_ratio: 1.0\n    tolerance: 0.05\n", 3, None),
     ("modes:\n  - tolerance: 0.05\n", 2, "modes.0.frequency"),
+    (
+        "modes:\n  - frequency: 1.0\n    tolerance: 0.05\n    derivatives: 2\n",
+        4,
+        "modes.0.derivatives",
+    ),
+    (
+        "modes:\n  - frequency: 1.0\n    tolerance: 0.05\nobjective: min-weighted-vibration\n"
+        "max_duration: 1.0\n",
+        1,
+        "spectrum",
+    ),
     ("modes:\n  - frequency: 1.0\n    tolerance: 0.05\nobjective: min-vibration\n", None, None),
 ]
 
