@@ -353,6 +353,11 @@ def simulate_friction_system(
                 mode = int(np.sign(f_net))
             else:
                 x[1] = 0.0
+                if seg_end - t <= 1e-9 * max(1.0, seg_end):
+                    # The base stops right at a path reversal: let the next segment, with the
+                    # feedforward's new sign, decide (no zero-length stick phase).
+                    t = seg_end
+                    break
                 f_net = plant.forces(t, x, sigma)[2]
                 # Within round-off of the limit counts as breaking away (no zero-length sticks).
                 mode = 0 if abs(f_net) < fs * (1.0 - 1e-12) else int(np.sign(f_net))
