@@ -1,0 +1,267 @@
+"""Rest-to-rest commands on a zero-order-hold grid as a linear program.
+
+The plant model is lifted to carry the derivatives of its state with respect to the mode's
+relative frequency ``eps`` (``omega = omega_0 (1 + eps)``): ``A`` and ``B`` are quadratic in
+``omega`` (see :mod:`shapedesign.plants`), so ``A(eps) = A0 + A1 eps + A2 eps^2`` exactly and the
+Taylor coefficients ``x^(k)`` of the state obey the block lower-triangular system
+
+    dx^(k)/dt = sum_{i <= k} A_i x^(k-i) + B_k u
+
+(Liu & Wie 1992 and Singh & Vadali 1993 impose the same "robust" terminal conditions). With a
+piecewise-constant input the lifted state after ``N`` samples is linear in the samples, exactly
+(Van Loan's augmented exponential, :func:`shapedesign.plants.zoh_matrices`); the terminal
+conditions become linear equalities, and ``|u| <= u_max``, transient deflection and fuel bounds
+linear inequalities: a linear program per final time.
+
+The LP is solved by :func:`solve_lp`, a thin adapter over scipy's HiGHS. It is the single place
+to swap in the designer's cone-program backend once that exists.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog
+
+from ..plants import Plant, zoh_matrices
+
+__all__ = [
+    "LiftedModel",
+    "lift",
+    "LPSolution",
+    "solve_lp",
+    "GridProblem",
+    "terminal_conditions",
+    "solve_grid",
+]
+
+# Relative step of the frequency used to read off the quadratic coefficients of A(eps), B(eps).
+_EPS_FIT = 0.25
+
+
+@dataclass(frozen=True)
+class LiftedModel:
+    """A plant with its state's frequency derivatives up to order ``derivatives``.
+
+    Attributes
+    ----------
+    A : ndarray, shape (n (r+1), n (r+1))
+    B : ndarray, shape (n (r+1), 1)
+    n : int
+        States of the plant.
+    derivatives : int
+        ``r``.
+    x0, target : ndarray, shape (n (r+1),)
+        Start (rest at the origin) and goal (rest at the distance), derivative blocks zero.
+    u_final : float
+        Input that holds the plant at the goal.
+    basis : ndarray, shape (n (r+1), rank)
+        Orthonormal basis of the reachable subspace; the terminal conditions are imposed on
+        these coordinates, which removes the conditions no input can influence (the
+        frequency derivatives of the rigid-body states are identically zero).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    n: int
+    derivatives: int
+    x0: np.ndarray
+    target: np.ndarray
+    u_final: float
+    basis: np.ndarray
+
+
+def _coefficients(plant: Plant):
+    """Exact quadratic coefficients of ``A`` and ``B`` in the relative frequency ``eps``."""
+    f0 = plant.frequency
+    lo, hi = plant.with_frequency(f0 * (1 - _EPS_FIT)), plant.with_frequency(f0 * (1 + _EPS_FIT))
+    out = []
+    for name in ("A", "B"):
+        m0, m_lo, m_hi = getattr(plant, name), getattr(lo, name), getattr(hi, name)
+        m1 = (m_hi - m_lo) / (2 * _EPS_FIT)
+        m2 = (m_hi + m_lo - 2 * m0) / (2 * _EPS_FIT**2)
+        # Check the quadratic claim at a fourth point.
+        probe = getattr(plant.with_frequency(f0 * (1 + 0.5 * _EPS_FIT)), name)
+        fit = m0 + m1 * 0.5 * _EPS_FIT + m2 * (0.5 * _EPS_FIT) ** 2
+        if not np.allclose(probe, fit, rtol=1e-9, atol=1e-9 * (1 + np.abs(m0).max())):
+            raise ValueError(
+                f"plant {type(plant).__name__}: {name} is not quadratic in the mode frequency; "
+                "robust_derivatives needs it"
+            )
+        out.append((m0, m1, m2))
+    return out
+
+
+def lift(plant: Plant, distance: float, derivatives: int, dt: float) -> LiftedModel:
+    """The lifted model of ``plant`` for a move of ``distance`` (see the module docstring)."""
+    x_goal, u_goal = plant.rest_state(distance)
+    n = plant.n_states
+    r = int(derivatives)
+    if r == 0:
+        a_l, b_l = plant.A.copy(), plant.B.copy()
+    else:
+        (a0, a1, a2), (b0, b1, b2) = _coefficients(plant)
+        a_blocks, b_blocks = [a0, a1, a2], [b0, b1, b2]
+        a_l = np.zeros((n * (r + 1), n * (r + 1)))
+        b_l = np.zeros((n * (r + 1), 1))
+        for k in range(r + 1):
+            for i in range(min(k, 2) + 1):
+                a_l[k * n : (k + 1) * n, (k - i) * n : (k - i + 1) * n] = a_blocks[i]
+            if k <= 2:
+                b_l[k * n : (k + 1) * n] = b_blocks[k]
+    x0 = np.zeros(n * (r + 1))
+    target = np.zeros(n * (r + 1))
+    target[:n] = x_goal
+    basis = _reachable_basis(a_l, b_l, dt)
+    return LiftedModel(a_l, b_l, n, r, x0, target, float(u_goal[0]), basis)
+
+
+def _reachable_basis(a, b, dt, tol=1e-9):
+    """Orthonormal basis of the reachable subspace of the sampled pair, via an orthogonalised
+    Krylov sequence (numerically safer than the powers of the controllability matrix)."""
+    phi, gamma = zoh_matrices(a, b, dt)
+    size = a.shape[0]
+    basis = np.zeros((size, 0))
+    v = gamma[:, 0]
+    for _ in range(4 * size):
+        w = v - basis @ (basis.T @ v)
+        w = w - basis @ (basis.T @ w)
+        norm = np.linalg.norm(w)
+        if norm > tol * max(np.linalg.norm(v), 1e-300):
+            basis = np.column_stack([basis, w / norm])
+        if basis.shape[1] == size:
+            break
+        v = phi @ (v / max(np.linalg.norm(v), 1e-300))
+    return basis
+
+
+@dataclass(frozen=True)
+class LPSolution:
+    """Outcome of :func:`solve_lp`: ``status`` is "optimal", "infeasible" or "solver-error"."""
+
+    status: str
+    x: np.ndarray | None
+    message: str
+    objective: float = float("nan")
+
+
+def solve_lp(c, a_ub=None, b_ub=None, a_eq=None, b_eq=None, bounds=None) -> LPSolution:
+    """Minimise ``c @ x`` subject to ``a_ub x <= b_ub``, ``a_eq x = b_eq`` and ``bounds``.
+
+    A thin adapter over :func:`scipy.optimize.linprog` with HiGHS' dual simplex (a vertex
+    solution: the grid input is bang-bang except at a few samples, which is what the switch
+    extraction expects). Failures come back as a status, never as an exception.
+    """
+    try:
+        res = linprog(
+            c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=bounds, method="highs-ds"
+        )
+    except ValueError as exc:  # malformed problem data
+        return LPSolution("solver-error", None, f"linprog rejected the problem: {exc}")
+    if res.status == 0:
+        return LPSolution("optimal", np.asarray(res.x), res.message, float(res.fun))
+    if res.status == 2:
+        return LPSolution("infeasible", None, res.message)
+    return LPSolution("solver-error", None, f"HiGHS status {res.status}: {res.message}")
+
+
+@dataclass(frozen=True)
+class GridProblem:
+    """Data of the rest-to-rest LP on a grid of ``sample_time``.
+
+    ``deflection_bound`` limits ``|deflection_C x_k + deflection_D u_k|`` at every sample of the
+    nominal plant; ``fuel_bound`` limits ``sum |u_k| sample_time``.
+    """
+
+    model: LiftedModel
+    sample_time: float
+    u_max: float
+    deflection: tuple[np.ndarray, np.ndarray] | None = None
+    deflection_bound: float | None = None
+    fuel_bound: float | None = None
+
+
+def _propagation(model: LiftedModel, dt: float, n_samples: int):
+    """``(Phi, Gamma, terminal)``: the ZOH pair and the columns ``Phi^(N-1-k) Gamma`` (size, N)
+    that map the samples to the lifted terminal state."""
+    phi, gamma = zoh_matrices(model.A, model.B, dt)
+    size = model.A.shape[0]
+    terminal = np.zeros((size, n_samples))
+    col = gamma[:, 0]
+    for k in range(n_samples - 1, -1, -1):
+        terminal[:, k] = col
+        col = phi @ col
+    return phi, gamma, terminal
+
+
+def terminal_conditions(model: LiftedModel, dt: float, n_samples: int):
+    """Scaled terminal conditions ``a_eq u = rhs`` on the reachable coordinates.
+
+    Returns
+    -------
+    phi, gamma : ndarray
+        The ZOH pair of the lifted model.
+    a_eq : ndarray, shape (rank, N)
+    rhs : ndarray, shape (rank,)
+    scale : ndarray, shape (rank,)
+        Each row was divided by its largest entry (conditions of very different sizes: a
+        position, a velocity, a frequency derivative).
+    """
+    phi, gamma, terminal = _propagation(model, dt, n_samples)
+    q = model.basis
+    rhs = q.T @ (model.target - np.linalg.matrix_power(phi, n_samples) @ model.x0)
+    a_eq = q.T @ terminal
+    scale = np.maximum(np.abs(a_eq).max(axis=1), 1e-300)
+    return phi, gamma, a_eq / scale[:, None], rhs / scale, scale
+
+
+def solve_grid(problem: GridProblem, n_samples: int) -> LPSolution:
+    """Is there an input of ``n_samples`` samples that meets every condition? (LP oracle)."""
+    m = problem.model
+    dt, n = problem.sample_time, int(n_samples)
+    phi, gamma, a_eq, rhs, _ = terminal_conditions(m, dt, n)
+    n_var = n
+    rows, rhs_ub = [], []
+    if problem.deflection_bound is not None:
+        c_d, d_d = problem.deflection
+        nom = m.n
+        # Deflection after sample k+1 (k = 0..n-1): C_d x_{k+1} + D_d u_{k+1}, u_n = u_final.
+        xs = np.zeros((n, n))
+        # Build the state rows recursively: S_{k+1} = Phi S_k + Gamma e_k (lifted, then cut).
+        s_rows = np.zeros((m.A.shape[0], n))
+        for k in range(n):
+            s_rows = phi @ s_rows
+            s_rows[:, k] += gamma[:, 0]
+            xs[k] = c_d[0] @ s_rows[:nom]
+            if k + 1 < n:
+                xs[k, k + 1] += d_d[0, 0]
+        offset = np.zeros(n)
+        offset[-1] = d_d[0, 0] * m.u_final
+        if d_d[0, 0] != 0.0:  # at t = 0+ the plant is at rest but the input already acts
+            first = np.zeros((1, n))
+            first[0, 0] = d_d[0, 0]
+            xs, offset = np.vstack([first, xs]), np.concatenate([[0.0], offset])
+        bound = problem.deflection_bound
+        rows += [xs, -xs]
+        rhs_ub += [bound - offset, bound + offset]
+    if problem.fuel_bound is not None:
+        # s_k >= |u_k|, sum s_k dt <= fuel; minimise fuel so s = |u| at the solution.
+        n_var = 2 * n
+        eye = np.eye(n)
+        rows = [np.hstack([r, np.zeros((r.shape[0], n))]) for r in rows]
+        rows += [np.hstack([eye, -eye]), np.hstack([-eye, -eye])]
+        rhs_ub += [np.zeros(n), np.zeros(n)]
+        rows.append(np.hstack([np.zeros((1, n)), np.full((1, n), dt)]))
+        rhs_ub.append(np.array([problem.fuel_bound]))
+        a_eq = np.hstack([a_eq, np.zeros((a_eq.shape[0], n))])
+    c = np.zeros(n_var)
+    if problem.fuel_bound is not None:
+        c[n:] = dt
+    bounds = [(-problem.u_max, problem.u_max)] * n + [(0, problem.u_max)] * (n_var - n)
+    a_ub = np.vstack(rows) if rows else None
+    b_ub = np.concatenate(rhs_ub) if rhs_ub else None
+    sol = solve_lp(c, a_ub, b_ub, a_eq, rhs, bounds)
+    if sol.x is not None:
+        return LPSolution(sol.status, sol.x[:n], sol.message, sol.objective)
+    return sol

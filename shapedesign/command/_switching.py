@@ -1,0 +1,225 @@
+"""From the LP's grid input to switch times, and their refinement with CasADi + IPOPT.
+
+The grid solution of the time-optimal LP is saturated except at a few samples, where a switch
+falls inside a sample. Each such sample is replaced by the switch time that keeps its area
+(impulse), which gives the switching structure; IPOPT then moves the switch times off the grid
+to the exact optimum: minimise the final time subject to the exact terminal conditions.
+
+With step amplitudes ``c_k = l_k - l_{k-1}`` at the switch times ``t_k`` the lifted terminal
+state is ``x(T) = sum_k c_k W(T - t_k)``, ``W(tau) = int_0^tau e^{A s} B ds`` (the top-right block
+of ``exp([[A, B], [0, 0]] tau)``), so one symbolic function ``W`` serves every switch. CasADi has
+no general matrix exponential, so ``W`` is a Taylor series with scaling and squaring, exact to
+rounding at the orders used; the result is re-checked with scipy's ``expm``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..plants import zoh_matrices
+from ._lp import LiftedModel
+
+__all__ = ["extract_switches", "terminal_state", "refine_switches"]
+
+_SAT = 1e-6  # a sample within this fraction of u_max of a level is saturated
+
+
+def _nearest(value, levels):
+    return levels[int(np.argmin(np.abs(levels - value)))]
+
+
+def extract_switches(u, dt, u_max, allow_coast=False):
+    """Levels and durations of a piecewise-constant input read off the LP's grid samples.
+
+    Parameters
+    ----------
+    u : ndarray, shape (N,)
+        Grid input.
+    dt : float
+        Sample time.
+    u_max : float
+    allow_coast : bool
+        Include the level 0 (bang-off-bang inputs of fuel-limited problems).
+
+    Returns
+    -------
+    levels, durations : ndarray, shape (m,)
+        Consecutive levels differ; durations are positive and sum to about ``N dt``.
+    """
+    levels_set = np.array([-u_max, 0.0, u_max] if allow_coast else [-u_max, u_max])
+    segments: list[list[float]] = []  # [level, duration]
+    gap_area, gap_width = 0.0, 0.0
+
+    def close_gap(next_level):
+        nonlocal gap_area, gap_width
+        if gap_width == 0.0:
+            return
+        prev = segments[-1][0] if segments else None
+        if prev is None or next_level is None:
+            # Leading or trailing partial samples: one saturated stretch of the same impulse.
+            level = _nearest(np.sign(gap_area) * u_max, levels_set)
+            if level != 0 and abs(gap_area) > 1e-12 * u_max * dt:
+                segments.append([level, gap_area / level])
+        elif prev != next_level:
+            # Split the gap so that prev * a + next * (w - a) equals its area.
+            a = (gap_area - next_level * gap_width) / (prev - next_level)
+            a = float(np.clip(a, 0.0, gap_width))
+            segments[-1][1] += a
+            segments.append([next_level, gap_width - a])
+        else:
+            # A blip inside a run: a short excursion to the nearest other level.
+            excess = gap_area - prev * gap_width
+            others = levels_set[levels_set != prev]
+            other = others[np.argmin(np.abs(others - (prev + np.sign(excess) * u_max)))]
+            width = excess / (other - prev)
+            if width > 1e-12 * dt:
+                width = min(width, gap_width)
+                segments[-1][1] += (gap_width - width) / 2
+                segments.append([other, width])
+                segments.append([prev, (gap_width - width) / 2])
+            else:
+                segments[-1][1] += gap_width
+        gap_area, gap_width = 0.0, 0.0
+
+    for value in np.asarray(u, dtype=float):
+        level = _nearest(value, levels_set)
+        if abs(value - level) <= _SAT * u_max:
+            close_gap(level)
+            if segments and segments[-1][0] == level:
+                segments[-1][1] += dt
+            else:
+                segments.append([level, dt])
+        else:
+            gap_area += value * dt
+            gap_width += dt
+    close_gap(None)
+    # Merge equal neighbours, drop empty stretches and leading or trailing coasts.
+    merged: list[list[float]] = []
+    for level, width in segments:
+        if width <= 0:
+            continue
+        if merged and merged[-1][0] == level:
+            merged[-1][1] += width
+        else:
+            merged.append([level, width])
+    while merged and merged[0][0] == 0.0:
+        merged.pop(0)
+    while merged and merged[-1][0] == 0.0:
+        merged.pop()
+    if not merged:
+        return np.zeros(0), np.zeros(0)
+    arr = np.array(merged)
+    return arr[:, 0], arr[:, 1]
+
+
+def terminal_state(model: LiftedModel, levels, durations) -> np.ndarray:
+    """Exact lifted state after the piecewise-constant input (scipy ``expm`` per segment)."""
+    x = model.x0.copy()
+    for level, h in zip(levels, durations, strict=True):
+        phi, gamma = zoh_matrices(model.A, model.B, float(h))
+        x = phi @ x + gamma[:, 0] * level
+    return x
+
+
+def _taylor_w(ca, aug_np, tau_max, order=18):
+    """CasADi function ``tau -> W(tau)``: Taylor series of ``exp(aug tau)`` with squaring."""
+    size = aug_np.shape[0]
+    norm = float(np.abs(aug_np).sum(axis=0).max()) * tau_max
+    squarings = max(0, int(np.ceil(np.log2(max(norm, 1e-300) / 0.25))))
+    tau = ca.SX.sym("tau")
+    x = ca.DM(aug_np) * (tau / 2**squarings)
+    eye = ca.DM.eye(size)
+    e = eye
+    for k in range(order, 0, -1):  # Horner: I + X (I + X/2 (I + X/3 (...)))
+        e = eye + ca.mtimes(x, e) / k
+    for _ in range(squarings):
+        e = ca.mtimes(e, e)
+    n = size - 1
+    return ca.Function("W", [tau], [e[:n, n]])
+
+
+def refine_switches(
+    model: LiftedModel,
+    levels,
+    durations,
+    row_scale,
+    fuel_bound=None,
+    tolerance=1e-10,
+):
+    """Move the switch times to the exact minimum-time solution (CasADi + IPOPT).
+
+    Parameters
+    ----------
+    model : LiftedModel
+    levels, durations : ndarray, shape (m,)
+        Switching structure and starting durations (from :func:`extract_switches`).
+    row_scale : ndarray, shape (rank,)
+        Scale of each terminal condition (the LP's row scaling).
+    fuel_bound : float, optional
+        ``sum |level_i| duration_i <= fuel_bound``.
+    tolerance : float
+        Largest accepted scaled terminal residual, checked with scipy's ``expm``.
+
+    Returns
+    -------
+    solution : tuple of ndarray (levels, durations), or None
+        ``None`` when IPOPT fails or the exact residual is above ``tolerance``.
+    message : str
+    """
+    import casadi as ca
+
+    levels = np.asarray(levels, dtype=float)
+    h0 = np.asarray(durations, dtype=float)
+    m = levels.size
+    size = model.A.shape[0]
+    aug = np.zeros((size + 1, size + 1))
+    aug[:size, :size] = model.A
+    aug[:size, size] = model.B[:, 0]
+    w = _taylor_w(ca, aug, tau_max=2.0 * h0.sum())
+    steps = np.diff(np.concatenate([[0.0], levels]))
+    q = model.basis / row_scale[None, :]
+
+    opti = ca.Opti()
+    h = opti.variable(m)
+    total = ca.sum1(h)
+    x_end = 0
+    elapsed = 0
+    for k in range(m):
+        x_end = x_end + steps[k] * w(total - elapsed)
+        elapsed = elapsed + h[k]
+    opti.minimize(total)
+    opti.subject_to(ca.mtimes(ca.DM(q.T), x_end - ca.DM(model.target)) == 0)
+    opti.subject_to(h >= 0)
+    if fuel_bound is not None:
+        opti.subject_to(ca.dot(ca.DM(np.abs(levels)), h) <= fuel_bound)
+    opti.set_initial(h, h0)
+    opti.solver(
+        "ipopt",
+        {"ipopt.sb": "yes", "ipopt.print_level": 0, "print_time": 0},
+        {"tol": 1e-12, "constr_viol_tol": 1e-12, "max_iter": 80, "max_cpu_time": 5.0},
+    )
+    try:
+        sol = opti.solve()
+        h_opt = np.asarray(sol.value(h), dtype=float).ravel()
+        message = "IPOPT: " + str(sol.stats().get("return_status", "solved"))
+    except RuntimeError:
+        status = opti.stats().get("return_status", "unknown")
+        return None, f"switch-time refinement failed (IPOPT: {status})"
+    h_opt = np.maximum(h_opt, 0.0)
+    # Collapsed stretches disappear; neighbours with equal levels merge.
+    keep = h_opt > 1e-9 * h_opt.sum()
+    lv, hv = [], []
+    for level, width in zip(levels[keep], h_opt[keep], strict=True):
+        if lv and lv[-1] == level:
+            hv[-1] += width
+        else:
+            lv.append(level)
+            hv.append(width)
+    lv, hv = np.array(lv), np.array(hv)
+    residual = q.T @ (terminal_state(model, lv, hv) - model.target)
+    if not np.all(np.abs(residual) <= tolerance):
+        return (
+            None,
+            f"refined switch times miss the terminal conditions by {np.abs(residual).max():.3g}",
+        )
+    return (lv, hv), message
