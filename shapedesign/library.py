@@ -19,7 +19,7 @@ from math import comb
 from types import MappingProxyType
 
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, root
 
 from .sensitivity import check_damping_ratio, check_frequency
 from .shaper import Shaper
@@ -360,19 +360,70 @@ def _check_negative(negative) -> float:
     return p
 
 
+def _sna_mapped_phase(p: float, rate: float) -> float:
+    """Phase ``theta`` of the damped ZV-style SNA: the undamped solution at ``omega_d`` with each
+    impulse scaled by ``exp(-zeta omega t_i)``, i.e. ``[1, -2 cos(theta) / x, 1 / x^2]`` at
+    phases ``[0, theta, 2 theta]``, ``x = exp(rate theta)``, normalised so the middle is ``-P``.
+    """
+
+    def middle(th):
+        # 1 - 2 cos(th) / x + 1 / x^2 written as a sum of squares, so it stays positive (no
+        # cancellation) as theta -> 0.
+        x = np.exp(rate * th)
+        return (2.0 * np.cos(th) / x) / ((1.0 - np.cos(th) / x) ** 2 + (np.sin(th) / x) ** 2)
+
+    # middle() falls monotonically from +inf at theta -> 0 to 0 at theta = pi/2.
+    return brentq(lambda th: middle(th) - p, 1e-9, np.pi / 2.0, xtol=1e-15, rtol=1e-15)
+
+
+def _sna_time_optimal(p: float, rate: float):
+    """Amplitudes and phases ``omega_d t`` of the shortest damped ``[a_1, -P, a_3]`` ZV shaper.
+
+    With ``E(x) = exp((rate + j) x)`` and ``a_1 = 1 + P - a_3``, zero vibration reads
+    ``G = (1 + P) - P E(x_2) + a_3 (E(x_3) - 1) = 0``. Minimising ``x_3`` subject to it, the
+    Lagrange conditions in ``a_3`` and ``x_2`` make ``E(x_3) - 1`` and ``(rate + j) E(x_2)``
+    parallel; with ``a_3`` real this leaves two real equations in ``(x_2, x_3)``, solved by
+    Newton's method from the scaled-ZV solution (within 1.5 % of the optimum up to zeta = 0.5).
+    Where that does not reach a valid, shorter shaper (seen only for zeta >= 0.97 with
+    P < 5e-5, where the optimum is degenerate), the scaled-ZV solution itself is returned.
+    """
+    theta = _sna_mapped_phase(p, rate)
+    u = rate + 1j
+
+    def sine(a, b):  # sine of the angle between complex numbers a and b: scale-free
+        return np.imag(a * np.conj(b)) / (abs(a) * abs(b))
+
+    def equations(x):
+        e2, e3 = np.exp(u * x[0]), np.exp(u * x[1])
+        return [sine((1.0 + p) - p * e2, e3 - 1.0), sine(e3 - 1.0, u * e2)]
+
+    sol = root(equations, [theta, 2.0 * theta], method="hybr", tol=1e-15)
+    x2, x3 = sol.x
+    e2, e3 = np.exp(u * x2), np.exp(u * x3)
+    a3 = -np.real(((1.0 + p) - p * e2) * np.conj(e3 - 1.0)) / abs(e3 - 1.0) ** 2
+    amps = np.array([1.0 + p - a3, -p, a3])
+    # hybr may report "no progress" when started at the answer (zeta -> 0): judge the residual.
+    converged = np.max(np.abs(equations(sol.x))) < 1e-12
+    if converged and 0.0 < x2 < x3 <= 2.0 * theta and np.all(amps[[0, 2]] > 0.0):
+        return amps, np.array([0.0, x2, x3])
+    x = np.exp(rate * theta)
+    raw = np.array([1.0, -2.0 * np.cos(theta) / x, 1.0 / x**2])
+    return raw / raw.sum(), np.array([0.0, theta, 2.0 * theta])
+
+
 def sna(frequency: float, damping_ratio: float = 0.0, negative: float = 0.5) -> Shaper:
     """Specified-negative-amplitude ZV shaper (Singhose, Singer & Seering 1997).
 
-    Three impulses ``[a_1, -P, a_3]`` with ``P = negative``, unity DC gain and ``V = 0`` at the
-    design mode. Undamped, exact: ``a_1 = a_3 = (1 + P) / 2``, ``t_2 = acos(P / (1 + P)) / omega``,
-    ``t_3 = 2 t_2``; ``P = 1`` is the undamped UM-ZV shaper.
+    The shortest three impulses ``[a_1, -P, a_3]`` with ``P = negative``, unity DC gain and
+    ``V = 0`` at the design mode. Undamped, exact: ``a_1 = a_3 = (1 + P) / 2``,
+    ``t_2 = acos(P / (1 + P)) / omega``, ``t_3 = 2 t_2``; ``P = 1`` is the undamped UM-ZV shaper.
 
-    Damped, exact zero: the undamped solution at the damped frequency with each impulse scaled
-    by ``exp(-zeta omega t_i)`` (the construction that turns the undamped ZV into the damped one),
-    i.e. ``[1, -2 cos(theta) / x, 1 / x^2]`` at ``[0, theta, 2 theta] / omega_d``,
-    ``x = exp(zeta theta / sqrt(1 - zeta^2))``, normalised, with ``theta`` solved so that the
-    middle amplitude is exactly ``-P``. Zero vibration holds exactly; the duration is within
-    about 0.05 % of the time-optimal three-impulse solution (at ``zeta = 0.1``, ``P = 0.5``).
+    Damped: no closed form is published; the time-optimal solution is solved here from its
+    optimality conditions (two equations, Newton's method), so ``V = 0`` holds to rounding and
+    the duration is minimal (bar a degenerate corner, ``zeta >= 0.97`` with ``P < 5e-5``, where
+    the scaled solution described next is returned). Scaling the undamped solution by
+    ``exp(-zeta omega t_i)``, as for ZV, also cancels the vibration but is longer: by 0.05 % at
+    ``zeta = 0.1`` and 1.5 % at 0.5.
 
     Parameters
     ----------
@@ -382,28 +433,21 @@ def sna(frequency: float, damping_ratio: float = 0.0, negative: float = 0.5) -> 
         Design damping ratio in ``[0, 1)``.
     negative : float
         Magnitude ``P`` of the negative impulse, in ``(0, 1]``.
+
+    Returns
+    -------
+    Shaper
+        Amplitudes ``[a_1, -P, a_3]``, shorter than the ZV shaper's half damped period.
     """
     f, z, _, _ = _mode(frequency, damping_ratio)
     p = _check_negative(negative)
     omega_d = 2.0 * np.pi * f * np.sqrt(1.0 - z * z)
     if z == 0.0:
         theta = float(np.arccos(p / (1.0 + p)))
-        amps = np.array([(1.0 + p) / 2.0, -p, (1.0 + p) / 2.0])
+        amps, phases = np.array([(1.0 + p) / 2.0, -p, (1.0 + p) / 2.0]), np.array([0, 1, 2]) * theta
     else:
-        rate = z / np.sqrt(1.0 - z * z)
-
-        def middle(th):
-            # |1 - e^{(rate + j) th}|^2 / x^2 = 1 - 2 cos(th) / x + 1 / x^2 written as a sum of
-            # squares, so it stays positive (no cancellation) as theta -> 0.
-            x = np.exp(rate * th)
-            return (2.0 * np.cos(th) / x) / ((1.0 - np.cos(th) / x) ** 2 + (np.sin(th) / x) ** 2)
-
-        # middle() falls monotonically from +inf at theta -> 0 to 0 at theta = pi/2.
-        theta = brentq(lambda th: middle(th) - p, 1e-9, np.pi / 2.0, xtol=1e-15, rtol=1e-15)
-        x = np.exp(rate * theta)
-        raw = np.array([1.0, -2.0 * np.cos(theta) / x, 1.0 / x**2])
-        amps = raw / raw.sum()
-    return Shaper(amps, np.array([0.0, theta, 2.0 * theta]) / omega_d, name="SNA")
+        amps, phases = _sna_time_optimal(p, z / np.sqrt(1.0 - z * z))
+    return Shaper(amps, phases / omega_d, name="SNA")
 
 
 # -- Registry --------------------------------------------------------------------------------

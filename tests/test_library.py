@@ -311,3 +311,32 @@ def test_zvdn_rejects_bad_n(bad):
 def test_library_rejects_array_frequency():
     with pytest.raises(ValueError, match="frequency"):
         library.zv([1.0, 2.0])
+
+
+@pytest.mark.parametrize(
+    ("zeta", "negative"), [(0.1, 0.5), (0.05, 0.2), (0.2, 1.0), (0.5, 0.5), (0.9, 0.05)]
+)
+def test_damped_sna_is_time_optimal(zeta, negative):
+    # Independent check: minimise t3 over three impulses [A1, -P, A3] at [0, t2, t3] with
+    # unity gain and V = 0 at the mode (SLSQP, started away from the library's answer).
+    from scipy.optimize import minimize
+
+    s = library.sna(1.0, zeta, negative=negative)
+    sigma, omega_d = 2 * math.pi * zeta, 2 * math.pi * math.sqrt(1 - zeta**2)
+
+    def vector(x):
+        a1, a3, t2, t3 = x
+        z = a1 - negative * np.exp((sigma + 1j * omega_d) * t2)
+        return z + a3 * np.exp((sigma + 1j * omega_d) * t3)
+
+    constraints = [
+        {"type": "eq", "fun": lambda x: [vector(x).real, vector(x).imag]},
+        {"type": "eq", "fun": lambda x: x[0] - negative + x[1] - 1.0},
+    ]
+    x0 = np.array([s.amplitudes[0], s.amplitudes[2], s.times[1], s.times[2]]) * [1, 1, 1.1, 1.1]
+    best = minimize(lambda x: x[3], x0, constraints=constraints, method="SLSQP", tol=1e-14)
+    assert abs(vector(best.x)) < 1e-8
+    assert s.duration == pytest.approx(best.x[3], rel=1e-7)
+    assert s.amplitudes[1] == -negative
+    # The damped optimum is asymmetric: the scaled undamped solution (t3 = 2 t2) is longer.
+    assert s.times[2] < 2 * s.times[1]
