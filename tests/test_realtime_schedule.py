@@ -64,6 +64,26 @@ def test_between_entries_time_and_phase_timing_are_their_own_lti_shapers():
     )
 
 
+@pytest.mark.parametrize("interpolation", SCHEDULE_INTERPOLATIONS)
+def test_phase_timing_with_entries_that_differ(interpolation):
+    """Damping growing along the table (a loaded bed): amplitudes and phases both interpolate."""
+    params = np.array([1.0, 2.0, 3.0])
+    zetas = [0.0, 0.05, 0.15]
+    shapers = [library.ei(2.0 / p, z) for p, z in zip(params, zetas, strict=True)]
+    sched = ShaperSchedule(params, shapers, interpolation, frequency=2.0 / params)
+    dt, p = 0.005, 2.3
+    u = np.random.default_rng(4).normal(size=1500)
+    y = ScheduledShaperFilter(sched, dt, "phase").process(u, p)
+    # Impulse i at phase phi_i(p) on a mode at f(p) (interpolated between entries) is the
+    # time-invariant shaper with times phi_i / (2 pi f(p)).
+    amps = sched.impulses([p])[0][0]
+    times = sched.phases([p])[0] / (2 * np.pi * sched.frequency([p])[0])
+    lti = Shaper.from_impulses(amps, times)
+    np.testing.assert_allclose(y, ShaperFilter(lti, dt).process(u), rtol=0, atol=PHASE_ATOL)
+    # Per-entry frequencies interpolate linearly: 30 % of the way from the 2 to the 3 entry.
+    np.testing.assert_allclose(sched.frequency([p]), 0.7 * (2.0 / 2.0) + 0.3 * (2.0 / 3.0))
+
+
 @settings(max_examples=25, deadline=None)
 @given(
     st.sampled_from(SCHEDULE_TIMINGS),
@@ -164,10 +184,16 @@ def _hoist(l0, l1, duration):
 
 
 @pytest.mark.parametrize(
-    "l0, l1, hoist_time, move_time",
-    [(2.0, 8.0, 20.0, 10.0), (8.0, 2.0, 8.0, 5.0)],  # lowering while moving; fast hoisting
+    "l0, l1, hoist_time, move_time, design",
+    [
+        (2.0, 8.0, 20.0, 10.0, library.zvd),  # lowering while moving
+        (8.0, 2.0, 8.0, 5.0, library.zvd),  # fast hoisting
+        (2.0, 8.0, 20.0, 10.0, library.ei),
+    ],
 )
-def test_crane_hoisting_schedule_beats_fixed_mid_length_shaper(l0, l1, hoist_time, move_time):
+def test_crane_hoisting_schedule_beats_fixed_mid_length_shaper(
+    l0, l1, hoist_time, move_time, design
+):
     """Trolley speed command 0.5 m/s for move_time s while the cable changes (nonlinear model)."""
     length, rate = _hoist(l0, l1, hoist_time)
     crane = Crane(length, input="velocity", cable_rate=rate)
@@ -175,10 +201,10 @@ def test_crane_hoisting_schedule_beats_fixed_mid_length_shaper(l0, l1, hoist_tim
     t = np.arange(0.0, hoist_time + 30.0, dt)
     baseline = np.where(t < move_time, 0.5, 0.0)
     measured = np.array([length(ti) for ti in t])
-    sched = crane_schedule()
+    sched = crane_schedule(design=design)
     commands = {
         "unshaped": baseline,
-        "fixed": ShaperFilter(library.zvd(float(crane_hz(5.0))), dt).process(baseline),
+        "fixed": ShaperFilter(design(float(crane_hz(5.0))), dt).process(baseline),
         "phase": ScheduledShaperFilter(sched, dt, "phase").process(baseline, measured),
         "time": ScheduledShaperFilter(sched, dt, "time").process(baseline, measured),
     }
@@ -187,9 +213,13 @@ def test_crane_hoisting_schedule_beats_fixed_mid_length_shaper(l0, l1, hoist_tim
     for c in commands.values():
         assert c[-1] == pytest.approx(0.0, abs=1e-12)
     assert sway["phase"] < sway["fixed"] / 5
-    assert sway["phase"] < sway["time"]
-    assert sway["phase"] < 0.01  # metres of payload sway, from about 0.04-0.2 m
-    assert sway["fixed"] > 0.03
+    assert sway["fixed"] > 0.03  # metres of payload sway
+    if design is library.ei:
+        # EI keeps V = 5 % at its design mode on purpose: the floor is 5 % of the unshaped sway.
+        assert sway["phase"] < 0.07 * sway["unshaped"]
+    else:
+        assert sway["phase"] < sway["time"]
+        assert sway["phase"] < 0.01
 
 
 def test_state_reset_and_restore():
