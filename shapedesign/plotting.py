@@ -194,39 +194,6 @@ def plot_sensitivity_surface(
     return fig
 
 
-def second_order_response(command, sample_time, frequency, damping_ratio=0.0):
-    """Response of ``x'' + 2 zeta omega x' + omega^2 x = omega^2 u`` to a sampled command.
-
-    Exact for a command held constant over each sample (zero-order hold).
-
-    Parameters
-    ----------
-    command : array_like, shape (n,)
-        ``u`` at ``k * sample_time``, starting at rest.
-    sample_time : float
-        Seconds.
-    frequency : float
-        Natural frequency in Hz.
-    damping_ratio : float
-
-    Returns
-    -------
-    ndarray, shape (n,)
-        Position ``x`` at the sample instants.
-    """
-    from scipy.signal import cont2discrete, dlsim
-
-    omega = 2.0 * np.pi * float(check_frequency(frequency))
-    zeta = float(check_damping_ratio(damping_ratio))
-    a = np.array([[0.0, 1.0], [-(omega**2), -2.0 * zeta * omega]])
-    b = np.array([[0.0], [omega**2]])
-    c = np.array([[1.0, 0.0]])
-    ad, bd, cd, dd, _ = cont2discrete((a, b, c, np.zeros((1, 1))), float(sample_time), "zoh")
-    u = np.asarray(command, dtype=float).ravel()
-    _, y, _ = dlsim((ad, bd, cd, dd, float(sample_time)), u)
-    return y.ravel()
-
-
 def plot_shaped_response(
     shapers,
     frequency: float,
@@ -238,6 +205,7 @@ def plot_shaped_response(
     sample_time: float | None = None,
     duration: float | None = None,
     show_unshaped: bool = True,
+    plant=None,
     labels=None,
     axes=None,
 ):
@@ -247,7 +215,8 @@ def plot_shaped_response(
     ----------
     shapers : Shaper, result with ``.shaper``, or sequence of them
     frequency : float
-        Plant natural frequency in Hz (the model the shapers were designed for).
+        Plant natural frequency in Hz (the model the shapers were designed for); sets the
+        default sample time and duration.
     damping_ratio : float
         Plant damping ratio.
     plant_frequency, plant_damping_ratio : float, optional
@@ -262,6 +231,10 @@ def plot_shaped_response(
         periods.
     show_unshaped : bool
         Also draw the unshaped command and its response.
+    plant : shapedesign.plants.Plant, optional
+        A single-input plant to drive instead of the spring-mass
+        :class:`~shapedesign.plants.SpringMass` of ``plant_frequency`` and
+        ``plant_damping_ratio``; its first output is drawn.
     labels : sequence of str, optional
     axes : (Axes, Axes), optional
         Axes for the commands and for the responses.
@@ -274,6 +247,8 @@ def plot_shaped_response(
     """
     import matplotlib.pyplot as plt
 
+    from .plants import SpringMass, simulate
+
     items = _as_shapers(shapers)
     names = _labels(items, labels)
     f_plant = float(check_frequency(frequency if plant_frequency is None else plant_frequency))
@@ -282,6 +257,11 @@ def plot_shaped_response(
     )
     check_frequency(frequency)
     check_damping_ratio(damping_ratio)
+    if plant is None:
+        plant = SpringMass(f_plant, z_plant)
+        title = f"Spring-mass plant {f_plant:g} Hz, ζ = {z_plant:g}"
+    else:
+        title = type(plant).__name__
     dt = 1.0 / (500.0 * f_plant) if sample_time is None else float(sample_time)
     if not np.isfinite(dt) or dt <= 0:
         raise ValueError(f"sample_time must be finite and > 0 s, got {sample_time!r}")
@@ -308,12 +288,14 @@ def plot_shaped_response(
     for shaped, name in cases:
         style = {"color": "0.5", "linestyle": ":"} if name == "unshaped" else {}
         ax_u.step(t, shaped, where="post", label=name, **style)
-        ax_y.plot(t, second_order_response(shaped, dt, f_plant, z_plant), label=name, **style)
+        # Exact zero-order-hold response of the linear plant to the sampled command.
+        response = simulate(plant, shaped, t).outputs[:, 0]
+        ax_y.plot(t, response, label=name, **style)
     ax_u.set_ylabel("Command")
     ax_u.legend()
     ax_y.set_ylabel("Position (command units)")
     ax_y.set_xlabel("Time (s)")
-    ax_y.set_title(f"Plant {f_plant:g} Hz, ζ = {z_plant:g}", fontsize="medium")
+    ax_y.set_title(title, fontsize="medium")
     for ax in (ax_u, ax_y):
         ax.grid(True, alpha=0.3)
     return fig

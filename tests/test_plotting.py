@@ -152,6 +152,18 @@ def test_shaped_response_fig_9_15():
         assert swing[k] / swing[0] == pytest.approx(residual_vibration(s, 1.3), rel=1e-3)
 
 
+def test_shaped_response_on_a_given_plant():
+    from shapedesign.plants import SpringMass
+
+    fig = plotting.plot_shaped_response(
+        library.zvd(1.0), 1.0, plant=SpringMass(1.2, 0.05), duration=5.0, show_unshaped=False
+    )
+    ax_u, ax_y = fig.axes
+    assert ax_y.get_title() == "SpringMass"
+    (line,) = ax_y.get_lines()
+    assert line.get_ydata()[-1] == pytest.approx(1.0, abs=0.05)  # settles at the setpoint
+
+
 def test_shaped_pulse_fig_9_11():
     dt = 1e-3
     pulse = np.r_[np.ones(200), np.zeros(1)]  # a 0.2 s pulse, then rest

@@ -20,7 +20,6 @@ from scipy.integrate import solve_ivp
 from strategies import shapers
 
 from shapedesign import library
-from shapedesign.plotting import second_order_response
 from shapedesign.sensitivity import residual_vibration
 from shapedesign.shaper import Shaper
 
@@ -133,15 +132,22 @@ def test_random_shapers_simulate_like_the_formula(shaper, f, zeta):
     np.testing.assert_allclose(measured, residual_vibration(s, f, zeta), rtol=1e-5, atol=1e-6)
 
 
-def test_zoh_response_used_by_plots_matches_integration():
-    # plotting.second_order_response (exact ZOH) against solve_ivp on a sampled shaped step.
+def test_plotted_response_matches_integration():
+    # The response plot_shaped_response draws (plants.simulate, exact ZOH) against solve_ivp.
+    pytest.importorskip("matplotlib")
+    from shapedesign import plotting
+
     dt, f, zeta = 1e-3, 2.0, 0.1
     s = library.zvd(f, zeta).discretize(dt, "phase", frequency=f, damping_ratio=zeta)
-    u = s.shape(np.ones(400), dt)
-    y = second_order_response(u, dt, f, zeta)
+    fig = plotting.plot_shaped_response(s, f, zeta, sample_time=dt, show_unshaped=False)
+    (line,) = fig.axes[1].get_lines()
+    t, y = line.get_xdata(), line.get_ydata()
     k = s.sample_indices(dt)
     omega = 2 * math.pi * f
-    for n in (50, 260, len(u) - 1):
-        # y[n] is the position at t = n dt; input levels switch at the impulse samples.
-        state = simulate_steps(s.partial_sums, k * dt, omega, zeta, n * dt)
+    for n in (50, 260, len(t) - 1):
+        # The command's levels switch at the impulse samples.
+        state = simulate_steps(s.partial_sums, k * dt, omega, zeta, t[n])
         assert y[n] == pytest.approx(state[0], abs=1e-9)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
