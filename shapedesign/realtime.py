@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .shaper import Shaper, _check_sample_time
+from .shaper import DISCRETIZE_METHODS, Shaper, _check_sample_time
 
 __all__ = ["ShaperFilter", "MultiAxisShaperFilter", "FilterState", "DEFAULT_DISCRETIZE_METHOD"]
 
@@ -154,6 +154,8 @@ class ShaperFilter:
         if not isinstance(shaper, Shaper):
             raise ValueError(f"shaper must be a Shaper, got {type(shaper).__name__}")
         dt = _check_sample_time(sample_time)
+        if method not in DISCRETIZE_METHODS:
+            raise ValueError(f"method must be one of {DISCRETIZE_METHODS}, got {method!r}")
         if shaper.is_aligned(dt):
             aligned = shaper
         else:
@@ -317,7 +319,8 @@ def _as_block(block, name: str = "block", ndim: int = 1) -> np.ndarray:
     if ndim == 1 and u.ndim == 0:
         u = u.reshape(1)
     if u.ndim != ndim:
-        raise ValueError(f"{name} must be {ndim}-D, got shape {u.shape}")
+        hint = "; shape several axes with MultiAxisShaperFilter" if ndim == 1 else ""
+        raise ValueError(f"{name} must be {ndim}-D, got shape {u.shape}{hint}")
     if not np.all(np.isfinite(u)):
         raise ValueError(f"{name} must be finite")
     return u

@@ -196,6 +196,8 @@ def test_bad_input():
         ShaperFilter([0.5, 0.5], 0.1)
     with pytest.raises(ValueError, match="method"):
         ShaperFilter(library.zv(1.3), 0.1, method="cubic")
+    with pytest.raises(ValueError, match="method"):
+        ShaperFilter(s, 0.1, method="cubic")  # checked even when nothing needs moving
     f = ShaperFilter(s, 0.1)
     with pytest.raises(ValueError, match="block"):
         f.process(np.ones((3, 2)))
