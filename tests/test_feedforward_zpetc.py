@@ -152,7 +152,9 @@ def test_zero_phase_property(poles, zeros, delay, margin):
     assert c.preview == delay + int(np.sum(np.abs(zeros) >= 1 - margin))
     h = c.tracking_response(FREQS)
     scale = max(1.0, float(np.max(np.abs(h))))
-    assert np.max(np.abs(h.imag)) < 1e-12 * scale
+    # Looser than the fixture's 1e-12: the product evaluates A / A, and repeated poles near
+    # z = 1 (e.g. a sixfold 0.75) make |A| ~ 1e-4 there, amplifying round-off.
+    assert np.max(np.abs(h.imag)) < 1e-10 * scale
     assert abs(h[0] - 1.0) < 1e-9
     assert np.all(h.real > -1e-9)
 

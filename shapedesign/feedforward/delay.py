@@ -33,6 +33,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import ss2tf
 
+from ..plants import zoh_matrices
 from . import _checks
 from .trajectory import Trajectory
 
@@ -95,12 +96,9 @@ class DelaySystem:
 
     def _propagator(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Exact ZOH step of the plant ``[y, y']`` over ``dt`` seconds: ``(Phi, Gamma)``."""
-        M = np.zeros((3, 3))
-        M[0, 1] = 1.0
-        M[1, 1] = -self.damping / self.mass
-        M[1, 2] = 1.0 / self.mass
-        E = expm(M * dt)
-        return E[:2, :2], E[:2, 2]
+        a = np.array([[0.0, 1.0], [0.0, -self.damping / self.mass]])
+        phi, gamma = zoh_matrices(a, np.array([[0.0], [1.0 / self.mass]]), dt)
+        return phi, gamma[:, 0]
 
     def closed_loop_matrix(self) -> np.ndarray:
         """Sample-to-sample state matrix of the feedback loop, shape (n, n).
