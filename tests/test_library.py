@@ -223,7 +223,10 @@ def test_um_shapers_partial_sums_and_residual():
             np.testing.assert_allclose(np.abs(fn(1.0, zeta).amplitudes), 1.0)
     np.testing.assert_allclose(library.um_zv(1.0).partial_sums, [1, 0, 1])
     assert residual_vibration(library.um_zvd(1.0), 1.0) == pytest.approx(2e-4, abs=5e-5)
-    assert residual_vibration(library.um_zv(1.0, 0.1), 1.0, 0.1) < 1e-3  # a fit, near zero
+    # Fits: near zero, not zero, at the design mode (about 2e-4).
+    assert 1e-6 < residual_vibration(library.um_zv(1.0, 0.1), 1.0, 0.1) < 5e-4
+    assert 1e-6 < residual_vibration(library.um_zvd(1.0, 0.1), 1.0, 0.1) < 5e-4
+    assert 1e-6 < residual_vibration(library.ei2(1.0, 0.1), 1.0, 0.1) < 1e-3
 
 
 def test_sna_with_unit_negative_is_um_zv():
