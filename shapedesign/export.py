@@ -16,8 +16,8 @@ Firmware forms:
   by ``:``. RRF accepts at most four ``H`` values (five impulses).
 - **Klipper** ``[input_shaper]`` with ``shaper_type_x: custom``: ``shaper_a_x`` lists the
   amplitudes and ``shaper_t_x`` the impulse times in seconds, comma-separated. Klipper divides
-  the amplitudes by their sum and rejects shapers longer than 0.2 s or with an amplitude below
-  0.001 in magnitude.
+  the amplitudes by their sum and rejects shapers longer than 0.2 s, with more than five
+  impulses or with an amplitude below 0.001 in magnitude.
 
 :func:`firmware_warnings` says when a shaper is outside what a firmware accepts; the export still
 writes it (a user may run patched firmware), the CLI prints the warnings.
@@ -56,6 +56,8 @@ __all__ = [
 
 #: Most impulses RepRapFirmware's custom shaper takes (``MaxExtraImpulses = 4`` plus the first).
 RRF_MAX_IMPULSES = 5
+#: Most impulses Klipper's step generator holds (``pulses[5]`` in ``kin_shaper.c``).
+KLIPPER_MAX_IMPULSES = 5
 #: Longest shaper Klipper's custom shaper accepts, seconds.
 KLIPPER_MAX_DURATION = 0.2
 #: Smallest amplitude magnitude Klipper's custom shaper accepts.
@@ -418,6 +420,11 @@ def firmware_warnings(shaper: Shaper, fmt: str) -> list[str]:
         if np.any(sums < -1e-12) or np.any(sums > 1 + 1e-12):
             out.append("running sums leave [0, 1]; RepRapFirmware expects coefficients in [0, 1]")
     elif key == "klipper":
+        if shaper.n_impulses > KLIPPER_MAX_IMPULSES:
+            out.append(
+                f"Klipper takes at most {KLIPPER_MAX_IMPULSES} impulses; "
+                f"this shaper has {shaper.n_impulses}"
+            )
         if shaper.duration > KLIPPER_MAX_DURATION:
             out.append(
                 f"Klipper rejects custom shapers longer than {KLIPPER_MAX_DURATION} s "

@@ -1,0 +1,402 @@
+"""The robustness-duration tradeoff: one design per value of one problem parameter.
+
+A sweep takes a problem and varies one requirement of its first band mode — the band width
+(insensitivity), the vibration tolerance, the width of the damping range — or the shaper's
+length limit (``max_duration``, solved as minimum vibration at that duration), designs each
+variant (in parallel processes with ``jobs > 1``) and collects duration, worst vibration and
+measured insensitivity. For insensitivity sweeps the closed-form ZVD, EI, two-hump and three-hump
+EI shapers are placed on the same axes (Singhose, Porter, Tuttle & Singer 1997): an optimal
+design is never longer than a closed-form shaper with at least its insensitivity.
+
+Durations of time-optimal designs are monotone in the requirement (a wider band contains the
+narrower one, so its optimum is feasible for the narrower problem); :meth:`SweepResult.monotone`
+checks it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "PARAMETERS",
+    "SweepError",
+    "parse_range",
+    "sweep_specs",
+    "run_sweep",
+    "SweepResult",
+    "library_points",
+    "plot_sweep",
+]
+
+#: Sweepable parameters and the direction the swept quantity must move as the value grows:
+#: +1 non-decreasing, -1 non-increasing.
+PARAMETERS = {"insensitivity": +1, "tolerance": -1, "damping_range": +1, "max_duration": -1}
+
+_LABELS = {
+    "insensitivity": "Insensitivity I = (f_high - f_low) / f_nominal",
+    "tolerance": "Vibration tolerance Vtol",
+    "damping_range": "Damping-ratio range width",
+    "max_duration": "Maximum shaper duration (s)",
+}
+
+
+class SweepError(ValueError):
+    """A sweep that cannot be set up: unknown parameter, no band mode, a value out of range."""
+
+
+def parse_range(text: str) -> np.ndarray:
+    """Values from ``START:STOP:COUNT`` (inclusive, evenly spaced), ``a,b,c`` or one number.
+
+    Raises
+    ------
+    ValueError
+        For text that is none of these, a non-finite value or ``COUNT < 1``.
+    """
+    text = str(text).strip()
+    try:
+        if ":" in text:
+            parts = text.split(":")
+            if len(parts) != 3:
+                raise ValueError
+            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+            if count < 1:
+                raise ValueError
+            values = np.linspace(start, stop, count)
+        else:
+            values = np.array([float(p) for p in text.split(",") if p.strip()], dtype=float)
+    except ValueError:
+        raise ValueError("expected START:STOP:COUNT (e.g. 0.05:1.0:20) or a,b,c") from None
+    if values.size == 0 or not np.all(np.isfinite(values)):
+        raise ValueError("expected finite values")
+    return values
+
+
+def _target_mode(spec, parameter: str) -> int:
+    for i, mode in enumerate(spec.modes):
+        if mode.has_band or (parameter == "max_duration" and not mode.zero_vibration):
+            return i
+    raise SweepError(
+        f"sweep over {parameter} needs a mode with a tolerance band; the problem has none"
+    )
+
+
+def _variant(data: dict, index: int, parameter: str, value: float) -> dict:
+    mode = data["modes"][index]
+    if parameter == "insensitivity":
+        if not 0.0 < value < 2.0:
+            raise SweepError(f"insensitivity must lie in (0, 2), got {value:g}")
+        f = mode["frequency"]
+        f0 = mode.get("nominal_frequency") or (
+            0.5 * (f["min"] + f["max"]) if isinstance(f, dict) else f
+        )
+        mode["frequency"] = {"min": f0 * (1.0 - value / 2.0), "max": f0 * (1.0 + value / 2.0)}
+        mode["nominal_frequency"] = None
+    elif parameter == "tolerance":
+        mode["tolerance"] = value
+    elif parameter == "damping_range":
+        z = mode["damping_ratio"]
+        z_lo = z["min"] if isinstance(z, dict) else z
+        mode["damping_ratio"] = z_lo if value == 0 else {"min": z_lo, "max": z_lo + value}
+    elif parameter == "max_duration":
+        mode["tolerance"] = None
+        data["objective"] = "min-vibration"
+        data["max_duration"] = value
+    else:
+        raise SweepError(f"parameter must be one of {', '.join(PARAMETERS)}, got {parameter!r}")
+    return data
+
+
+def sweep_specs(spec, parameter: str, values, source=None) -> list:
+    """One validated :class:`~shapedesign.spec.ShaperSpec` per value.
+
+    Raises
+    ------
+    SweepError
+        For an unknown parameter, a problem without a band mode or a value out of range.
+    ProblemError
+        Naming the field when a variant does not validate, e.g. a tolerance of 1.5.
+    """
+    from .spec import parse_problem
+
+    if parameter not in PARAMETERS:
+        raise SweepError(f"parameter must be one of {', '.join(PARAMETERS)}, got {parameter!r}")
+    index = _target_mode(spec, parameter)
+    out = []
+    for value in np.asarray(values, dtype=float):
+        data = _variant(spec.model_dump(mode="json", exclude_none=True), index, parameter, value)
+        data = {k: v for k, v in data.items() if v is not None}
+        data["modes"] = [{k: v for k, v in m.items() if v is not None} for m in data["modes"]]
+        where = f"{source or 'problem'} ({parameter} = {value:g})"
+        out.append(parse_problem(data, path=where))
+    return out
+
+
+def _design_point(spec_data: dict, index: int) -> dict:
+    """Design one variant (runs in a worker process); plain data in and out."""
+    from .design import design
+    from .spec import parse_problem
+
+    spec = parse_problem(spec_data)
+    start = time.perf_counter()
+    result = design(spec)
+    wall = time.perf_counter() - start
+    report = result.verification
+    shaper = result.shaper
+    return {
+        "status": str(getattr(result.status, "value", result.status)),
+        "success": bool(result.success),
+        "passed": bool(report.passed) if report is not None else False,
+        "duration": None if shaper is None else float(shaper.duration),
+        "worst_vibration": None if report is None else float(report.worst_vibration),
+        "insensitivity": None if report is None else report.insensitivity.get(index),
+        "solve_time": float(result.solve_time),
+        "wall_time": wall,
+        "message": str(getattr(result, "message", "") or ""),
+        "shaper": None if shaper is None else shaper.to_dict(),
+    }
+
+
+def library_points(spec, index: int = 0) -> list[dict]:
+    """Closed-form ZVD, EI, two- and three-hump EI at the mode's nominal point.
+
+    Each entry: ``name``, ``duration`` (s), ``insensitivity`` ``I(Vtol)`` at the mode's
+    tolerance (5 % when it has none) and nominal damping ratio.
+    """
+    from .library import get_shaper
+    from .sensitivity import insensitivity
+
+    mode = spec.modes[index]
+    f0, z0 = mode.nominal
+    tol = mode.tolerance or 0.05
+    out = []
+    for name in ("zvd", "ei", "ei2", "ei3"):
+        params = {} if name == "zvd" else {"tolerance": tol}
+        shaper = get_shaper(name, frequency=f0, damping_ratio=z0, **params)
+        ins = insensitivity(shaper, f0, z0, tol)
+        out.append({"name": name, "duration": shaper.duration, "insensitivity": ins})
+    return out
+
+
+@dataclass
+class SweepResult:
+    """Outcome of :func:`run_sweep`.
+
+    Attributes
+    ----------
+    parameter : str
+    values : list of float
+    points : list of dict
+        Per value: ``status``, ``success``, ``passed``, ``duration`` (s), ``worst_vibration``,
+        ``insensitivity`` (measured ``I(Vtol)``), ``solve_time`` (s), ``message``, ``shaper``.
+    library : list of dict
+        Closed-form reference points (insensitivity sweeps only).
+    problem : str
+    wall_time : float
+        Seconds for the whole sweep.
+    jobs : int
+    """
+
+    parameter: str
+    values: list[float]
+    points: list[dict]
+    library: list[dict] = field(default_factory=list)
+    problem: str = ""
+    wall_time: float = 0.0
+    jobs: int = 1
+
+    @property
+    def quantity(self) -> str:
+        """What the sweep trades against the parameter: ``duration`` or ``worst_vibration``."""
+        return "worst_vibration" if self.parameter == "max_duration" else "duration"
+
+    @property
+    def all_success(self) -> bool:
+        """Every design succeeded and verified."""
+        return all(p["success"] and p["passed"] for p in self.points)
+
+    def series(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(values, quantity)`` of the successful points, in value order."""
+        pairs = [
+            (v, p[self.quantity])
+            for v, p in zip(self.values, self.points, strict=True)
+            if p["success"] and p[self.quantity] is not None
+        ]
+        pairs.sort()
+        if not pairs:
+            return np.empty(0), np.empty(0)
+        x, y = zip(*pairs, strict=True)
+        return np.array(x), np.array(y)
+
+    def monotone(self, rtol: float = 1e-3) -> bool:
+        """True when the quantity moves only in :data:`PARAMETERS`' direction (to ``rtol``)."""
+        _, y = self.series()
+        if y.size < 2:
+            return True
+        step = np.diff(y) * PARAMETERS[self.parameter]
+        return bool(np.all(step >= -rtol * np.maximum(np.abs(y[:-1]), 1e-12)))
+
+    def table(self):
+        """A rich table of the points."""
+        from rich.table import Table
+
+        title = (
+            f"Sweep of {self.parameter} ({self.problem}), {self.wall_time:.2f} s, jobs {self.jobs}"
+        )
+        table = Table(title=title)
+        for col in (self.parameter, "status", "duration (s)", "worst V", "I(Vtol)", "solve (s)"):
+            table.add_column(col, justify="left" if col == "status" else "right")
+
+        def num(x, fmt):
+            return "-" if x is None else format(x, fmt)
+
+        for value, p in zip(self.values, self.points, strict=True):
+            status = p["status"] + ("" if p["passed"] or not p["success"] else " (unverified)")
+            table.add_row(
+                f"{value:.4g}",
+                status,
+                num(p["duration"], ".6g"),
+                num(p["worst_vibration"], ".4g"),
+                num(p["insensitivity"], ".4f"),
+                num(p["solve_time"], ".3f"),
+            )
+        for lib in self.library:
+            table.add_row(
+                f"{lib['insensitivity']:.4g}",
+                f"library {lib['name']}",
+                f"{lib['duration']:.6g}",
+                "-",
+                f"{lib['insensitivity']:.4f}",
+                "-",
+            )
+        return table
+
+    def to_dict(self) -> dict:
+        """Plain data for JSON."""
+        return {
+            "problem": self.problem,
+            "parameter": self.parameter,
+            "quantity": self.quantity,
+            "monotone": self.monotone(),
+            "wall_time": self.wall_time,
+            "jobs": self.jobs,
+            "points": [
+                {"value": float(v), **p} for v, p in zip(self.values, self.points, strict=True)
+            ],
+            "library": self.library,
+        }
+
+
+def run_sweep(spec, parameter: str, values, jobs: int = 1, console=None, source=None):
+    """Design the problem once per value of ``parameter``.
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+    parameter : {"insensitivity", "tolerance", "damping_range", "max_duration"}
+        ``insensitivity``: the first band mode's band becomes ``f0 (1 -+ I/2)`` around its
+        nominal frequency; ``tolerance``: its ``Vtol``; ``damping_range``: its damping range
+        becomes ``[z_low, z_low + value]``; ``max_duration`` (s): minimum worst vibration over
+        its box within that duration.
+    values : array_like, shape (n,)
+    jobs : int
+        Worker processes (``concurrent.futures.ProcessPoolExecutor``); 1 designs in this process.
+    console : rich.console.Console, optional
+        Where the progress bar goes; ``None`` shows none.
+    source : str or path, optional
+        Problem file name, for messages.
+
+    Returns
+    -------
+    SweepResult
+    """
+    if int(jobs) < 1:
+        raise ValueError(f"jobs must be >= 1, got {jobs!r}")
+    values = [float(v) for v in np.asarray(values, dtype=float).ravel()]
+    specs = sweep_specs(spec, parameter, values, source=source)
+    index = _target_mode(spec, parameter)
+    payload = [s.model_dump(mode="json") for s in specs]
+    points: list[dict | None] = [None] * len(values)
+    start = time.perf_counter()
+    progress = _progress(console)
+    if int(jobs) == 1:
+        with progress:
+            task = progress.add_task(f"sweeping {parameter}", total=len(values))
+            for k, data in enumerate(payload):
+                points[k] = _design_point(data, index)
+                progress.advance(task)
+    else:
+        # Submit everything before the progress bar starts its refresh thread, so the worker
+        # processes are created from a parent without extra threads.
+        with ProcessPoolExecutor(max_workers=min(int(jobs), len(values))) as pool:
+            futures = {pool.submit(_design_point, data, index): k for k, data in enumerate(payload)}
+            with progress:
+                task = progress.add_task(f"sweeping {parameter}", total=len(values))
+                from concurrent.futures import as_completed
+
+                for fut in as_completed(futures):
+                    points[futures[fut]] = fut.result()
+                    progress.advance(task)
+    library = library_points(spec, index) if parameter == "insensitivity" else []
+    return SweepResult(
+        parameter=parameter,
+        values=values,
+        points=points,
+        library=library,
+        problem=str(source or spec.name),
+        wall_time=time.perf_counter() - start,
+        jobs=int(jobs),
+    )
+
+
+def _progress(console):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+        disable=console is None,
+    )
+
+
+def plot_sweep(result: SweepResult, ax=None):
+    """Duration (or worst vibration) against the swept parameter, library shapers overlaid.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+    else:
+        fig = ax.figure
+    x, y = result.series()
+    ax.plot(x, y, "o-", label="optimal design")
+    failed = [v for v, p in zip(result.values, result.points, strict=True) if not p["success"]]
+    if failed:
+        top = float(np.max(y)) if y.size else 1.0
+        ax.plot(failed, [top] * len(failed), "x", color="C3", label="infeasible / failed")
+    for k, lib in enumerate(result.library):
+        ax.plot(
+            lib["insensitivity"], lib["duration"], "s", color=f"C{k + 2}", label=lib["name"].upper()
+        )
+    ax.set_xlabel(_LABELS[result.parameter])
+    ax.set_ylabel(
+        "Worst residual vibration" if result.quantity == "worst_vibration" else "Duration (s)"
+    )
+    ax.set_title(f"Robustness-duration tradeoff: {result.problem}")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    if math.isfinite(ax.get_ylim()[0]):
+        ax.set_ylim(bottom=0.0)
+    return fig

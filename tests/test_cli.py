@@ -1,0 +1,284 @@
+"""The command line: exit codes, messages for bad input, JSON results, exports, atomic output."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from shapedesign import export, library
+from shapedesign.cli import app
+from shapedesign.shaper import Shaper
+from shapedesign.spec import ProblemError
+
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+runner = CliRunner()
+
+# The undamped EI band at 5 %: EI (duration 1 s at 1 Hz) is its time-optimal shaper.
+EI_BAND = """\
+name: ei-band
+modes:
+  - frequency: {min: 0.8003, max: 1.1997}
+    tolerance: 0.05
+"""
+
+
+def run(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def write(path: Path, text: str) -> Path:
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def assert_bad_input(result, *words):
+    """Exit 2, one error line naming what is wrong, no traceback."""
+    assert result.exit_code == 2, result.output
+    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("error: ")
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+    assert "Traceback" not in result.output
+
+
+# -- fast commands: no solver --------------------------------------------------------------
+def test_help_and_list_load_no_solver_or_plotting():
+    code = (
+        "import sys; from shapedesign.cli import main; rc = main(['list']); "
+        "heavy = [m for m in ('cvxpy', 'casadi', 'matplotlib', 'clarabel') if m in sys.modules]; "
+        "print('HEAVY', heavy, rc)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert "HEAVY [] 0" in done.stdout
+    for path in PROBLEMS.glob("*.yaml"):
+        assert path.name[:12] in done.stdout  # long names may be folded by the table
+    helped = run("--help")
+    assert helped.exit_code == 0
+    for command in ("solve", "verify", "shaper", "sweep", "list", "schema", "export"):
+        assert command in helped.stdout
+
+
+def test_list_shows_library_durations_and_insensitivities():
+    result = run("list")
+    assert result.exit_code == 0
+    rows = {ln.split()[1]: ln for ln in result.stdout.splitlines() if ln.startswith("│ ")}
+    # Reference values at 1 Hz, undamped (shared/reference/closed_forms.md).
+    assert "1.0000" in rows["zvd"] and "0.2871" in rows["zvd"]
+    assert "1.0000" in rows["ei"] and "0.3995" in rows["ei"]
+    assert "1.5000" in rows["ei2"] and "0.7245" in rows["ei2"]
+    assert "2.0000" in rows["ei3"] and "0.9639" in rows["ei3"]
+    assert "0.3333" in rows["um_zv"]
+
+
+def test_schema_prints_and_writes(tmp_path):
+    result = run("schema")
+    assert result.exit_code == 0
+    schema = json.loads(result.stdout)
+    assert {"modes", "amplitudes", "objective", "sample_time"} <= set(schema["properties"])
+    out = tmp_path / "schema.json"
+    assert run("schema", "-o", out).exit_code == 0
+    assert json.loads(out.read_text()) == schema
+
+
+def test_shaper_prints_and_writes_library_shaper(tmp_path):
+    out = tmp_path / "zvd.json"
+    result = run("shaper", "zvd", "--frequency", 2.0, "--damping-ratio", 0.1, "--json", out)
+    assert result.exit_code == 0
+    assert "I(0.05) = 0.3402" in result.stdout  # ZVD, zeta = 0.1 (closed_forms.md)
+    assert Shaper.from_json(out.read_text()).isclose(library.zvd(2.0, 0.1), atol=1e-15)
+    ei = run("shaper", "ei", "-f", 1.0, "--tolerance", 0.05)
+    assert ei.exit_code == 0 and "I(0.05) = 0.3995" in ei.stdout
+
+
+def test_shaper_bad_input():
+    assert_bad_input(run("shaper", "zzv", "-f", 1.0), "unknown shaper 'zzv'", "zvd")
+    assert_bad_input(run("shaper", "zvd", "-f", -1.0), "shaper zvd", "frequency")
+    assert_bad_input(run("shaper", "zvd", "-f", 1.0, "--tolerance", 0.05), "tolerance")
+    assert_bad_input(run("shaper", "zvd", "-f", 1.0, "--damping-ratio", 1.0), "damping_ratio")
+    missing = run("shaper", "zvd")
+    assert missing.exit_code == 2 and "--frequency" in missing.output
+
+
+# -- verify --------------------------------------------------------------------------------
+def test_verify_passes_and_fails_with_exit_codes(tmp_path):
+    shaper = tmp_path / "ei.json"
+    shaper.write_text(export.to_json(library.ei(1.0)))
+    band = write(tmp_path / "band.yaml", EI_BAND)
+    ok = run("verify", shaper, band, "--json", tmp_path / "report.json")
+    assert ok.exit_code == 0, ok.output
+    assert "verification PASSED" in ok.stdout
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["verification"]["passed"] is True
+    assert abs(report["verification"]["worst_vibration"] - 0.05) < 1e-6
+    # The same EI does not cover the damping-range problem (zeta up to 0.1).
+    bad = run("verify", shaper, PROBLEMS / "damping_range.yaml")
+    assert bad.exit_code == 1
+    assert "verification FAILED" in bad.stdout and "FAIL mode[0].vibration" in bad.stdout
+
+
+@pytest.mark.parametrize("fmt", ["csv", "c", "rrf", "klipper"])
+def test_verify_reads_firmware_formats(tmp_path, fmt):
+    suffix = export.FORMATS[fmt].suffix
+    path = tmp_path / f"ei{suffix}"
+    path.write_text(export.export_shaper(library.ei(1.0), fmt))
+    result = run("verify", path, write(tmp_path / "band.yaml", EI_BAND))
+    assert result.exit_code == 0, result.output
+
+
+def test_verify_bad_shaper_files(tmp_path):
+    band = write(tmp_path / "band.yaml", EI_BAND)
+    missing = tmp_path / "nope.json"
+    assert_bad_input(run("verify", missing, band), str(missing), "cannot read")
+    broken = write(tmp_path / "broken.json", '{"amplitudes": [0.5, 0.5],\n "times": [0, 0.5}\n')
+    assert_bad_input(run("verify", broken, band), f"{broken}:2:", "malformed JSON")
+    no_times = write(tmp_path / "no_times.json", '{"amplitudes": [1.0]}')
+    assert_bad_input(run("verify", no_times, band), str(no_times), "field times", "missing")
+    wrong = write(tmp_path / "wrong.json", '{"shaper": {"amplitudes": "x", "times": [0]}}')
+    assert_bad_input(run("verify", wrong, band), "field shaper.amplitudes", "list of numbers")
+    order = write(tmp_path / "order.json", '{"amplitudes": [0.5, 0.5], "times": [0, 0]}')
+    assert_bad_input(run("verify", order, band), "field shaper", "strictly increasing")
+    empty = write(tmp_path / "empty.json", "")
+    assert_bad_input(run("verify", empty, band), str(empty), "empty")
+    failed = write(tmp_path / "failed.json", '{"status": "infeasible", "shaper": null}')
+    assert_bad_input(run("verify", failed, band), "no shaper", "infeasible")
+    ok = tmp_path / "ok.json"
+    ok.write_text(export.to_json(library.ei(1.0)))
+    assert_bad_input(run("verify", ok), "no problem given")
+
+
+# -- bad problem files (exit 2 before any design) -------------------------------------------
+BAD_PROBLEMS = [
+    # (file text, words the one message must contain)
+    ("modes:\n  - frequency: 1.0\n\ttolerance: 0.05\n", [":3: malformed YAML", "cannot start"]),
+    ("modes:\n  - frequency: 1.0\n    tolerence: 0.05\n", [":3: modes.0.tolerence", "unknown key"]),
+    ("modes:\n  - frequency: fast\n    tolerance: 0.05\n", [":2: modes.0.frequency", "number"]),
+    ("modes:\n  - frequency: 1.0\n    tolerance: 1.5\n", [":3: modes.0.tolerance", "less than 1"]),
+    (
+        "modes:\n  - frequency: {min: 1.2, max: 0.8}\n    tolerance: 0.05\n",
+        [":2: modes.0.frequency", "must not exceed"],
+    ),
+    ("modes:\n  - tolerance: 0.05\n", ["modes.0.frequency", "missing"]),
+    ("", ["problem file is empty"]),
+    (
+        "objective: min-weighted-vibration\nmax_duration: 0.02\nspectrum: {file: none.csv}\n",
+        [":3: spectrum.file", "cannot read spectrum file"],
+    ),
+    (
+        "objective: min-weighted-vibration\nmax_duration: 0.02\nspectrum: {file: empty.csv}\n",
+        [":3: spectrum.file", "no data rows"],
+    ),
+    (
+        "objective: min-weighted-vibration\nmax_duration: 0.02\n"
+        "spectrum: {file: spectrum.csv, column: psd_q}\n",
+        [":3: spectrum.file", "no column 'psd_q'"],
+    ),
+]
+
+
+@pytest.mark.parametrize("text, words", BAD_PROBLEMS, ids=[w[0] for _, w in BAD_PROBLEMS])
+def test_solve_bad_problem_exits_2_naming_file_field_line(tmp_path, text, words):
+    (tmp_path / "empty.csv").write_text("freq,psd_x\n")
+    (tmp_path / "spectrum.csv").write_text("freq,psd_x\n10,1\n20,2\n")
+    problem = tmp_path / "problem.yaml"
+    problem.write_text(text)
+    out = tmp_path / "result.json"
+    result = run("solve", problem, "--json", out)
+    assert_bad_input(result, str(problem), *words)
+    assert not out.exists()
+
+
+def test_solve_missing_file_and_bad_outputs(tmp_path):
+    missing = tmp_path / "missing.yaml"
+    assert_bad_input(run("solve", missing), str(missing), "cannot read problem file")
+    problem = write(tmp_path / "band.yaml", EI_BAND)
+    nodir = tmp_path / "nodir" / "out.png"
+    out = tmp_path / "out.json"
+    assert_bad_input(
+        run("solve", problem, "--json", out, "--plot", nodir), "--plot", "does not exist"
+    )
+    assert not out.exists()  # checked before any work, so nothing was written
+    assert_bad_input(run("solve", problem, "--json", tmp_path), "--json", "is a directory")
+
+
+def test_debug_shows_the_exception(tmp_path):
+    problem = write(tmp_path / "p.yaml", "modes:\n  - frequency: 1.0\n    tolerence: 0.05\n")
+    result = runner.invoke(app, ["solve", str(problem), "--debug"])
+    assert isinstance(result.exception, ProblemError)
+    assert result.exception.field == "modes.0.tolerence" and result.exception.line == 3
+
+
+# -- export --------------------------------------------------------------------------------
+def test_export_command_formats_round_trip(tmp_path):
+    src = tmp_path / "zv.json"
+    s = library.zv(37.0, 0.1)
+    src.write_text(export.to_json(s))
+    for fmt in ("json", "csv", "c", "rrf", "klipper"):
+        result = run("export", src, "--format", fmt)
+        assert result.exit_code == 0, result.output
+        assert export.parse_shaper(result.stdout, fmt).isclose(s, atol=1e-11)
+    header = tmp_path / "zv.h"
+    assert run("export", src, "--format", "c", "--sample-time", 0.001, "-o", header).exit_code == 0
+    taps = export.parse_c_header(header.read_text(), taps=True)
+    assert taps.is_aligned(0.001) and taps.isclose(s.discretize(0.001), atol=1e-15)
+    long = tmp_path / "zvd.json"
+    long.write_text(export.to_json(library.zvd(1.0)))
+    warned = run("export", long, "--format", "klipper")
+    assert warned.exit_code == 0 and "warning: Klipper rejects" in warned.stderr
+
+
+def test_export_bad_input(tmp_path):
+    src = tmp_path / "zv.json"
+    src.write_text(export.to_json(library.zv(1.0)))
+    assert_bad_input(run("export", src, "--format", "yaml"), "--format yaml", "klipper")
+    assert_bad_input(run("export", src, "--format", "rrf", "--sample-time", 0.001), "--sample-time")
+    assert_bad_input(run("export", src, "--format", "c", "--sample-time", -1), "--sample-time -1")
+    unnormalised = tmp_path / "half.json"
+    unnormalised.write_text(Shaper([0.5, 0.2], [0.0, 0.5]).to_json())
+    assert_bad_input(run("export", unnormalised, "--format", "rrf"), str(unnormalised), "sum to 1")
+    out = tmp_path / "x.g"
+    assert_bad_input(
+        run("export", src, "--format", "c", "--method", "cubic", "--sample-time", 0.3, "-o", out),
+        "method",
+    )
+    assert not out.exists()
+
+
+# -- sweep argument checks (no design needed) -------------------------------------------------
+def test_sweep_bad_arguments(tmp_path):
+    problem = write(tmp_path / "band.yaml", EI_BAND)
+    assert_bad_input(run("sweep", problem), "exactly one of", "--insensitivity")
+    both = run("sweep", problem, "--insensitivity", "0.1:0.5:3", "--tolerance", "0.01:0.1:3")
+    assert_bad_input(both, "exactly one of")
+    assert_bad_input(
+        run("sweep", problem, "--insensitivity", "0.1-0.5"),
+        "--insensitivity 0.1-0.5",
+        "START:STOP:COUNT",
+    )
+    assert_bad_input(run("sweep", problem, "--insensitivity", "0.1:0.5:0"), "START:STOP:COUNT")
+    assert_bad_input(run("sweep", problem, "--tolerance", "0.05", "--jobs", 0), "--jobs 0")
+    assert_bad_input(
+        run("sweep", problem, "--insensitivity", "0.5,2.5"), "insensitivity must lie in (0, 2)"
+    )
+    assert_bad_input(
+        run("sweep", problem, "--tolerance", "0.05,1.5"), "tolerance = 1.5", "modes.0.tolerance"
+    )
+
+
+def test_shaped_json_values_are_plain_numbers(tmp_path):
+    # allow_nan=False in the writer: a JSON result never holds NaN or Infinity.
+    src = tmp_path / "ei.json"
+    src.write_text(export.to_json(library.ei(1.0)))
+    out = tmp_path / "r.json"
+    run("verify", src, write(tmp_path / "band.yaml", EI_BAND), "--json", out)
+    text = out.read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    data = json.loads(text)
+    assert np.isclose(data["duration"], 1.0)
