@@ -211,3 +211,25 @@ def test_bad_duration_and_frequency():
         cosine_feedforward_amplitude(0.0, 1.0, 0.5)
     with pytest.raises(ValueError, match="trajectory"):
         simulate_delay_system(DelaySystem(), lambda t: t, 1.0)
+
+
+def test_seed_figure_magnitudes_with_near_continuous_feedback():
+    # Fig. 9.23-9.24: the K = 7 step response stays within about [-0.5, 3] ... [-1.5, 3.2] and
+    # its effort within +-20 over 10 s. That is a loop with 0.1 s total delay (continuous P
+    # control); the literal 10 Hz ZOH + 0.1 s transport delay grows faster (module notes).
+    near = DelaySystem(gain=7.0, sample_time=0.002)
+    res = simulate_delay_system(near, STEP, 10.0, feedforward="none", substeps=1)
+    assert 2.5 < res.output.max() < 3.5
+    assert 12.0 < res.max_effort < 20.0
+    literal = simulate_delay_system(DelaySystem(gain=7.0), STEP, 10.0, feedforward="none")
+    assert literal.max_effort > 3 * res.max_effort
+    assert near.spectral_radius > 1.0  # still unstable, more slowly
+
+
+def test_summary_numbers():
+    res = simulate_delay_system(DelaySystem(gain=1.0), COSINE, 4.0, mass_error=0.05)
+    s = res.summary()
+    assert s["status"] == "stable" and s["mass_error"] == 0.05
+    assert s["max_error"] == res.max_error > s["rms_error"] > 0
+    assert res.time.shape == res.error.shape == res.effort.shape == (4 * 10 * 20 + 1,)
+    assert res.sample_error.shape == res.sample_time.shape == (41,)

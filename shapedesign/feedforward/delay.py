@@ -17,6 +17,13 @@ the response to the held feedback samples and the response to the feedforward.
   to ``r``: exactly ``r`` for a perfect model (so the perfect-model error is round-off), and a
   first-order filter (discretised with a first-order hold) otherwise.
 
+Reading of the seed's figures: with the zero-order hold at 10 Hz *plus* 0.1 s of transport
+delay the ``K = 7`` loop grows as ``e^{0.24 t}`` (spectral radius 1.0245 per sample). The seed's
+Fig. 9.23-9.24 (``K = 7`` step effort within +-20 over 10 s) match a loop whose total delay is
+0.1 s — continuous P control with ``tau = 0.1`` (``sample_time`` -> 0), or 10 Hz with
+``delay = 0.05`` — which grows as ``e^{0.09 t}``. Either way ``K = 1, 3`` are stable and
+``K = 7`` is not, which is what the figures show.
+
 ``feedforward="sampled"`` is the digital implementation instead: one value per controller
 sample, held with the feedback. Each value is the inverse averaged over its hold interval
 (``m_hat [r'(t2) - r'(t1)] / T + b_hat [r(t2) - r(t1)] / T``), so a held sample delivers the
@@ -27,7 +34,7 @@ same impulse as the continuous inverse; what is left is an inter-sample error of
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import expm
@@ -260,7 +267,6 @@ class DelayResponse:
     feedforward: str
     mass_error: float
     damping_error: float
-    summary: dict = field(default_factory=dict)
 
     @property
     def max_error(self) -> float:
@@ -286,6 +292,20 @@ class DelayResponse:
     @property
     def status(self) -> str:
         return "stable" if self.stable else "unstable"
+
+    def summary(self) -> dict:
+        """The summary numbers as a plain dict (for reports and JSON)."""
+        return {
+            "feedforward": self.feedforward,
+            "mass_error": self.mass_error,
+            "damping_error": self.damping_error,
+            "max_error": self.max_error,
+            "rms_error": self.rms_error,
+            "final_error": self.final_error,
+            "max_effort": self.max_effort,
+            "spectral_radius": self.spectral_radius,
+            "status": self.status,
+        }
 
     def error_growth(self, window: float) -> float:
         """``max|e|`` over the last ``window`` seconds divided by that over the first ``window``.
