@@ -47,6 +47,16 @@ def _positive(name: str, value) -> float:
     return v
 
 
+def _finite(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from exc
+    if not np.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
+
+
 def _nonnegative(name: str, value) -> float:
     try:
         v = float(value)
@@ -88,8 +98,9 @@ class Plant:
 
     Subclasses set the arrays ``A`` (n, n), ``B`` (n, m), ``C`` (p, n), ``D`` (p, m), the names
     of states, inputs and outputs, and the flexible coordinates ``deflection_C`` (r, n),
-    ``deflection_D`` (r, m): the deflection of each mode from its static equilibrium under a
-    constant input is ``deflection_C @ x + deflection_D @ u``.
+    ``deflection_D`` (r, m): the physical deflection of each mode (spring stretch, payload
+    sway) is ``deflection_C @ x + deflection_D @ u``. Under a constant input the modes oscillate
+    about :meth:`equilibrium_deflection`.
     """
 
     state_names: tuple[str, ...] = ()
@@ -150,6 +161,10 @@ class Plant:
         """
         return 0.0
 
+    def equilibrium_deflection(self, u: np.ndarray) -> np.ndarray:
+        """Deflection each mode settles at under the constant input ``u`` (n, m): (n, r)."""
+        return np.zeros((u.shape[0], self.deflection_C.shape[0]))
+
     def vibration_amplitude(self, t: np.ndarray, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Amplitude of each mode's free oscillation about its equilibrium.
 
@@ -168,7 +183,7 @@ class Plant:
         ndarray, shape (n, n_modes)
             In the deflection's unit (metres of payload sway for the crane).
         """
-        q = x @ self.deflection_C.T + u @ self.deflection_D.T
+        q = x @ self.deflection_C.T + u @ self.deflection_D.T - self.equilibrium_deflection(u)
         # Rate of the deflection; the input is held constant here (after the command settles).
         qdot = x @ (self.deflection_C @ self.A).T + u @ (self.deflection_C @ self.B).T
         out = np.empty_like(q)
@@ -285,8 +300,11 @@ class TwoMass(_FirstMode, Plant):
         object.__setattr__(self, "C", np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]]))
         object.__setattr__(self, "D", np.zeros((2, 1)))
         object.__setattr__(self, "deflection_C", np.array([[-1.0, 1.0, 0.0, 0.0]]))
-        # Under a constant force the spring stretches by -m2 u / (k (m1 + m2)) (both accelerate).
-        object.__setattr__(self, "deflection_D", np.array([[m2 / (k * (m1 + m2))]]))
+        object.__setattr__(self, "deflection_D", np.zeros((1, 1)))
+
+    def equilibrium_deflection(self, u):
+        # Under a constant force both masses accelerate at u / (m1 + m2); the spring pulls m2.
+        return -u * self.m2 / (self.k * (self.m1 + self.m2))
 
     @property
     def modes(self):

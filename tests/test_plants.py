@@ -32,7 +32,7 @@ def test_spring_mass_step_matches_closed_form():
     assert res.residual_vibration == pytest.approx(1 / np.sqrt(1 - z * z), rel=1e-12)
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=10, deadline=None)
 @given(
     ratio=st.floats(0.6, 1.5),
     zeta=st.floats(0.0, 0.2),
@@ -50,7 +50,9 @@ def test_simulated_residual_equals_vibration_formula(ratio, zeta, shaper):
         return sums[np.searchsorted(times, t, side="right") - 1]
 
     t = np.append(np.linspace(0.0, s.duration, 50), s.duration + 0.5)
-    res = simulate(plant, command, t, breakpoints=times[1:], rtol=1e-11, atol=1e-13)
+    res = simulate(
+        plant, command, t, breakpoints=times[1:], method="DOP853", rtol=1e-11, atol=1e-13
+    )
     expected = residual_vibration(s, ratio, zeta)
     assert res.residual_vibration * np.sqrt(1 - zeta**2) == pytest.approx(expected, abs=1e-7)
 

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..plants import Plant, simulate, zoh_matrices
+from ..plants import Plant, _positive, simulate, zoh_matrices
 from ._lp import GridProblem, lift, solve_grid, terminal_conditions
 from ._switching import extract_switches, refine_switches, terminal_state
 
@@ -218,15 +218,7 @@ class TimeOptimalResult:
 
 
 def _check_positive(name, value, allow_none=False):
-    if value is None and allow_none:
-        return None
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number > 0, got {value!r}") from exc
-    if not np.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return v
+    return None if value is None and allow_none else _positive(name, value)
 
 
 def _shortest_grid(problem: GridProblem, n_min: int, n_max: int):

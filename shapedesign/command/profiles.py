@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..plants import _finite, _positive
+
 __all__ = [
     "Command",
     "QUANTITIES",
@@ -28,26 +30,6 @@ __all__ = [
 
 #: What a command's values are: the signal the plant's input expects.
 QUANTITIES = ("position", "velocity", "acceleration")
-
-
-def _positive(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number > 0, got {value!r}") from exc
-    if not np.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return v
-
-
-def _finite(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a finite number, got {value!r}") from exc
-    if not np.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,10 +88,13 @@ class Command:
     def derivative(self, order: int = 1) -> np.ndarray:
         """Backward differences ``Delta^order values / dt^order``, shape (n, ...).
 
-        The samples before ``t = 0`` are taken equal to the first sample (at rest), so a
-        command that starts with a jump shows it.
+        Before ``t = 0`` the machine is at rest: a position command is taken to have held its
+        first sample, a velocity or acceleration command to have been zero (so a velocity pulse
+        shows its initial jump). Differences of order ``k`` amplify the rounding of the samples
+        by about ``2^k / dt^k``.
         """
-        v = np.concatenate([np.repeat(self.values[:1], order, axis=0), self.values])
+        first = self.values[:1] if self.quantity == "position" else np.zeros_like(self.values[:1])
+        v = np.concatenate([np.repeat(first, order, axis=0), self.values])
         return np.diff(v, n=order, axis=0) / self.sample_time**order
 
     def __call__(self, t):

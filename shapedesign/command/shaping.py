@@ -86,7 +86,7 @@ def check_limits(
     max_velocity: float | None = None,
     max_acceleration: float | None = None,
     max_jerk: float | None = None,
-    tolerance: float = 1e-9,
+    tolerance: float = 1e-6,
 ) -> LimitCheck:
     """Check a sampled command against symmetric limits ``|derivative| <= limit`` per axis.
 
@@ -101,7 +101,8 @@ def check_limits(
     max_position, max_velocity, max_acceleration, max_jerk : float, optional
         Limits in the command's units per second^k; ``None`` skips a quantity.
     tolerance : float
-        Relative slack on each limit (rounding).
+        Relative slack on each limit: finite differences of order ``k`` amplify the rounding
+        of the samples by about ``2^k / dt^k``.
 
     Returns
     -------
