@@ -341,9 +341,9 @@ def simulate_delay_system(
         Seconds to simulate (rounded up to whole samples).
     feedforward : {"none", "continuous", "sampled"}
         ``"continuous"``: the inverse model applied as a continuous signal, switched on ``tau``
-        before the path starts (the look-ahead of seed Eq. 9.25). ``"sampled"``: the same
-        evaluated at the controller instants (from ``-tau`` on) and held. ``"none"``: feedback
-        only (seed Fig. 9.25).
+        before the path starts (the look-ahead of seed Eq. 9.25). ``"sampled"``: one value per
+        controller sample (from ``-tau`` on), the inverse averaged over its hold interval.
+        ``"none"``: feedback only (seed Fig. 9.25).
     mass_error, damping_error : float
         Relative model errors: the feedforward uses ``m (1 + mass_error)`` and
         ``b (1 + damping_error)``; each must be ``> -1``.
@@ -420,12 +420,15 @@ def simulate_delay_system(
         u_ff_t = np.repeat(u_ff_k[-k_first:][:-1], n_sub)
         u_ff_t = np.append(u_ff_t, u_ff_k[-1])
 
-    # Propagators from the start of a sample to each output offset j h, j = 0..n_sub-1.
+    # Output rows of the propagators from the start of a sample to each offset j h: offsets up
+    # to rho still see the previous held value w_old, later ones start from the state at rho.
     offsets = np.arange(n_sub) * h
+    n_before = int(np.sum(offsets <= rho))
     P_rho, G_rho = system._propagator(rho)
     P_T_rest, G_T_rest = system._propagator(T - rho)
-    before = [system._propagator(o) for o in offsets]  # used while offset <= rho
-    after = [system._propagator(o - rho) if o > rho else None for o in offsets]
+    props = [system._propagator(o if o <= rho else o - rho) for o in offsets]
+    C_P = np.array([P[0] for P, _ in props])  # (n_sub, 2)
+    C_G = np.array([G[0] for _, G in props])  # (n_sub,)
 
     x = np.zeros(2)
     y_fb = np.zeros_like(t)
@@ -439,13 +442,9 @@ def simulate_delay_system(
             break
         w_old, w_new = w[k - q - 1 - k_first], w[k - q - k_first]
         x_rho = P_rho @ x + G_rho * w_old
-        for j, o in enumerate(offsets):
-            if o <= rho:
-                P, G = before[j]
-                y_fb[k * n_sub + j] = (P @ x + G * w_old)[0]
-            else:
-                P, G = after[j]
-                y_fb[k * n_sub + j] = (P @ x_rho + G * w_new)[0]
+        i0, i1 = k * n_sub, k * n_sub + n_before
+        y_fb[i0:i1] = C_P[:n_before] @ x + C_G[:n_before] * w_old
+        y_fb[i1 : i0 + n_sub] = C_P[n_before:] @ x_rho + C_G[n_before:] * w_new
         x = P_T_rest @ x_rho + G_T_rest * w_new
 
     y = y_fb + y_ff
