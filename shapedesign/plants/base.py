@@ -1,0 +1,187 @@
+"""The :class:`Plant` interface, exact zero-order-hold discretisation and argument checks."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import expm
+
+from ..sensitivity import check_damping_ratio, check_frequency
+
+__all__ = ["Plant", "zoh_matrices"]
+
+
+def _positive(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a number > 0, got {value!r}") from exc
+    if not np.isfinite(v) or v <= 0:
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return v
+
+
+def _finite(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from exc
+    if not np.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+def _nonnegative(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a number >= 0, got {value!r}") from exc
+    if not np.isfinite(v) or v < 0:
+        raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+    return v
+
+
+def zoh_matrices(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation ``x_{k+1} = Phi x_k + Gamma u_k``.
+
+    Both come from one matrix exponential of the augmented matrix ``[[A, B], [0, 0]] dt``
+    (Van Loan 1978), which is exact for singular ``A`` (rigid-body modes) too.
+
+    Parameters
+    ----------
+    a : ndarray, shape (n, n)
+    b : ndarray, shape (n, m)
+    dt : float
+        Hold interval in seconds.
+
+    Returns
+    -------
+    phi : ndarray, shape (n, n)
+    gamma : ndarray, shape (n, m)
+    """
+    n, m = b.shape
+    aug = np.zeros((n + m, n + m))
+    aug[:n, :n] = a
+    aug[:n, n:] = b
+    e = expm(aug * dt)
+    return e[:n, :n], e[:n, n:]
+
+
+class Plant:
+    """Base class: a linear model plus the ODE used for simulation.
+
+    Subclasses set the arrays ``A`` (n, n), ``B`` (n, m), ``C`` (p, n), ``D`` (p, m), the names
+    of states, inputs and outputs, and the flexible coordinates ``deflection_C`` (r, n),
+    ``deflection_D`` (r, m): the physical deflection of each mode (spring stretch, payload
+    sway) is ``deflection_C @ x + deflection_D @ u``. Under a constant input the modes oscillate
+    about :meth:`equilibrium_deflection`.
+    """
+
+    state_names: tuple[str, ...] = ()
+    input_names: tuple[str, ...] = ()
+    output_names: tuple[str, ...] = ()
+
+    # -- linear model -------------------------------------------------------------------------
+    @property
+    def n_states(self) -> int:
+        return int(self.A.shape[0])
+
+    @property
+    def n_inputs(self) -> int:
+        return int(self.B.shape[1])
+
+    def state_space(self):
+        """The linear model as :class:`scipy.signal.StateSpace`."""
+        from scipy.signal import StateSpace
+
+        return StateSpace(self.A, self.B, self.C, self.D)
+
+    @property
+    def modes(self) -> list[tuple[float, float]]:
+        """``(frequency in Hz, damping_ratio)`` of each flexible mode, one per deflection row."""
+        raise NotImplementedError
+
+    def with_frequency(self, frequency: float) -> Plant:
+        """The same plant with its (first) mode moved to ``frequency`` Hz."""
+        raise NotImplementedError(f"{type(self).__name__} cannot change its mode frequency")
+
+    def rest_state(self, distance) -> tuple[np.ndarray, np.ndarray]:
+        """State and input of the plant at rest, moved by ``distance``.
+
+        Returns
+        -------
+        x : ndarray, shape (n_states,)
+        u : ndarray, shape (n_inputs,)
+            The constant input that holds it there (``A x + B u = 0``).
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no rest-to-rest move")
+
+    # -- simulation ---------------------------------------------------------------------------
+    def ode(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Right-hand side ``dx/dt`` used by :func:`simulate` (the linear model by default)."""
+        return self.A @ x + self.B @ u
+
+    @property
+    def is_nonlinear(self) -> bool:
+        """True when :meth:`ode` is not the linear model."""
+        return False
+
+    @property
+    def settling_margin(self) -> float:
+        """Seconds after the command settles until the plant's non-flexible dynamics have.
+
+        The residual vibration is read this long after the command's last change (a speed
+        loop's lag must die out before the free oscillation can be measured).
+        """
+        return 0.0
+
+    def equilibrium_deflection(self, u: np.ndarray) -> np.ndarray:
+        """Deflection each mode settles at under the constant input ``u`` (n, m): (n, r)."""
+        return np.zeros((u.shape[0], self.deflection_C.shape[0]))
+
+    def vibration_amplitude(self, t: np.ndarray, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Amplitude of each mode's free oscillation about its equilibrium.
+
+        For a mode with deflection ``q`` (from equilibrium) and rate ``dq/dt`` the free motion
+        is ``a e^{-zeta omega t} cos(omega_d t + phi)`` with
+        ``a = sqrt(q^2 + ((dq/dt + zeta omega q) / omega_d)^2)``.
+
+        Parameters
+        ----------
+        t : ndarray, shape (n,)
+        x : ndarray, shape (n, n_states)
+        u : ndarray, shape (n, n_inputs)
+
+        Returns
+        -------
+        ndarray, shape (n, n_modes)
+            In the deflection's unit (metres of payload sway for the crane).
+        """
+        q = x @ self.deflection_C.T + u @ self.deflection_D.T - self.equilibrium_deflection(u)
+        # Rate of the deflection; the input is held constant here (after the command settles).
+        qdot = x @ (self.deflection_C @ self.A).T + u @ (self.deflection_C @ self.B).T
+        out = np.empty_like(q)
+        for i, (f, z) in enumerate(self.modes):
+            w = 2 * np.pi * f
+            wd = w * np.sqrt(1 - z * z)
+            out[:, i] = np.hypot(q[:, i], (qdot[:, i] + z * w * q[:, i]) / wd)
+        return out
+
+
+class _FirstMode:
+    """``frequency`` and ``damping_ratio`` of the plant's first flexible mode."""
+
+    @property
+    def frequency(self) -> float:
+        """Natural frequency of the (first) flexible mode in Hz."""
+        return self.modes[0][0]
+
+    @property
+    def damping_ratio(self) -> float:
+        """Damping ratio of the (first) flexible mode."""
+        return self.modes[0][1]
+
+
+def _second_order(frequency: float, damping_ratio: float) -> tuple[float, float]:
+    f = float(check_frequency(frequency))
+    z = float(check_damping_ratio(damping_ratio))
+    return 2 * np.pi * f, z
