@@ -49,6 +49,9 @@ class SweepError(ValueError):
     """A sweep that cannot be set up: unknown parameter, no band mode, a value out of range."""
 
 
+_LIBRARY_LABELS = {"zvd": "ZVD", "ei": "EI", "ei2": "two-hump EI", "ei3": "three-hump EI"}
+
+
 def parse_range(text: str) -> np.ndarray:
     """Values from ``START:STOP:COUNT`` (inclusive, evenly spaced), ``a,b,c`` or one number.
 
@@ -387,9 +390,8 @@ def plot_sweep(result: SweepResult, ax=None):
         top = float(np.max(y)) if y.size else 1.0
         ax.plot(failed, [top] * len(failed), "x", color="C3", label="infeasible / failed")
     for k, lib in enumerate(result.library):
-        ax.plot(
-            lib["insensitivity"], lib["duration"], "s", color=f"C{k + 2}", label=lib["name"].upper()
-        )
+        label = _LIBRARY_LABELS.get(lib["name"], lib["name"])
+        ax.plot(lib["insensitivity"], lib["duration"], "s", color=f"C{k + 2}", label=label)
     ax.set_xlabel(_LABELS[result.parameter])
     ax.set_ylabel(
         "Worst residual vibration" if result.quantity == "worst_vibration" else "Duration (s)"
