@@ -40,6 +40,7 @@ from .trajectory import Trajectory
 __all__ = ["FrictionSystem", "FrictionResponse", "simulate_friction_system"]
 
 STANDARD_GRAVITY = 9.81
+_PHASE = {0: "stick", 1: "slip+", -1: "slip-"}
 
 
 @dataclass(frozen=True)
@@ -301,12 +302,15 @@ def simulate_friction_system(
         f_net = plant.forces(t, x, sigma)[2]
         return 0 if abs(f_net) <= fs else int(np.sign(f_net))
 
+    mode = None
     for seg_start, seg_end in zip(cuts[:-1], cuts[1:], strict=True):
         mid = 0.5 * (seg_start + seg_end)
         sigma = float(np.sign(trajectory.velocity(mid)))
         t = seg_start
         # Also at a feedforward jump: the new force may break a stuck base free.
-        mode = decide(t, x, sigma)
+        mode, previous = decide(t, x, sigma), mode
+        if previous is not None and mode != previous:
+            events.append((float(t), _PHASE[mode]))
         while t < seg_end:
             if len(events) >= max_events:
                 status = "event-limit"
@@ -361,7 +365,7 @@ def simulate_friction_system(
                 f_net = plant.forces(t, x, sigma)[2]
                 # Within round-off of the limit counts as breaking away (no zero-length sticks).
                 mode = 0 if abs(f_net) < fs * (1.0 - 1e-12) else int(np.sign(f_net))
-            events.append((t, {0: "stick", 1: "slip+", -1: "slip-"}[mode]))
+            events.append((float(t), _PHASE[mode]))
         if status != "ok":
             break
 
