@@ -188,8 +188,13 @@ def _status_text(status) -> str:
     return str(getattr(status, "value", status))
 
 
-def _impulse_table(shaper, sample_time: float | None = None) -> Table:
-    table = Table(title=f"{shaper.n_impulses} impulses, duration {shaper.duration:.6g} s")
+def _impulse_table(shaper, sample_time: float | None = None, max_rows: int = 24) -> Table:
+    """Impulses as a table; long grid solutions show their first and last rows only."""
+    tiny = int(np.sum(np.abs(shaper.amplitudes) < 1e-9))
+    title = f"{shaper.n_impulses} impulses, duration {shaper.duration:.6g} s"
+    if tiny:
+        title += f" ({tiny} of magnitude below 1e-9)"
+    table = Table(title=title)
     table.add_column("#", justify="right")
     table.add_column("time (s)", justify="right")
     table.add_column("amplitude", justify="right")
@@ -198,12 +203,18 @@ def _impulse_table(shaper, sample_time: float | None = None) -> Table:
     if aligned:
         table.add_column("sample", justify="right")
         indices = shaper.sample_indices(sample_time)
-    rows = zip(shaper.times, shaper.amplitudes, shaper.partial_sums, strict=True)
-    for i, (t, a, p) in enumerate(rows):
-        row = [str(i), f"{t:.9g}", f"{a:.9g}", f"{p:.6g}"]
+    n = shaper.n_impulses
+    shown = range(n) if n <= max_rows else [*range(max_rows // 2), *range(n - max_rows // 4, n)]
+    sums = shaper.partial_sums
+    previous = -1
+    for i in shown:
+        if i != previous + 1:
+            table.add_row("...", f"({i - previous - 1} more)", "", "", *([""] if aligned else []))
+        row = [str(i), f"{shaper.times[i]:.9g}", f"{shaper.amplitudes[i]:.9g}", f"{sums[i]:.6g}"]
         if aligned:
             row.append(str(int(indices[i])))
         table.add_row(*row)
+        previous = i
     return table
 
 
@@ -318,6 +329,11 @@ def solve(
 
             raise typer.Exit(solve_command(spec, problem, json_out, plot, out, err))
         if backend is not None:
+            from .design import backends
+
+            if backend not in backends.available():
+                names = ", ".join(backends.available())
+                raise InputError(f"--backend {backend}: expected one of {names}")
             spec = spec.model_copy(
                 update={"solver": spec.solver.model_copy(update={"backend": backend})}
             )

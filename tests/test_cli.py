@@ -282,3 +282,59 @@ def test_shaped_json_values_are_plain_numbers(tmp_path):
     assert "NaN" not in text and "Infinity" not in text
     data = json.loads(text)
     assert np.isclose(data["duration"], 1.0)
+
+
+# -- solve: infeasible, backends, plots, atomic outputs ---------------------------------------
+TOO_TIGHT = """\
+name: too-tight
+modes:
+  - frequency: {min: 0.5, max: 1.5}
+    tolerance: 0.01
+max_duration: 0.5
+"""
+
+
+def test_infeasible_problem_exits_1_with_status_in_json(tmp_path):
+    problem = write(tmp_path / "tight.yaml", TOO_TIGHT)
+    out = tmp_path / "tight.json"
+    result = run("solve", problem, "--json", out)
+    assert result.exit_code == 1, result.output
+    assert "status infeasible" in result.stdout
+    data = json.loads(out.read_text())
+    assert data["status"] == "infeasible" and data["success"] is False
+    assert "0.5 s" in data["message"]  # says what was asked and what was reachable
+    if data["verification"] is not None:
+        assert data["verification"]["passed"] is False
+
+
+def test_backend_option(tmp_path):
+    problem = write(tmp_path / "band.yaml", EI_BAND)
+    out = tmp_path / "cvxpy.json"
+    result = run("solve", problem, "--backend", "cvxpy", "--json", out)
+    assert result.exit_code == 0, result.output
+    data = json.loads(out.read_text())
+    assert data["backend"] == "cvxpy"
+    assert data["duration"] == pytest.approx(1.0, rel=1e-3)  # EI's duration at 1 Hz
+    assert_bad_input(run("solve", problem, "--backend", "gurobi"), "--backend gurobi", "clarabel")
+
+
+def test_solve_plot_is_a_png_and_a_failed_plot_leaves_no_files(tmp_path, monkeypatch):
+    problem = write(tmp_path / "band.yaml", EI_BAND)
+    png, out = tmp_path / "band.png", tmp_path / "band.json"
+    result = run("solve", problem, "--plot", png, "--json", out)
+    assert result.exit_code == 0, result.output
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.loads(out.read_text())["success"] is True
+    png.unlink()
+    out.unlink()
+
+    import shapedesign.cli as cli
+
+    def broken(shaper, spec):
+        raise RuntimeError("figure failed")
+
+    monkeypatch.setattr(cli, "_solution_figure", broken)
+    failed = run("solve", problem, "--plot", png, "--json", out)
+    assert failed.exit_code == 3
+    assert "internal error: RuntimeError: figure failed" in failed.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["band.yaml"]
