@@ -9,7 +9,8 @@ Run by hand: ``python benchmarks/realtime.py [--samples N]``. For a 3-impulse (Z
   grid), streamed block by block with its state ``zi`` — the same job as ``process``;
 * the generated C99 filter (``shapedesign.codegen``) compiled with ``-O2``, when a C compiler is
   found (outputs checked against ``process`` first);
-* ``ScheduledShaperFilter.process`` (blocks of 1,000, the parameter changing every sample).
+* ``ScheduledShaperFilter`` ``process`` (blocks of 1,000) and ``step``, the parameter changing
+  every sample.
 
 Targets (issue 7): ``process`` at least as fast as ``lfilter``; ``step`` at most 1 us per sample
 for 3 impulses. Timings are the best of several repeats.
@@ -183,10 +184,22 @@ def main() -> None:
             for b, p in zip(blocks, lengths, strict=True):
                 sf.process(b, p)
 
+        m = min(n, 50_000)
+        flat = lengths.ravel()[:m].tolist()
+
+        def run_sched_step(sf=sf, flat=flat, m=m):
+            sf.reset()
+            step = sf.step
+            for v, p in zip(u[:m].tolist(), flat, strict=True):
+                step(v, p)
+
         t = best_of(run_sched, max(1, reps // 2))
+        t_step = best_of(run_sched_step, 1)
         print(
-            f"ScheduledShaperFilter (crane ZVD table, timing={timing!r}): "
-            f"{n / t:.3e} samples/s in blocks of {BLOCK} ({t / n * 1e6:.3f} us/sample)"
+            f"ScheduledShaperFilter (crane ZVD table, timing={timing!r}, "
+            f"{sf.history_length} samples of history): process {n / t:.3e} samples/s "
+            f"({t / n * 1e6:.3f} us/sample), step {m / t_step:.3e} samples/s "
+            f"({t_step / m * 1e6:.2f} us/sample)"
         )
 
 

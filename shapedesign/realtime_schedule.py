@@ -63,6 +63,8 @@ Outside the table the parameter is clipped to its first or last entry.
 
 from __future__ import annotations
 
+import math
+from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -89,6 +91,9 @@ SCHEDULE_TIMINGS = ("phase", "time")
 # Read positions this close to a sample (in samples) are taken as on it, so that a schedule held
 # at a sample-aligned entry reproduces the time-invariant filter to round-off.
 _ON_SAMPLE = 1e-9
+# Radians of accumulated phase after which step() rebases its phase list (float64 resolution
+# there is ~2e-13 rad, far below a sample's phase step).
+_REBASE_PHASE = 1e3
 
 
 class ShaperSchedule:
@@ -180,6 +185,14 @@ class ShaperSchedule:
             self._phases = 2 * np.pi * self.frequencies[:, None] * self._times
         else:
             self.frequencies = None
+        # Python-float copies of the table for the per-sample path (no numpy call per sample).
+        self._lists = (
+            p.tolist(),
+            self._amps.tolist(),
+            self._times.tolist(),
+            None if self._phases is None else self._phases.tolist(),
+            None if self.frequencies is None else self.frequencies.tolist(),
+        )
 
     @classmethod
     def from_function(
@@ -232,6 +245,38 @@ class ShaperSchedule:
         if self.interpolation == "blend":
             return np.hstack([(1.0 - w) * lo, w * hi]) if weigh else np.hstack([lo, hi])
         return np.where(w >= 0.5, hi, lo)
+
+    def _scalar(self, p: float):
+        """``(amplitudes, times, phases, frequency)`` at one parameter value, as Python floats.
+
+        The same interpolation as :meth:`impulses`, :meth:`phases` and :meth:`frequency`, for
+        :meth:`ScheduledShaperFilter.step`; ``phases`` and ``frequency`` are None without a
+        frequency.
+        """
+        params, amps, times, phases, freqs = self._lists
+        if len(params) == 1:
+            j, w = 0, 0.0
+        else:
+            j = min(max(bisect_right(params, p) - 1, 0), len(params) - 2)
+            w = min(max((p - params[j]) / (params[j + 1] - params[j]), 0.0), 1.0)
+        if freqs is None:
+            f = None
+        elif self._frequency_fn is not None:
+            f = float(self._frequency_fn(min(max(p, params[0]), params[-1])))
+        else:
+            f = freqs[j] if len(params) == 1 else (1.0 - w) * freqs[j] + w * freqs[j + 1]
+
+        def row(table, weigh):
+            if table is None or len(params) == 1:
+                return None if table is None else table[0]
+            lo, hi = table[j], table[j + 1]
+            if self.interpolation == "impulse":
+                return [(1.0 - w) * a + w * b for a, b in zip(lo, hi, strict=True)]
+            if self.interpolation == "blend":
+                return [(1.0 - w) * a for a in lo] + [w * b for b in hi] if weigh else lo + hi
+            return hi if w >= 0.5 else lo
+
+        return row(amps, True), row(times, False), row(phases, False), f
 
     def impulses(self, parameters) -> tuple[np.ndarray, np.ndarray]:
         """Amplitudes and times of the interpolated shaper at each parameter value.
@@ -378,6 +423,7 @@ class ScheduledShaperFilter:
         v = float(value)
         if not np.isfinite(v):
             raise ValueError(f"value must be finite, got {value!r}")
+        self._lists = None  # step() works on Python lists, converted on demand
         self._history = np.full(self.history_length, v)
         # Before the first sample the phase is taken to have advanced at the slowest rate,
         # so start-up reads stay inside the history.
@@ -392,9 +438,27 @@ class ScheduledShaperFilter:
         """Samples processed since construction or the last :meth:`reset`."""
         return self._samples
 
+    # The remembered inputs and phases live either as numpy arrays of the last history_length
+    # samples (process) or as growing Python lists trimmed now and then (step).
+    def _as_arrays(self) -> None:
+        if self._lists is not None:
+            xl, pl = self._lists
+            h = self.history_length
+            self._history = np.array(xl[-h:])
+            phase = np.array(pl[-h:])
+            self._phase = phase - phase[-1]
+            self._lists = None
+
+    def _as_lists(self) -> tuple[list, list]:
+        if self._lists is None:
+            self._lists = (self._history.tolist(), self._phase.tolist())
+            self._carry = 0.0
+        return self._lists
+
     @property
     def state(self) -> ScheduledFilterState:
         """A snapshot of the remembered inputs (and phases)."""
+        self._as_arrays()
         return ScheduledFilterState(self._history.copy(), self._phase.copy(), self._samples)
 
     def restore(self, state: ScheduledFilterState) -> None:
@@ -405,6 +469,7 @@ class ScheduledShaperFilter:
             raise ValueError(
                 f"state holds {state.history.size} inputs, this filter keeps {self.history_length}"
             )
+        self._lists = None
         self._history = np.array(state.history)
         self._phase = np.array(state.phase)
         self._samples = int(state.samples)
@@ -452,6 +517,7 @@ class ScheduledShaperFilter:
             return np.concatenate(
                 [self.process(u[i : i + h], p[i : i + h]) for i in range(0, n, h)]
             )
+        self._as_arrays()
         amps, times = self.schedule.impulses(p)
         pos = self._read_positions(p, times)
         # Linear input history: remembered inputs, the block, and a zero read with weight 0.
@@ -471,8 +537,58 @@ class ScheduledShaperFilter:
         return y
 
     def step(self, u: float, parameter: float) -> float:
-        """Shape one sample with the parameter measured now (same arithmetic as process)."""
-        return float(self.process([u], [parameter])[0])
+        """Shape one sample with the parameter measured now.
+
+        Pure Python on lists (no numpy call per sample); the same arithmetic as
+        :meth:`process`, to round-off of the accumulated phase.
+        """
+        x, p = float(u), float(parameter)
+        if not (math.isfinite(x) and math.isfinite(p)):
+            raise ValueError(f"u and parameter must be finite, got {u!r} and {parameter!r}")
+        xl, pl = self._as_lists()
+        amps, times, phases, f = self.schedule._scalar(p)
+        xl.append(x)
+        now = len(xl) - 1
+        oldest = now - self.history_length
+        if self.timing == "phase":
+            # Compensated (Kahan) sum: the phase drifts no more than one rounding of itself.
+            last, inc = pl[-1], 2 * math.pi * f * self.sample_time - self._carry
+            current = last + inc
+            self._carry = (current - last) - inc
+            pl.append(current)
+            positions = []
+            for phi in phases:
+                target = current - phi
+                k = bisect_right(pl, target) - 1
+                if k < oldest:
+                    positions.append(float(oldest))
+                elif k >= now:
+                    positions.append(float(now))
+                else:
+                    positions.append(k + (target - pl[k]) / (pl[k + 1] - pl[k]))
+        else:
+            pl.append(0.0)
+            positions = [now - t / self.sample_time for t in times]
+        y = 0.0
+        for a, pos in zip(amps, positions, strict=True):
+            lo = math.floor(pos)
+            frac = pos - lo
+            if frac > 1.0 - _ON_SAMPLE:
+                lo, frac = lo + 1, 0.0
+            elif frac < _ON_SAMPLE:
+                frac = 0.0
+            lo = min(max(lo, oldest), now)
+            y += a * (xl[lo] if frac == 0.0 else (1.0 - frac) * xl[lo] + frac * xl[lo + 1])
+        self._samples += 1
+        if len(xl) > 2 * self.history_length + 256:
+            # Keep the last history_length samples (a memmove); rebase the phase only once it
+            # has grown enough to cost resolution, since that loop is O(history_length).
+            del xl[: -self.history_length]
+            del pl[: -self.history_length]
+            if abs(pl[-1]) > _REBASE_PHASE:
+                newest = pl[-1]
+                pl[:] = [v - newest for v in pl]
+        return y
 
     def __repr__(self) -> str:
         return (

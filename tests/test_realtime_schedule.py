@@ -113,6 +113,26 @@ def test_step_and_blocks_agree_and_dc_passes(timing, interpolation, seed, sizes)
     np.testing.assert_allclose(y, 1.7, rtol=0, atol=1e-12)
 
 
+@pytest.mark.parametrize("timing", SCHEDULE_TIMINGS)
+def test_long_stepping_matches_process(timing):
+    """Past several trims of step()'s lists, and switching between step and process."""
+    rng = np.random.default_rng(7)
+    sched = crane_schedule("blend", damping_ratio=0.05)
+    n = 5000
+    u = rng.normal(size=n)
+    lengths = 5.0 + 3.0 * np.sin(np.linspace(0.0, 12.0, n))
+    f = ScheduledShaperFilter(sched, 0.05, timing)
+    ref = f.process(u, lengths)
+    f.reset()
+    mixed = [f.step(v, p) for v, p in zip(u[:3000], lengths[:3000], strict=True)]
+    mixed.append(f.process(u[3000:3100], lengths[3000:3100]))
+    mixed += [f.step(v, p) for v, p in zip(u[3100:], lengths[3100:], strict=True)]
+    np.testing.assert_allclose(np.hstack(mixed), ref, rtol=0, atol=PHASE_ATOL)
+    assert f.samples == n
+    with pytest.raises(ValueError, match="finite"):
+        f.step(np.nan, 5.0)
+
+
 def test_write_ahead_buffer_would_sag_while_the_read_form_does_not():
     """Why the scheduled filter reads history: Fig. 9.17's write-ahead buffer, fed with delays
     that grow while the payload is lowered, emits fewer shares per sample than it receives."""
