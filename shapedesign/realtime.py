@@ -11,8 +11,10 @@ back, so a controller can resume after a restart.
 Classes
 -------
 ShaperFilter
-    One axis: :meth:`~ShaperFilter.step` per sample (pure Python, a few hundred ns for three
-    impulses), :meth:`~ShaperFilter.process` for blocks (vectorised, bit-identical output).
+    One axis: :meth:`~ShaperFilter.step` per sample (pure Python, about 0.5 us for three
+    impulses on a 2-core x86-64, ``benchmarks/realtime.py``), :meth:`~ShaperFilter.process` for
+    blocks (vectorised, bit-identical output, several times faster than
+    ``scipy.signal.lfilter`` with the equivalent FIR).
 MultiAxisShaperFilter
     An ``(n_samples, n_axes)`` stream with one shaper per axis.
 FilterState
@@ -319,7 +321,7 @@ def _as_block(block, name: str = "block", ndim: int = 1) -> np.ndarray:
     if ndim == 1 and u.ndim == 0:
         u = u.reshape(1)
     if u.ndim != ndim:
-        hint = "; shape several axes with MultiAxisShaperFilter" if ndim == 1 else ""
+        hint = "; shape several axes with MultiAxisShaperFilter" if name == "block" else ""
         raise ValueError(f"{name} must be {ndim}-D, got shape {u.shape}{hint}")
     if not np.all(np.isfinite(u)):
         raise ValueError(f"{name} must be finite")
