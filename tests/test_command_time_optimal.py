@@ -23,35 +23,37 @@ OMEGA = np.sqrt(2.0)
 PLANT = TwoMass(1.0, 1.0, 1.0)
 
 
-def _conditions(times, derivative):
-    """Residuals of the reduced conditions for steps +1, -2, +2, ..., -2, +1 at ``times``."""
+def _conditions(times, derivatives):
+    """Residuals of the reduced conditions for steps +1, -2, +2, ..., -2, +1 at ``times``:
+    the rigid-body displacement, then ``d^k S / dw^k = 0`` for ``k = 0..derivatives``."""
     t = np.asarray(times)
     amps = np.array([1.0] + [-2.0 if k % 2 == 0 else 2.0 for k in range(len(t) - 2)] + [1.0])
     tf = t[-1]
     s = t - tf / 2
     rigid = np.sum(amps * (tf - t) ** 2) - 2 * 2.0 * 1.0  # 2 M d with M = 2, d = 1
-    out = [rigid, np.sum(amps * np.cos(OMEGA * s))]
-    if derivative:
-        out.append(np.sum(amps * s * np.sin(OMEGA * s)))
-    return out
+    # d^k/dw^k cos(w s) = s^k cos(w s + k pi / 2)
+    flex = [np.sum(amps * s**k * np.cos(OMEGA * s + k * np.pi / 2)) for k in range(derivatives + 1)]
+    return [rigid, *flex]
+
+
+def _reference(derivatives, guess):
+    """Antisymmetric switch times ``t_1 .. t_{r+1}, t_f/2, t_f - t_{r+1} .. t_f - t_1``."""
+
+    def times(z):
+        *first, tf = z
+        first = list(first)
+        return [0.0, *first, tf / 2, *[tf - x for x in first[::-1]], tf]
+
+    z = fsolve(lambda z: _conditions(times(z), derivatives), guess, xtol=1e-12)
+    return np.array(times(z)[1:-1]), z[-1]
 
 
 def _nominal_reference():
-    def eqs(z):
-        t1, tf = z
-        return _conditions([0.0, t1, tf / 2, tf - t1, tf], False)
-
-    t1, tf = fsolve(eqs, [1.0, 4.0], xtol=1e-12)
-    return np.array([t1, tf / 2, tf - t1]), tf
+    return _reference(0, [1.0, 4.0])
 
 
 def _robust_reference():
-    def eqs(z):
-        t1, t2, tf = z
-        return _conditions([0.0, t1, t2, tf / 2, tf - t2, tf - t1, tf], True)
-
-    t1, t2, tf = fsolve(eqs, [0.7, 1.7, 6.0], xtol=1e-12)
-    return np.array([t1, t2, tf / 2, tf - t2, tf - t1]), tf
+    return _reference(1, [0.7, 1.7, 6.0])
 
 
 def _simulate_independently(levels, durations, tf, plant=PLANT):
@@ -126,6 +128,16 @@ def test_robust_variant_has_five_switches_and_is_longer(nominal, robust):
     assert robust.final_time > nominal.final_time
     x = _simulate_independently(robust.levels, robust.durations, robust.final_time)
     assert np.allclose(x, [1.0, 1.0, 0.0, 0.0], atol=1e-4)
+
+
+def test_second_order_robust_command_has_seven_switches(robust):
+    res = time_optimal(PLANT, distance=1.0, u_max=1.0, robust_derivatives=2)
+    assert res.status == "optimal" and res.success and res.refined, res.message
+    assert res.n_switches == 7
+    ref_switches, ref_tf = _reference(2, [0.5, 1.4, 2.6, 7.5])
+    assert res.final_time == pytest.approx(ref_tf, abs=1e-6)
+    assert np.allclose(res.switch_times, ref_switches, atol=1e-6)
+    assert res.final_time > robust.final_time
 
 
 def test_robust_command_is_insensitive_to_the_frequency(nominal, robust):

@@ -8,7 +8,16 @@ from scipy.signal import cont2discrete
 from scipy.special import ellipk
 
 from shapedesign import library
-from shapedesign.plants import Crane, SpringMass, TwoMass, XYStage, simulate, zoh_matrices
+from shapedesign.plants import (
+    PLANTS,
+    Crane,
+    SpringMass,
+    TwoMass,
+    XYStage,
+    make_plant,
+    simulate,
+    zoh_matrices,
+)
 from shapedesign.sensitivity import residual_vibration
 
 
@@ -178,3 +187,28 @@ def test_simulate_rejects_bad_input():
         simulate(plant, np.ones(11), t, x0=[0, 0, 0])
     with pytest.raises(ValueError, match="plant"):
         simulate("crane", np.ones(11), t)
+
+
+def test_two_mass_under_constant_force_oscillates_about_the_accelerating_equilibrium():
+    """Both masses accelerate at F / M; the spring carries m2 F / M, so x2 - x1 -> -m2 F / (k M)."""
+    plant = TwoMass(1.0, 3.0, 2.0, 0.5)
+    t = np.linspace(0.0, 60.0, 601)
+    res = simulate(plant, np.full(t.size, 2.0), t)
+    stretch = res.states[:, 1] - res.states[:, 0]
+    assert stretch[-1] == pytest.approx(-3.0 * 2.0 / (2.0 * 4.0), abs=1e-9)
+    # The amplitude about that equilibrium decays at the mode's rate.
+    f, z = plant.modes[0]
+    w = 2 * np.pi * f
+    assert res.vibration[300, 0] == pytest.approx(res.vibration[0, 0] * np.exp(-z * w * 30.0))
+
+
+def test_state_space_and_registry():
+    plant = make_plant("crane", cable_length=2.0, input="velocity")
+    assert isinstance(plant, Crane) and plant.input == "velocity"
+    ss = plant.state_space()
+    assert np.array_equal(ss.A, plant.A) and np.array_equal(ss.B, plant.B)
+    assert set(PLANTS) == {"spring-mass", "two-mass", "crane", "xy-stage"}
+    with pytest.raises(ValueError, match="kind"):
+        make_plant("boat")
+    with pytest.raises(ValueError, match="stiffness"):
+        make_plant("two-mass", m1=1.0, m2=1.0, stiffness=1.0)

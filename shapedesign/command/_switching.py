@@ -144,7 +144,7 @@ def refine_switches(
     durations,
     row_scale,
     fuel_bound=None,
-    tolerance=1e-10,
+    tolerance=1e-8,
 ):
     """Move the switch times to the exact minimum-time solution (CasADi + IPOPT).
 

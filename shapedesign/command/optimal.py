@@ -249,6 +249,15 @@ def _shortest_grid(problem: GridProblem, n_min: int, n_max: int):
     return best, None
 
 
+def _refine_from_grid(model, grid, dt, n, u_max, fuel_bound):
+    """Switch structure of a grid input, refined by IPOPT: ``(levels, durations)`` or None."""
+    levels, durations = extract_switches(grid, dt, u_max, allow_coast=fuel_bound is not None)
+    if not levels.size:
+        return None, "no switching structure"
+    *_, scale = terminal_conditions(model, dt, n)
+    return refine_switches(model, levels, durations, scale, fuel_bound)
+
+
 def _dense_peak_deflection(plant: Plant, grid: np.ndarray, dt: float, substeps: int = 20):
     """Largest ``|deflection|`` of the linear model under the grid input, sampled ``substeps``
     times per sample (exact ZOH propagation)."""
@@ -488,11 +497,22 @@ def time_optimal(
     }
     message = f"grid optimum: {n} samples of {dt:.6g} s"
     if refine and deflection_bound is None:
-        levels, durations = extract_switches(grid, dt, u_max, allow_coast=fuel_bound is not None)
-        *_, scale = terminal_conditions(model, dt, n)
-        refined, note = (None, "no switching structure")
-        if levels.size:
-            refined, note = refine_switches(model, levels, durations, scale, fuel_bound)
+        refined, note = _refine_from_grid(model, grid, dt, n, u_max, fuel_bound)
+        if refined is None and n < n_max:
+            # A chattering grid optimum (several vertices at nearly the same final time) can
+            # hide the switching structure; a finer grid usually shows it.
+            finer = replace(problem, model=lift(plant, d, r, dt / 2), sample_time=dt / 2)
+            best2, _ = _shortest_grid(finer, n_min, 2 * n)
+            if best2 is not None:
+                grid2 = np.clip(best2[1].x, -u_max, u_max)
+                refined, note2 = _refine_from_grid(
+                    finer.model, grid2, dt / 2, best2[0], u_max, fuel_bound
+                )
+                note = (
+                    note2
+                    if refined is not None
+                    else f"{note}; on a grid of {dt / 2:.6g} s: {note2}"
+                )
         if refined is not None:
             lv, hv = refined
             kw.update(levels=lv, durations=hv, final_time=float(hv.sum()), refined=True)

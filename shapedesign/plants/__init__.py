@@ -15,7 +15,7 @@ mode, which the robust time-optimal design uses to differentiate with respect to
 """
 
 from .base import Plant, _finite, _nonnegative, _positive, zoh_matrices
-from .models import Crane, SpringMass, TwoMass, XYStage
+from .models import PLANTS, Crane, SpringMass, TwoMass, XYStage, make_plant
 from .simulation import SimulationResult, simulate
 
 __all__ = [
@@ -24,6 +24,8 @@ __all__ = [
     "TwoMass",
     "Crane",
     "XYStage",
+    "PLANTS",
+    "make_plant",
     "SimulationResult",
     "simulate",
     "zoh_matrices",

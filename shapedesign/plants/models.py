@@ -10,7 +10,7 @@ import numpy as np
 from ..sensitivity import check_damping_ratio, check_frequency
 from .base import Plant, _FirstMode, _nonnegative, _positive, _second_order
 
-__all__ = ["SpringMass", "TwoMass", "Crane", "XYStage"]
+__all__ = ["SpringMass", "TwoMass", "Crane", "XYStage", "PLANTS", "make_plant"]
 
 
 @dataclass(frozen=True)
@@ -320,3 +320,32 @@ class XYStage(_FirstMode, Plant):
     def rest_state(self, distance):
         d = np.broadcast_to(np.asarray(distance, dtype=float), (2,))
         return np.array([d[0], 0.0, d[1], 0.0]), d.copy()
+
+
+#: Plant kinds by name (the ``plant: {kind: ...}`` field of a YAML ``kind: command`` problem).
+PLANTS = {
+    "spring-mass": SpringMass,
+    "two-mass": TwoMass,
+    "crane": Crane,
+    "xy-stage": XYStage,
+}
+
+
+def make_plant(kind: str, **params) -> Plant:
+    """Build a plant by name with its keyword parameters, e.g.
+    ``make_plant("two-mass", m1=1, m2=1, k=1)``.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``kind`` (the message lists the valid ones), or a parameter the plant does not
+        take or rejects (the message names it).
+    """
+    try:
+        cls = PLANTS[kind]
+    except (KeyError, TypeError):
+        raise ValueError(f"kind must be one of {', '.join(PLANTS)}; got {kind!r}") from None
+    try:
+        return cls(**params)
+    except TypeError as exc:
+        raise ValueError(f"plant {kind!r}: {exc}") from None
