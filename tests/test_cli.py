@@ -333,7 +333,7 @@ def test_solve_plot_is_a_png_and_a_failed_plot_leaves_no_files(tmp_path, monkeyp
     def broken(shaper, spec):
         raise RuntimeError("figure failed")
 
-    monkeypatch.setattr(cli, "_solution_figure", broken)
+    monkeypatch.setattr(cli, "solution_figure", broken)
     failed = run("solve", problem, "--plot", png, "--json", out)
     assert failed.exit_code == 3
     assert "internal error: RuntimeError: figure failed" in failed.stderr

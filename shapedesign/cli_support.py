@@ -1,0 +1,327 @@
+"""Support for the command line: input loading, error handling, reports, JSON and figures.
+
+Kept apart from :mod:`shapedesign.cli` (which only declares the commands) so each stays small.
+Bad input raises :class:`InputError` (or :class:`~shapedesign.spec.ProblemError`), whose message
+already names the file, the field and what was expected; :func:`guard` turns it into exit code 2.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from . import __version__
+
+__all__ = [
+    "InputError",
+    "guard",
+    "load_shaper_file",
+    "find_problems_dir",
+    "result_to_dict",
+    "out",
+    "err",
+]
+
+out = Console(highlight=False, soft_wrap=True)
+err = Console(stderr=True, highlight=False, soft_wrap=True)
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+
+
+class InputError(ValueError):
+    """Bad input to a command: the message already names the file or option and the field."""
+
+
+# -- error handling --------------------------------------------------------------------------
+@contextlib.contextmanager
+def guard(debug: bool):
+    """Turn bad input into exit 2 and crashes into exit 3, with a traceback only with --debug."""
+    try:
+        yield
+    except typer.Exit:
+        raise
+    except Exception as exc:
+        if debug:
+            raise
+        from .spec import ProblemError
+
+        if isinstance(exc, (InputError, ProblemError)):
+            err.print(f"error: {exc}", markup=False)
+            raise typer.Exit(EXIT_BAD_INPUT) from None
+        err.print(
+            f"internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)",
+            markup=False,
+        )
+        raise typer.Exit(EXIT_INTERNAL) from None
+
+
+def check_output(path: Path | None, option: str) -> None:
+    """Fail before any work when an output file cannot be written."""
+    if path is None:
+        return
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"{option} {path}: directory {parent} does not exist")
+    if path.is_dir():
+        raise InputError(f"{option} {path}: is a directory, expected a file name")
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"{option} {path}: directory {parent} is not writable")
+
+
+def write_json(path: Path, data: dict) -> None:
+    from .atomic import write_text
+
+    write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+    err.print(f"wrote {path}", markup=False)
+
+
+def save_figure(fig, path: Path) -> None:
+    """Save a matplotlib figure atomically and close it."""
+    import matplotlib.pyplot as plt
+
+    from .atomic import atomic_path
+
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    err.print(f"wrote {path}", markup=False)
+
+
+def use_agg() -> None:
+    import matplotlib
+
+    if not os.environ.get("MPLBACKEND"):
+        matplotlib.use("Agg")
+
+
+# -- inputs ----------------------------------------------------------------------------------
+def load_spec(path: Path):
+    from .spec import load_problem
+
+    return load_problem(path)
+
+
+def json_error(path: Path, exc: json.JSONDecodeError) -> InputError:
+    return InputError(f"{path}:{exc.lineno}: malformed JSON: {exc.msg} (column {exc.colno})")
+
+
+def load_shaper_file(path: Path, fmt: str | None = None):
+    """A shaper from a file: JSON (a shaper or a ``solve --json`` result) or any export format.
+
+    The format comes from ``fmt`` or the suffix (``.json``, ``.csv``, ``.h``, ``.g``/``.gcode``
+    for RepRapFirmware, ``.cfg`` for Klipper). Returns ``(shaper, data)`` with ``data`` the
+    parsed JSON mapping (or ``None``).
+
+    Raises
+    ------
+    InputError
+        Naming the file, the field and what was expected.
+    """
+    from .export import FORMATS, parse_shaper
+    from .shaper import Shaper
+
+    by_suffix = {".json": "json", ".csv": "csv", ".h": "c", ".g": "rrf", ".gcode": "rrf"}
+    by_suffix[".cfg"] = "klipper"
+    fmt = fmt or by_suffix.get(path.suffix.lower(), "json")
+    if fmt not in FORMATS:
+        raise InputError(f"--format {fmt}: expected one of {', '.join(FORMATS)}")
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read shaper file: {exc.strerror or exc}") from None
+    if not text.strip():
+        raise InputError(f"{path}: shaper file is empty")
+    if fmt != "json":
+        try:
+            return parse_shaper(text, fmt), None
+        except ValueError as exc:
+            raise InputError(f"{path}: not a {fmt} shaper: {exc}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise json_error(path, exc) from None
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: expected a JSON object with amplitudes and times")
+    body, where = data, ""
+    if "shaper" in data:
+        body, where = data["shaper"], "shaper."
+        if not isinstance(body, dict):
+            state = data.get("status", "unknown")
+            raise InputError(f"{path}: field shaper: no shaper in this result (status {state})")
+    for key in ("amplitudes", "times"):
+        if key not in body:
+            raise InputError(f"{path}: field {where}{key}: required field is missing")
+        if not isinstance(body[key], list):
+            raise InputError(f"{path}: field {where}{key}: expected a list of numbers")
+    try:
+        return Shaper.from_dict(body), data
+    except ValueError as exc:
+        raise InputError(f"{path}: field {where.rstrip('.') or 'shaper'}: {exc}") from None
+
+
+def find_problems_dir() -> Path | None:
+    """The shipped ``problems/`` folder: ``$SHAPEDESIGN_PROBLEMS``, ``./problems``, or the one
+    beside the package in a repository checkout."""
+    candidates = [os.environ.get("SHAPEDESIGN_PROBLEMS"), Path.cwd() / "problems"]
+    candidates.append(Path(__file__).resolve().parent.parent / "problems")
+    for c in candidates:
+        if c and Path(c).is_dir():
+            return Path(c)
+    return None
+
+
+# -- reports ---------------------------------------------------------------------------------
+def status_text(status) -> str:
+    return str(getattr(status, "value", status))
+
+
+def impulse_table(shaper, sample_time: float | None = None, max_rows: int = 24) -> Table:
+    """Impulses as a table; long grid solutions show their first and last rows only."""
+    tiny = int(np.sum(np.abs(shaper.amplitudes) < 1e-9))
+    title = f"{shaper.n_impulses} impulses, duration {shaper.duration:.6g} s"
+    if tiny:
+        title += f" ({tiny} of magnitude below 1e-9)"
+    table = Table(title=title)
+    table.add_column("#", justify="right")
+    table.add_column("time (s)", justify="right")
+    table.add_column("amplitude", justify="right")
+    table.add_column("running sum", justify="right")
+    aligned = sample_time is not None and shaper.is_aligned(sample_time)
+    if aligned:
+        table.add_column("sample", justify="right")
+        indices = shaper.sample_indices(sample_time)
+    n = shaper.n_impulses
+    shown = range(n) if n <= max_rows else [*range(max_rows // 2), *range(n - max_rows // 4, n)]
+    sums = shaper.partial_sums
+    previous = -1
+    for i in shown:
+        if i != previous + 1:
+            table.add_row("...", f"({i - previous - 1} more)", "", "", *([""] if aligned else []))
+        row = [str(i), f"{shaper.times[i]:.9g}", f"{shaper.amplitudes[i]:.9g}", f"{sums[i]:.6g}"]
+        if aligned:
+            row.append(str(int(indices[i])))
+        table.add_row(*row)
+        previous = i
+    return table
+
+
+def mode_table(spec, report) -> Table:
+    table = Table(title="Residual vibration per mode (dense verification grid)")
+    for col in ("mode", "frequency (Hz)", "damping ratio", "requirement", "worst V", "I(Vtol)"):
+        table.add_column(col, justify="right" if col != "requirement" else "left")
+    table.add_column("ok")
+    for i, mode in enumerate(spec.modes):
+        (f_lo, f_hi), (z_lo, z_hi) = mode.frequency_range, mode.damping_range
+        band = f"{f_lo:g}" if f_lo == f_hi else f"{f_lo:g} - {f_hi:g}"
+        damp = f"{z_lo:g}" if z_lo == z_hi else f"{z_lo:g} - {z_hi:g}"
+        names = [f"mode[{i}].vibration", f"mode[{i}].zero_vibration"]
+        checks = [c for c in report.checks if c.name in names or c.name.startswith(f"mode[{i}].")]
+        vib = next((c for c in checks if c.name == names[0]), None)
+        zero = next((c for c in checks if c.name == names[1]), None)
+        needs = []
+        if mode.tolerance is not None:
+            needs.append(f"V <= {mode.tolerance:g}")
+        if mode.zero_vibration:
+            needs.append(f"V = 0 + {mode.derivatives} deriv." if mode.derivatives else "V = 0")
+        if not needs:
+            needs.append("minimised")
+        shown = vib if vib is not None else zero
+        worst = "-" if shown is None else f"{shown.value:.4g}"
+        ins = report.insensitivity.get(i)
+        ok = all(c.passed for c in checks)
+        table.add_row(
+            str(i),
+            band,
+            damp,
+            ", ".join(needs),
+            worst,
+            "-" if ins is None else f"{ins:.4f}",
+            "yes" if ok else "NO",
+        )
+    return table
+
+
+def print_verification(spec, report) -> None:
+    if spec.modes:
+        out.print(mode_table(spec, report))
+    for c in report.checks:
+        if c.name == "weighted_vibration":
+            out.print(f"weighted RMS vibration over the spectrum: {c.value:.4g}", markup=False)
+    verdict = "PASSED" if report.passed else "FAILED"
+    out.print(
+        f"verification {verdict}: worst vibration {report.worst_vibration:.4g} "
+        f"over {len(report.checks)} checks",
+        markup=False,
+    )
+    for c in report.failed:
+        limit = "-" if c.limit is None else f"{c.limit:.6g}"
+        out.print(f"  FAIL {c.name}: value {c.value:.6g}, limit {limit}; {c.detail}", markup=False)
+
+
+def verification_json(report) -> dict:
+    data = report.to_dict()
+    data.pop("shaper", None)  # the result's own "shaper" entry holds it
+    return data
+
+
+def result_to_dict(result, spec, problem_path: Path | None = None) -> dict:
+    """JSON form of a design result (design.md §3) with the spec echoed back.
+
+    Keys: ``status``, ``success``, ``message``, ``backend``, ``solve_time`` (s), ``duration``
+    (s, or ``None``), ``shaper`` ({amplitudes, times} or ``None``), ``verification``
+    ({passed, worst_vibration, checks, ...} or ``None``), ``problem`` ({path, spec}).
+    """
+    shaper = getattr(result, "shaper", None)
+    report = getattr(result, "verification", None)
+    return {
+        "shapedesign_version": __version__,
+        "status": status_text(result.status),
+        "success": bool(result.success),
+        "message": str(getattr(result, "message", "") or ""),
+        "backend": str(getattr(result, "backend", "") or ""),
+        "solve_time": float(result.solve_time),
+        "duration": None if shaper is None else float(shaper.duration),
+        "shaper": None if shaper is None else shaper.to_dict(),
+        "verification": None if report is None else verification_json(report),
+        "problem": {
+            "path": None if problem_path is None else str(problem_path),
+            "spec": spec.model_dump(mode="json"),
+        },
+    }
+
+
+def solution_figure(shaper, spec):
+    """Sensitivity over each mode's band (top) and the shaped step response (bottom)."""
+    use_agg()
+    import matplotlib.pyplot as plt
+
+    from .plotting import plot_sensitivity, plot_shaped_response
+
+    fig = plt.figure(figsize=(8, 9))
+    grid = fig.add_gridspec(3, 1, height_ratios=[1.2, 1, 1])
+    ax_v = fig.add_subplot(grid[0])
+    lo, hi = spec.lowest_frequency, spec.highest_frequency
+    f = np.linspace(0.5 * lo, 1.5 * hi, 1200)
+    for i, mode in enumerate(spec.modes or [None]):
+        z = 0.0 if mode is None else mode.damping_range[1]
+        tol = None if mode is None else mode.tolerance
+        plot_sensitivity(shaper, f, damping_ratio=z, tolerance=tol, labels=[f"mode {i}"], ax=ax_v)
+        if mode is not None:
+            f_lo, f_hi = mode.frequency_range
+            if f_hi > f_lo:
+                ax_v.axvspan(f_lo, f_hi, color=f"C{i}", alpha=0.12)
+    ax_v.set_title(f"{spec.name or 'shaper'}: sensitivity (shaded: each mode's band)")
+    f0, z0 = spec.modes[0].nominal if spec.modes else (lo, 0.0)
+    axes = (fig.add_subplot(grid[1]), fig.add_subplot(grid[2]))
+    plot_shaped_response(shaper, f0, z0, sample_time=spec.sample_time, labels=["shaped"], axes=axes)
+    fig.tight_layout()
+    return fig
