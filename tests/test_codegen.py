@@ -11,7 +11,7 @@ import pytest
 
 from shapedesign import library
 from shapedesign.codegen import generate_c
-from shapedesign.realtime import ShaperFilter
+from shapedesign.realtime import MultiAxisShaperFilter, ShaperFilter
 from shapedesign.shaper import Shaper
 
 CC = shutil.which("gcc") or shutil.which("cc") or shutil.which("clang")
@@ -100,6 +100,52 @@ def test_generated_c_reset_value_and_float(tmp_path):
     got32 = _compile_and_run(single, "float", tmp_path / "f", u, reset_value=2.0)
     np.testing.assert_allclose(got32, expected, rtol=0, atol=1e-5)
     assert not np.array_equal(got32, expected)  # really single precision
+
+
+TWO_AXES = r"""
+#include <stdio.h>
+#include "axis_x.h"
+#include "axis_y.h"
+
+int main(void)
+{
+    size_t k, n;
+    double x, y;
+    axis_x_state sx;
+    axis_y_state sy;
+    if (scanf("%zu", &n) != 1) return 2;
+    axis_x_reset(&sx, 0.0);
+    axis_y_reset(&sy, 0.0);
+    for (k = 0; k < n; ++k) {
+        if (scanf("%lf %lf", &x, &y) != 2) return 3;
+        printf("%.17g %.17g\n", axis_x_step(&sx, x), axis_y_step(&sy, y));
+    }
+    return 0;
+}
+"""
+
+
+@needs_cc
+def test_two_generated_axes_link_together_and_match_multi_axis(tmp_path):
+    """One program with a filter per axis (no symbol clash), against MultiAxisShaperFilter."""
+    shapers = [library.zvd(4.0, 0.02), library.ei(7.5, 0.05)]
+    dt = 1e-3
+    for shaper, name in zip(shapers, ("axis_x", "axis_y"), strict=True):
+        generate_c(shaper, dt, name=name).write(tmp_path)
+    (tmp_path / "main.c").write_text(TWO_AXES)
+    flags = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-O2"]
+    sources = ["main.c", "axis_x.c", "axis_y.c"]
+    subprocess.run(
+        [CC, *flags, "-o", "xy", *sources], cwd=tmp_path, check=True, capture_output=True
+    )
+    u = np.random.default_rng(2).normal(size=(4000, 2))
+    text = f"{len(u)}\n" + "\n".join(f"{a!r} {b!r}" for a, b in u.tolist())
+    run = subprocess.run(
+        [str(tmp_path / "xy")], input=text, capture_output=True, text=True, check=True
+    )
+    got = np.array(run.stdout.split(), dtype=float).reshape(-1, 2)
+    expected = MultiAxisShaperFilter(shapers, dt).process(u)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
 
 
 def test_generated_code_is_static_and_self_contained():
