@@ -233,3 +233,52 @@ def test_summary_numbers():
     assert s["max_error"] == res.max_error > s["rms_error"] > 0
     assert res.time.shape == res.error.shape == res.effort.shape == (4 * 10 * 20 + 1,)
     assert res.sample_error.shape == res.sample_time.shape == (41,)
+
+
+def _pulse(t):
+    t = np.asarray(t, dtype=float)
+    return np.where((t >= 0) & (t <= 4.0), 0.5 * np.sin(np.pi * t / 4.0) ** 2, 0.0)
+
+
+def test_disturbance_response_matches_independent_integration():
+    system = DelaySystem(gain=0.0)
+    res = simulate_delay_system(system, COSINE, 6.0, feedforward="none", disturbance=_pulse)
+    sol = solve_ivp(
+        lambda t, s: [s[1], (float(_pulse(t)) - 0.5 * s[1]) / 1.0],
+        (0.0, 6.0),
+        [0.0, 0.0],
+        t_eval=res.time,
+        rtol=1e-11,
+        atol=1e-13,
+        max_step=0.01,
+    )
+    assert np.ptp(sol.y[0]) > 1.0
+    assert np.max(np.abs(res.output - sol.y[0])) < 1e-6
+
+
+def test_measured_disturbance_feedforward_fig_9_21():
+    # Measured tau or more ahead, the disturbance is cancelled exactly; measured late, the
+    # cancellation is partial and improves with the preview.
+    system = DelaySystem(gain=3.0)
+    clean = simulate_delay_system(system, COSINE, 10.0)
+    runs = {
+        p: simulate_delay_system(
+            system, COSINE, 10.0, disturbance=_pulse, disturbance_preview=p
+        ).max_error
+        for p in (None, 0.0, 0.05, 0.1, 0.3)
+    }
+    assert clean.max_error < 1e-12
+    assert runs[0.1] < 1e-12 and runs[0.3] < 1e-12
+    assert runs[None] > 3 * runs[0.0]
+    assert runs[0.0] > 1.5 * runs[0.05] > 0
+
+
+def test_bad_disturbance_arguments():
+    with pytest.raises(ValueError, match="disturbance_preview"):
+        simulate_delay_system(DelaySystem(), COSINE, 1.0, disturbance_preview=0.1)
+    with pytest.raises(ValueError, match="disturbance_preview"):
+        simulate_delay_system(
+            DelaySystem(), COSINE, 1.0, disturbance=_pulse, disturbance_preview=-0.1
+        )
+    with pytest.raises(ValueError, match="disturbance"):
+        simulate_delay_system(DelaySystem(), COSINE, 1.0, disturbance=np.ones(3))

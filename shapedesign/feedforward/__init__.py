@@ -10,7 +10,8 @@ generators. They do not fight the feedback loop, so they are the more robust cho
 
 **Feedforward control** produces a *force acting on the plant* that is added to the feedback
 controller's force. There is no feedforward without a feedback loop. The plant inversion of a
-delay system (:mod:`.delay`, seed §9.3.1) and the friction compensation of :mod:`.friction`
+delay system and the cancellation of a measured disturbance (:mod:`.delay`, seed §9.3.1 and
+Fig. 9.21) and the friction compensation of :mod:`.friction`
 (seed §9.3.2) are feedforward: they track better than command generation but depend on the model
 and can overrule the loop (a 5 % model error destabilises the ``K = 7`` delay loop, Fig. 9.27).
 

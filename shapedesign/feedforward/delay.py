@@ -17,6 +17,10 @@ the response to the held feedback samples and the response to the feedforward.
   to ``r``: exactly ``r`` for a perfect model (so the perfect-model error is round-off), and a
   first-order filter (discretised with a first-order hold) otherwise.
 
+A measured disturbance force (seed Fig. 9.21) can be added, with or without its feedforward
+``-d`` sent ahead by the time the measurement precedes the disturbance; it reaches the plant as
+a continuous force, simulated with a first-order hold on the output grid.
+
 Reading of the seed's figures: with the zero-order hold at 10 Hz *plus* 0.1 s of transport
 delay the ``K = 7`` loop grows as ``e^{0.24 t}`` (spectral radius 1.0245 per sample). The seed's
 Fig. 9.23-9.24 (``K = 7`` step effort within +-20 over 10 s) match a loop whose total delay is
@@ -242,7 +246,11 @@ class DelayResponse:
     time, desired, output, error : ndarray
         Seconds; ``r(t)``; plant output ``y(t)``; tracking error ``r - y``.
     effort, feedback_effort, feedforward_effort : ndarray
-        Controller output (force) at the controller, before the delay, and its two parts.
+        Controller output (force) at the controller, before the delay, and its two parts
+        (the feedforward part includes a disturbance feedforward). Feedforward sent before
+        ``t = 0`` (the look-ahead) is not in these arrays.
+    disturbance : ndarray
+        The disturbance force acting on the plant (zeros without one).
     sample_time, sample_error : ndarray
         Controller instants ``kT`` and the error there.
     max_error, rms_error, final_error, max_effort : float
@@ -267,6 +275,7 @@ class DelayResponse:
     feedforward: str
     mass_error: float
     damping_error: float
+    disturbance: np.ndarray | None = None
 
     @property
     def max_error(self) -> float:
@@ -327,6 +336,8 @@ def simulate_delay_system(
     mass_error: float = 0.0,
     damping_error: float = 0.0,
     reference=None,
+    disturbance=None,
+    disturbance_preview: float | None = None,
     substeps: int = 20,
 ) -> DelayResponse:
     """Simulate the loop of seed Fig. 9.22 with or without inverse-model feedforward.
@@ -351,6 +362,15 @@ def simulate_delay_system(
         Reference samples ``r_k`` for the feedback (e.g. a ZPETC command, seed Fig. 9.39),
         replacing ``r(kT)``; missing trailing samples hold the last one. The error is still
         measured against ``trajectory``.
+    disturbance : callable, optional
+        A force ``d(t)`` acting directly on the plant (after the actuator delay), vectorised,
+        zero for ``t < 0``.
+    disturbance_preview : float, optional
+        Disturbance feedforward (seed Fig. 9.21): the disturbance is measured this many
+        seconds (``>= 0``) before it acts, and ``-d`` is added to the controller's output.
+        Through the actuator delay the plant receives ``-d(t - tau + min(preview, tau))``:
+        the cancellation is exact when the measurement comes at least ``tau`` early. ``None``
+        (default): no disturbance feedforward.
     substeps : int
         Output points per controller sample (>= 1).
 
@@ -374,6 +394,12 @@ def simulate_delay_system(
     em = _checks.real("mass_error", mass_error, minimum=-1.0, strict=True)
     eb = _checks.real("damping_error", damping_error, minimum=-1.0, strict=True)
     n_sub = _checks.count("substeps", substeps, minimum=1)
+    if disturbance is not None and not callable(disturbance):
+        raise ValueError(f"disturbance must be a callable d(t), got {disturbance!r}")
+    if disturbance_preview is not None:
+        if disturbance is None:
+            raise ValueError("disturbance_preview needs a disturbance")
+        disturbance_preview = _checks.nonnegative("disturbance_preview", disturbance_preview)
 
     T, K, tau = system.sample_time, system.gain, system.delay
     m, b = system.mass, system.damping
@@ -403,6 +429,18 @@ def simulate_delay_system(
     if feedforward == "continuous":
         y_ff = _inverse_response(r, h, m, b, m_hat, b_hat)
         u_ff_t = inverse(t + tau)
+    # Disturbance and its feedforward reach the plant as a continuous force (first-order hold).
+    d_t = np.zeros_like(t)
+    y_d = np.zeros_like(t)
+    if disturbance is not None:
+        d_t = np.asarray(disturbance(t), dtype=float) * np.ones_like(t)
+        net = d_t.copy()
+        if disturbance_preview is not None:
+            lag = tau - min(disturbance_preview, tau)
+            # Exact zero when lag == 0: the same samples are subtracted.
+            net = net - np.asarray(disturbance(t - lag), dtype=float) * np.ones_like(t)
+            u_ff_t = u_ff_t - np.asarray(disturbance(t + disturbance_preview), dtype=float)
+        y_d = _foh_response(system, net, h)
     # Held signal w_k for k = -(q + 1) .. n_samples (index offset q + 1).
     k_first = -(q + 1)
     w = np.zeros(n_samples + 1 - k_first)
@@ -434,7 +472,7 @@ def simulate_delay_system(
     y_fb = np.zeros_like(t)
     u_fb_k = np.zeros(n_samples + 1)
     for k in range(n_samples + 1):
-        y_k = x[0] + y_ff[k * n_sub]
+        y_k = x[0] + y_ff[k * n_sub] + y_d[k * n_sub]
         u_fb_k[k] = K * (ref[k] - y_k)
         w[k - k_first] = u_fb_k[k] + u_ff_k[k - k_first]
         if k == n_samples:
@@ -447,7 +485,7 @@ def simulate_delay_system(
         y_fb[i1 : i0 + n_sub] = C_P[n_before:] @ x_rho + C_G[n_before:] * w_new
         x = P_T_rest @ x_rho + G_T_rest * w_new
 
-    y = y_fb + y_ff
+    y = y_fb + y_ff + y_d
     u_fb_t = np.append(np.repeat(u_fb_k[:-1], n_sub), u_fb_k[-1])
     effort = u_fb_t + u_ff_t
     error = r - y
@@ -465,7 +503,26 @@ def simulate_delay_system(
         feedforward=feedforward,
         mass_error=em,
         damping_error=eb,
+        disturbance=d_t,
     )
+
+
+def _foh_response(system: DelaySystem, force: np.ndarray, h: float) -> np.ndarray:
+    """Plant output from rest for a force given on the output grid, linear between samples."""
+    M = np.zeros((4, 4))
+    M[0, 1] = 1.0
+    M[1, 1] = -system.damping / system.mass
+    M[1, 2] = 1.0 / system.mass
+    M[2, 3] = 1.0 / h  # the force ramps by `slope` over one step
+    E = expm(M * h)
+    Phi, g0, g1 = E[:2, :2], E[:2, 2], E[:2, 3]
+    x = np.zeros(2)
+    y = np.zeros_like(force)
+    slopes = np.diff(force)
+    for i, slope in enumerate(slopes):
+        x = Phi @ x + g0 * force[i] + g1 * slope
+        y[i + 1] = x[0]
+    return y
 
 
 def _inverse_response(r, h, m, b, m_hat, b_hat):
