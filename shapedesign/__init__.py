@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib
 
 from . import library
+from .design import DesignResult, DesignStatus, design
 from .library import get_shaper
 from .sensitivity import (
     insensitive_band,
@@ -26,9 +27,6 @@ __version__ = "0.1.0"
 # Public names that live in modules importing solvers or heavy libraries: loaded lazily so that
 # `import shapedesign` stays light (design.md §4).
 _LAZY = {
-    "design": "shapedesign.design",
-    "DesignResult": "shapedesign.design",
-    "DesignStatus": "shapedesign.design",
     "verify": "shapedesign.verify",
     "VerificationReport": "shapedesign.verify",
     "ShaperSpec": "shapedesign.spec",
@@ -49,6 +47,9 @@ _LAZY_MODULES = (
 
 __all__ = [
     "Shaper",
+    "design",
+    "DesignResult",
+    "DesignStatus",
     "library",
     "get_shaper",
     "residual_vibration",

@@ -1,0 +1,123 @@
+"""Clarabel called directly on the cone program (the default backend).
+
+Clarabel (Goulden, Goulart & Chen 2024) solves ``min 1/2 x'Px + q'x  s.t.  Ax + s = b,
+s in K`` with ``K`` a product of zero, non-negative and second-order cones. The LDL
+factorisation ``qdldl`` was 3-7x faster than the default on these small dense problems
+(design.md §2).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from . import Solution
+
+__all__ = ["solve", "to_clarabel"]
+
+#: Gap and feasibility tolerance of the interior-point iteration.
+TOLERANCE = 1e-10
+
+_OPTIMAL = {"Solved", "AlmostSolved"}
+_INFEASIBLE = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
+
+
+def to_clarabel(program):
+    """Clarabel data ``(P, q, A, b, cone sizes)`` of a cone program.
+
+    Returns
+    -------
+    P : scipy.sparse.csc_matrix, shape (n, n), upper triangle of ``2 L'L`` (or empty)
+    q : ndarray, shape (n,)
+    A : scipy.sparse.csc_matrix, shape (m, n)
+    b : ndarray, shape (m,)
+    sizes : (n_zero, n_nonneg, n_soc)
+        Rows of the zero cone, of the non-negative cone, and the number of 3-d cones.
+    """
+    from scipy import sparse
+
+    p = program
+    n = p.n_variables
+    fixed = np.isfinite(p.lower) & (p.lower == p.upper)
+    fix_rows = np.flatnonzero(fixed)
+    # A variable with equal bounds is an equality: two opposite inequalities would leave the
+    # interior-point method no interior.
+    lo_rows = np.flatnonzero(np.isfinite(p.lower) & ~fixed)
+    hi_rows = np.flatnonzero(np.isfinite(p.upper) & ~fixed)
+    eye = np.eye(n)
+    k = p.head.shape[0]
+    # Cone k: s = b - A x = (head_k x + offset_k, body_k x) in SOC(3).
+    soc = np.empty((k, 3, n))
+    soc[:, 0, :] = -p.head
+    soc[:, 1:, :] = -p.body
+    soc_b = np.zeros((k, 3))
+    soc_b[:, 0] = p.offset
+    A = np.vstack(
+        [p.A_eq, eye[fix_rows], p.A_ub, -eye[lo_rows], eye[hi_rows], soc.reshape(3 * k, n)]
+    )
+    b = np.concatenate(
+        [p.b_eq, p.lower[fix_rows], p.b_ub, -p.lower[lo_rows], p.upper[hi_rows], soc_b.ravel()]
+    )
+    if p.L is not None:
+        P = sparse.triu(sparse.csc_matrix(2.0 * p.L.T @ p.L), format="csc")
+    else:
+        P = sparse.csc_matrix((n, n))
+    n_nonneg = p.A_ub.shape[0] + lo_rows.size + hi_rows.size
+    return P, p.q.copy(), sparse.csc_matrix(A), b, (p.A_eq.shape[0] + fix_rows.size, n_nonneg, k)
+
+
+def solve(program, max_iter: int = 200, **options) -> Solution:
+    """Solve a :class:`~shapedesign.design.formulation.ConeProgram` with Clarabel.
+
+    Parameters
+    ----------
+    program : ConeProgram
+    max_iter : int
+        Interior-point iteration limit.
+    **options
+        Extra :class:`clarabel.DefaultSettings` attributes (e.g. ``tol_gap_rel``). cvxpy
+        expressions (``constraints``, ``objective``) need backend ``"cvxpy"``.
+
+    Returns
+    -------
+    Solution
+    """
+    for key in ("constraints", "objective"):
+        if options.pop(key, None):
+            raise ValueError(f"{key} (cvxpy expressions) needs backend='cvxpy'")
+    options.pop("solver", None)
+    import clarabel
+
+    start = time.perf_counter()
+    P, q, A, b, (n_zero, n_nonneg, n_soc) = to_clarabel(program)
+    cones = []
+    if n_zero:
+        cones.append(clarabel.ZeroConeT(n_zero))
+    if n_nonneg:
+        cones.append(clarabel.NonnegativeConeT(n_nonneg))
+    cones += [clarabel.SecondOrderConeT(3)] * n_soc
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.direct_solve_method = "qdldl"
+    settings.max_iter = int(max_iter)
+    # Tighter than Clarabel's defaults (1e-8): off-support amplitudes then fall to ~1e-9, so
+    # the support of a grid solution is unambiguous, for one or two more iterations.
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = TOLERANCE
+    settings.tol_ktratio = 1e-7
+    for key, value in options.items():
+        if not hasattr(settings, key):
+            raise ValueError(f"unknown Clarabel setting {key!r}")
+        setattr(settings, key, value)
+    try:
+        result = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+    except Exception as exc:  # a solver crash is a result, not an exception (design.md §4)
+        return Solution("error", None, float("nan"), 0, time.perf_counter() - start, str(exc))
+    elapsed = time.perf_counter() - start
+    name = str(result.status).split(".")[-1]
+    iterations = int(result.iterations)
+    if name in _OPTIMAL:
+        x = np.asarray(result.x, dtype=float)
+        return Solution("optimal", x, float(result.obj_val), iterations, elapsed, name)
+    status = "infeasible" if name in _INFEASIBLE else "error"
+    return Solution(status, None, float("nan"), iterations, elapsed, name)

@@ -1,0 +1,399 @@
+"""From a problem spec and a time grid to one solver-neutral cone program.
+
+Once the candidate impulse times ``t_j = j dt`` are fixed, every requirement of a shaper is
+linear or second-order-cone in the amplitudes (design.md §2):
+
+* zero vibration and ``n`` zero derivatives at a nominal mode: ``sum_j A_j t_j^k e^{s t_j} = 0``
+  (Singer & Seering 1990), real and imaginary parts, built from
+  :func:`shapedesign.sensitivity.mode_moments`;
+* a tolerance over a frequency x damping box: one 3-dimensional cone
+  ``||(c_k A, s_k A)|| <= Vtol`` per grid point (Singhose, Seering & Singer 1994), with the
+  kernels ``(c, s)`` of :func:`shapedesign.sensitivity.vibration_kernels` -- the same numbers
+  the verifier evaluates;
+* amplitude bounds, partial-sum bounds and unity DC gain: linear.
+
+The program is plain numpy data (:class:`ConeProgram`); the backends in
+:mod:`shapedesign.design.backends` translate it for one solver each.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..sensitivity import mode_moments, vibration_kernels
+
+__all__ = [
+    "Requirements",
+    "ConeProgram",
+    "requirements",
+    "build_program",
+    "base_time_step",
+    "zero_vibration_rows",
+]
+
+# Design target below the tolerance, relative: the verifier compares against the tolerance
+# itself and the solvers are accurate to about 1e-8.
+MARGIN = 1e-6
+
+
+@dataclass(frozen=True)
+class Requirements:
+    """The numeric content of a spec: constraint points, zero-vibration modes, bounds.
+
+    Attributes
+    ----------
+    frequency, damping_ratio : ndarray, shape (K,)
+        Band constraint points (Hz, ratio).
+    scale : ndarray, shape (K,)
+        Vibration limit of each point (its mode's tolerance; 1 for a mode without one, whose
+        points only enter a minimax objective).
+    hard : ndarray of bool, shape (K,)
+        True where the point carries a tolerance (a hard limit for every objective).
+    mode_index : ndarray of int, shape (K,)
+        Index into ``spec.modes`` of each point.
+    zero_modes : tuple of (frequency, damping_ratio, derivatives)
+        Nominal modes with exact zero vibration and ``derivatives`` zero derivatives.
+    amplitude_bounds, partial_sum_bounds : (float, float) or None
+    weights_frequency, weights : ndarray or None
+        Spectrum for ``min-weighted-vibration`` (Hz, normalised to sum 1).
+    """
+
+    frequency: np.ndarray
+    damping_ratio: np.ndarray
+    scale: np.ndarray
+    hard: np.ndarray
+    mode_index: np.ndarray
+    zero_modes: tuple = ()
+    amplitude_bounds: tuple = (0.0, 1.0)
+    partial_sum_bounds: tuple | None = None
+    weights_frequency: np.ndarray | None = None
+    weights: np.ndarray | None = None
+
+    @property
+    def has_band(self) -> bool:
+        return self.frequency.size > 0
+
+    @property
+    def positive(self) -> bool:
+        return self.amplitude_bounds[0] >= 0.0
+
+    def with_points(self, points) -> Requirements:
+        """A copy with extra constraint points ``[(mode_index, frequency, damping_ratio), ...]``.
+
+        The extra points take the limit of their mode (the exchange loop's worst points).
+        """
+        if not points:
+            return self
+        idx = np.array([int(p[0]) for p in points])
+        f = np.array([float(p[1]) for p in points])
+        z = np.array([float(p[2]) for p in points])
+        # Each extra point inherits the limit of an existing point of the same mode.
+        first = {int(m): k for k, m in reversed(list(enumerate(self.mode_index)))}
+        keep = np.array([int(m) in first for m in idx], dtype=bool)
+        idx, f, z = idx[keep], f[keep], z[keep]
+        src = np.array([first[int(m)] for m in idx], dtype=int)
+        return Requirements(
+            frequency=np.concatenate([self.frequency, f]),
+            damping_ratio=np.concatenate([self.damping_ratio, z]),
+            scale=np.concatenate([self.scale, self.scale[src]]),
+            hard=np.concatenate([self.hard, self.hard[src]]),
+            mode_index=np.concatenate([self.mode_index, idx]),
+            zero_modes=self.zero_modes,
+            amplitude_bounds=self.amplitude_bounds,
+            partial_sum_bounds=self.partial_sum_bounds,
+            weights_frequency=self.weights_frequency,
+            weights=self.weights,
+        )
+
+
+def _mode_points(mode, resolution):
+    n_f, n_z = mode.grid_counts(resolution)
+    lo, hi = mode.frequency_range
+    z_lo, z_hi = mode.damping_range
+    f = np.linspace(lo, hi, n_f) if n_f > 1 else np.array([mode.nominal[0]])
+    z = np.linspace(z_lo, z_hi, n_z) if n_z > 1 else np.array([mode.nominal[1]])
+    ff, zz = np.meshgrid(f, z, indexing="ij")
+    return ff.ravel(), zz.ravel()
+
+
+def requirements(spec, mode_indices=None) -> Requirements:
+    """Collect the numeric requirements of ``spec`` (optionally of some of its modes only).
+
+    A mode enters the band constraints when it has a ``tolerance``, or, for the
+    ``min-vibration`` objective, when it does not ask for exact zero vibration (its box is then
+    what the minimax objective reduces).
+    """
+    indices = range(len(spec.modes)) if mode_indices is None else mode_indices
+    fs, zs, scales, hards, owners, zero = [], [], [], [], [], []
+    for i in indices:
+        mode = spec.modes[i]
+        if mode.zero_vibration:
+            f0, z0 = mode.nominal
+            zero.append((f0, z0, int(mode.derivatives)))
+        minimax_only = spec.objective == "min-vibration" and not mode.zero_vibration
+        if mode.has_band or minimax_only:
+            f, z = _mode_points(mode, spec.resolution)
+            fs.append(f)
+            zs.append(z)
+            limit = mode.tolerance if mode.has_band else 1.0
+            scales.append(np.full(f.size, limit))
+            hards.append(np.full(f.size, mode.has_band))
+            owners.append(np.full(f.size, i))
+    wf = w = None
+    if spec.objective == "min-weighted-vibration":
+        # Undamped, as the verifier reports it: the spectrum carries no damping ratio.
+        wf = np.asarray(spec.spectrum.frequencies, dtype=float)
+        w = np.asarray(spec.spectrum.weights, dtype=float)
+        w = w / w.sum()
+        keep = w > 0
+        wf, w = wf[keep], w[keep]
+
+    def cat(parts, dtype=float):
+        return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype=dtype)
+
+    ps = spec.partial_sums
+    return Requirements(
+        frequency=cat(fs),
+        damping_ratio=cat(zs),
+        scale=cat(scales),
+        hard=cat(hards, bool),
+        mode_index=cat(owners, int),
+        zero_modes=tuple(zero),
+        amplitude_bounds=(float(spec.amplitudes.min), float(spec.amplitudes.max)),
+        partial_sum_bounds=None if ps is None else (float(ps.min), float(ps.max)),
+        weights_frequency=wf,
+        weights=w,
+    )
+
+
+def base_time_step(spec) -> float:
+    """Design-grid spacing in seconds.
+
+    The controller's ``sample_time`` when given (impulses then lie on its grid exactly), else
+    ``resolution.time_step``, else a 200th of the shortest undamped period in the spec
+    (design.md §2: finer grids cost much more than they give).
+    """
+    if spec.sample_time is not None:
+        return float(spec.sample_time)
+    if spec.resolution.time_step is not None:
+        return float(spec.resolution.time_step)
+    return 1.0 / (200.0 * spec.highest_frequency)
+
+
+def zero_vibration_rows(times, frequency, damping_ratio, derivatives):
+    """Coefficient rows of the zero-vibration (and derivative) conditions.
+
+    Row ``k`` holds the coefficients of ``A`` in the scaled moment ``M_k`` of
+    :func:`shapedesign.sensitivity.mode_moments`, which is linear in the amplitudes; the unit
+    amplitude vectors give the coefficients.
+
+    Returns
+    -------
+    ndarray, shape (2 (derivatives + 1), n)
+        Real parts, then imaginary parts.
+    """
+    t = np.asarray(times, dtype=float)
+    rows = mode_moments(np.eye(t.size), t, frequency, damping_ratio, derivatives)
+    return np.vstack([rows.real, rows.imag])
+
+
+@dataclass
+class ConeProgram:
+    """A convex program in solver-neutral form::
+
+        minimise    q @ x + ||L @ x||^2
+        subject to  A_eq @ x == b_eq
+                    A_ub @ x <= b_ub
+                    lower <= x <= upper
+                    ||body[k] @ x|| <= head[k] @ x + offset[k]      (3-dimensional cones)
+
+    Attributes
+    ----------
+    q : ndarray, shape (n,)
+    L : ndarray, shape (p, n) or None
+    A_eq, b_eq : ndarray, shapes (m_eq, n), (m_eq,)
+    A_ub, b_ub : ndarray, shapes (m_ub, n), (m_ub,)
+    lower, upper : ndarray, shape (n,), entries may be infinite
+    head : ndarray, shape (K, n);  offset : shape (K,);  body : shape (K, 2, n)
+    times : ndarray, shape (N + 1,)
+        Grid times of the amplitude variables ``x[:N + 1]``, seconds.
+    index : dict
+        Positions of auxiliary variables, e.g. ``{"v": N + 1}`` (the minimax level) or
+        ``{"u": slice(...)}`` (magnitudes of signed amplitudes).
+    kind : str
+        ``"minimax"``, ``"sparse"``, ``"weighted"`` or ``"feasibility"``.
+    """
+
+    q: np.ndarray
+    A_eq: np.ndarray
+    b_eq: np.ndarray
+    A_ub: np.ndarray
+    b_ub: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    head: np.ndarray
+    offset: np.ndarray
+    body: np.ndarray
+    times: np.ndarray
+    L: np.ndarray | None = None
+    index: dict = field(default_factory=dict)
+    kind: str = "minimax"
+
+    @property
+    def n_variables(self) -> int:
+        return int(self.q.size)
+
+    @property
+    def n_amplitudes(self) -> int:
+        return int(self.times.size)
+
+    def amplitudes(self, x) -> np.ndarray:
+        """The amplitude part of a solution vector."""
+        return np.asarray(x, dtype=float)[: self.n_amplitudes]
+
+
+def build_program(
+    req: Requirements, n_steps: int, dt: float, kind: str, last_sign: int = 0, zero_mask=None
+):
+    """Build the cone program for the grid ``t_j = j dt``, ``j = 0..n_steps``.
+
+    Parameters
+    ----------
+    req : Requirements
+    n_steps : int
+        Grid length ``N`` (``N + 1`` candidate impulses).
+    dt : float
+        Grid spacing, seconds.
+    kind : {"minimax", "sparse", "weighted"}
+        ``"minimax"``: minimise the level ``v`` with ``V_k <= v * scale_k`` at every band point
+        (the time-optimal search's oracle: feasible iff ``v* <= 1``; design.md §2).
+        ``"sparse"``: no band; minimise the time-weighted magnitude ``sum_j (t_j / t_N) |A_j|``
+        so the solution is a vertex with few, early impulses rather than an interior point.
+        ``"weighted"``: minimise ``sum_k w_k V_k^2`` over the spectrum with the band as hard
+        limits.
+    last_sign : {0, 1, -1}
+        Keep the last grid amplitude away from zero with this sign, so that the grid's end is
+        the shaper's last impulse (the damped-normalisation pitfall of design.md §2).
+    zero_mask : array_like of bool, shape (N + 1,), optional
+        Grid amplitudes fixed to zero (a re-solve on the support of an earlier solution).
+
+    Returns
+    -------
+    ConeProgram
+    """
+    n_steps = int(n_steps)
+    times = np.arange(n_steps + 1) * float(dt)
+    n_a = n_steps + 1
+    t_end = float(times[-1])
+    signed = not req.positive
+    n = n_a
+    index = {}
+    if kind == "minimax":
+        index["v"] = n
+        n += 1
+    elif kind == "sparse" and signed:
+        index["u"] = slice(n, n + n_a)
+        n += n_a
+
+    def pad(mat):
+        mat = np.atleast_2d(mat)
+        out = np.zeros((mat.shape[0], n))
+        out[:, : mat.shape[1]] = mat
+        return out
+
+    # Equalities: unity DC gain and zero vibration (+ derivatives) at each nominal mode.
+    eq_rows = [np.ones((1, n_a))]
+    for f0, z0, nd in req.zero_modes:
+        eq_rows.append(zero_vibration_rows(times, f0, z0, nd))
+    A_eq = pad(np.vstack(eq_rows))
+    b_eq = np.zeros(A_eq.shape[0])
+    b_eq[0] = 1.0
+
+    lower = np.full(n, -np.inf)
+    upper = np.full(n, np.inf)
+    lower[:n_a], upper[:n_a] = req.amplitude_bounds
+    ub_rows, ub_rhs = [], []
+    if req.partial_sum_bounds is not None and n_a > 1:
+        tri = np.tril(np.ones((n_a - 1, n_a)))
+        p_lo, p_hi = req.partial_sum_bounds
+        ub_rows += [tri, -tri]
+        ub_rhs += [np.full(n_a - 1, p_hi), np.full(n_a - 1, -p_lo)]
+    if zero_mask is not None:
+        mask = np.asarray(zero_mask, dtype=bool)
+        lower[:n_a][mask] = 0.0
+        upper[:n_a][mask] = 0.0
+    if last_sign > 0:
+        lower[n_a - 1] = max(lower[n_a - 1], _LAST_FLOOR * req.amplitude_bounds[1])
+    elif last_sign < 0:
+        upper[n_a - 1] = min(upper[n_a - 1], _LAST_FLOOR * req.amplitude_bounds[0])
+
+    q = np.zeros(n)
+    L = None
+    if kind == "minimax":
+        q[index["v"]] = 1.0
+        lower[index["v"]] = 0.0
+    elif kind == "sparse":
+        weight = times / t_end if t_end > 0 else np.zeros(n_a)
+        if signed:
+            u = index["u"]
+            q[u] = weight
+            lower[u] = 0.0
+            eye = np.eye(n_a)
+            # u >= A and u >= -A
+            ub_rows += [np.hstack([eye, -eye]), np.hstack([-eye, -eye])]
+            ub_rhs += [np.zeros(n_a), np.zeros(n_a)]
+        else:
+            q[:n_a] = weight
+    elif kind == "weighted":
+        c, s = vibration_kernels(times, req.weights_frequency, 0.0, t_end)
+        root = np.sqrt(req.weights)[:, None]
+        L = pad(np.vstack([root * c, root * s]))
+    else:
+        raise ValueError(f"kind must be 'minimax', 'sparse' or 'weighted', got {kind!r}")
+
+    if ub_rows:
+        A_ub = np.vstack([pad(r) for r in ub_rows])
+        b_ub = np.concatenate(ub_rhs)
+    else:
+        A_ub, b_ub = np.zeros((0, n)), np.zeros(0)
+
+    # Cones: ||(c_k A, s_k A)|| <= v scale_k (minimax) or <= scale_k (hard limits).
+    if kind == "minimax":
+        sel = np.ones(req.frequency.size, dtype=bool)
+    else:
+        sel = req.hard
+    f, z, scale = req.frequency[sel], req.damping_ratio[sel], req.scale[sel]
+    k = f.size
+    head = np.zeros((k, n))
+    offset = np.zeros(k)
+    body = np.zeros((k, 2, n))
+    if k:
+        c, s = vibration_kernels(times, f, z, t_end)
+        body[:, 0, :n_a] = c
+        body[:, 1, :n_a] = s
+        if kind == "minimax":
+            head[:, index["v"]] = scale
+        else:
+            offset[:] = scale * (1.0 - MARGIN)
+    return ConeProgram(
+        q=q,
+        A_eq=A_eq,
+        b_eq=b_eq,
+        A_ub=A_ub,
+        b_ub=b_ub,
+        lower=lower,
+        upper=upper,
+        head=head,
+        offset=offset,
+        body=body,
+        times=times,
+        L=L,
+        index=index,
+        kind=kind,
+    )
+
+
+# Smallest magnitude of a last grid amplitude held away from zero, relative to the bound.
+_LAST_FLOOR = 1e-3

@@ -1,0 +1,89 @@
+"""The outcome of a design: a status, the shaper, its verification and the work it took."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+from ..shaper import Shaper
+
+__all__ = ["DesignStatus", "DesignResult"]
+
+
+class DesignStatus(str, enum.Enum):
+    """How a design ended."""
+
+    #: Solved, and the shaper passed the independent verification.
+    OPTIMAL = "optimal"
+    #: No shaper meets the spec within its limits (the message says what was achievable).
+    INFEASIBLE = "infeasible"
+    #: The solver failed (its message is kept).
+    SOLVER_ERROR = "solver-error"
+    #: A shaper was found but did not pass the dense independent check.
+    VERIFICATION_FAILED = "verification-failed"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """What :func:`shapedesign.design` returns; never ``None``, never a solver exception.
+
+    Attributes
+    ----------
+    status : DesignStatus
+    shaper : Shaper or None
+        The designed shaper; for an infeasible spec the best shaper within its limits when one
+        exists (it fails verification), else ``None``.
+    verification : VerificationReport or None
+        The verifier's report on ``shaper`` against the spec (always attached with a shaper).
+    solve_time : float
+        Wall-clock seconds of the whole design (search, polish, verification).
+    backend : str
+        Name of the cone-program backend.
+    message : str
+        Human-readable summary; for an infeasible spec it says what was achievable.
+    objective_value : float
+        Duration (s) for ``min-duration``; worst vibration (or its ratio to the tolerance)
+        for ``min-vibration``; the weighted mean square vibration for
+        ``min-weighted-vibration``.
+    statistics : dict
+        ``grid_steps`` (N), ``time_step`` (s), ``solves``, ``iterations``, ``solver_time`` (s),
+        ``polish_rounds``, ``polish_iterations``, ``polished`` and ``exchange_points``.
+    """
+
+    status: DesignStatus
+    shaper: Shaper | None
+    verification: object | None
+    solve_time: float
+    backend: str
+    message: str = ""
+    objective_value: float = float("nan")
+    statistics: dict = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        """True when the design is optimal and verified."""
+        return self.status is DesignStatus.OPTIMAL
+
+    @property
+    def duration(self) -> float:
+        """Duration of the shaper in seconds (``nan`` without one)."""
+        return self.shaper.duration if self.shaper is not None else float("nan")
+
+    def to_dict(self) -> dict:
+        """Plain data for JSON: status, success, shaper, duration, verification, timings."""
+        ver = self.verification
+        return {
+            "status": self.status.value,
+            "success": self.success,
+            "message": self.message,
+            "shaper": None if self.shaper is None else self.shaper.to_dict(),
+            "duration": None if self.shaper is None else self.shaper.duration,
+            "objective_value": self.objective_value,
+            "verification": None if ver is None else ver.to_dict(),
+            "solve_time": self.solve_time,
+            "backend": self.backend,
+            "statistics": dict(self.statistics),
+        }

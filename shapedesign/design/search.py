@@ -1,0 +1,269 @@
+"""Grid solves and the time-optimal search over the grid length.
+
+Feasibility of a spec on the grid ``t_j = j dt`` is monotone in the grid length ``N`` (a
+feasible shaper stays feasible when the grid grows), so the shortest shaper is found by
+bisection on ``N`` (design.md §2). The oracle is the *minimax* solve -- minimise ``v`` with every
+band point ``V_k <= v Vtol_k``, feasible iff ``v* <= 1`` -- whose optimum is a vertex-like point
+with few non-zero amplitudes; a pure feasibility solve would return an interior point with every
+amplitude non-zero. Without band points the oracle minimises the time-weighted magnitude of the
+amplitudes instead (see :func:`~shapedesign.design.formulation.build_program`).
+
+The search brackets ``N`` on a coarse grid (a multiple of ``dt``, so still on any sample grid)
+from a lower bound, then refines on the design grid inside the coarse bracket.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .formulation import MARGIN, ConeProgram, Requirements, build_program
+
+__all__ = [
+    "GridSolver",
+    "GridSolution",
+    "SearchResult",
+    "duration_lower_bound",
+    "search",
+    "shortest",
+    "refine",
+    "max_steps",
+]
+
+# Coarse grid: about this many steps per shortest period.
+COARSE_STEPS_PER_PERIOD = 50
+
+
+@dataclass
+class GridSolution:
+    """One solve on the grid ``j dt``, ``j = 0..n_steps``.
+
+    ``level`` is the minimax ``v*`` (band problems), else 0 when feasible; ``inf`` when the
+    solver found the program infeasible or failed.
+    """
+
+    n_steps: int
+    dt: float
+    program: ConeProgram
+    status: str
+    x: np.ndarray | None
+    level: float
+    objective: float
+
+    @property
+    def feasible(self) -> bool:
+        return self.status == "optimal" and self.level <= 1.0 - MARGIN
+
+    @property
+    def amplitudes(self) -> np.ndarray:
+        return self.program.amplitudes(self.x)
+
+    @property
+    def times(self) -> np.ndarray:
+        return self.program.times
+
+    @property
+    def duration(self) -> float:
+        return self.n_steps * self.dt
+
+
+@dataclass
+class GridSolver:
+    """Builds and solves grid programs for one set of requirements, counting the work."""
+
+    req: Requirements
+    backend: object
+    options: dict = field(default_factory=dict)
+    solves: int = 0
+    iterations: int = 0
+    solver_time: float = 0.0
+    errors: list = field(default_factory=list)
+
+    def solve(
+        self, n_steps: int, dt: float, kind: str | None = None, last_sign: int = 0, zero_mask=None
+    ):
+        """Build and solve the program of grid length ``n_steps``; returns :class:`GridSolution`.
+
+        ``kind`` defaults to the time-optimal oracle (``"minimax"`` with band points, else
+        ``"sparse"``); ``last_sign`` and ``zero_mask`` go to :func:`build_program`.
+        """
+        if kind is None:
+            kind = "minimax" if self.req.has_band else "sparse"
+        program = build_program(
+            self.req, n_steps, dt, kind, last_sign=last_sign, zero_mask=zero_mask
+        )
+        sol = self.backend(program, **self.options)
+        self.solves += 1
+        self.iterations += sol.iterations
+        self.solver_time += sol.solve_time
+        if sol.status == "error":
+            self.errors.append(sol.message)
+        level = math.inf
+        if sol.ok:
+            level = float(sol.x[program.index["v"]]) if "v" in program.index else 0.0
+        return GridSolution(n_steps, dt, program, sol.status, sol.x, level, sol.objective)
+
+
+def duration_lower_bound(req: Requirements) -> float:
+    """A duration (s) that every feasible *positive* shaper exceeds; 0 for signed shapers.
+
+    Positive impulses within ``T < pi / omega`` have vibration vectors inside a sector of
+    angle ``omega T``, so ``V >= cos(omega T / 2)``: ``V <= Vtol`` at an undamped band point needs
+    ``T >= 2 acos(Vtol) / omega``, and zero vibration at a mode needs ``T >= T_d / 2``.
+    """
+    if not req.positive:
+        return 0.0
+    bound = 0.0
+    for f0, z0, _ in req.zero_modes:
+        bound = max(bound, 0.5 / (f0 * math.sqrt(1.0 - z0 * z0)))
+    undamped = req.hard & (req.damping_ratio == 0.0)
+    if undamped.any():
+        f = req.frequency[undamped]
+        tol = req.scale[undamped]
+        bound = max(bound, float(np.max(2.0 * np.arccos(np.minimum(tol, 1.0)) / (2 * np.pi * f))))
+    return bound
+
+
+@dataclass
+class SearchResult:
+    """Outcome of :func:`search`: the shortest feasible grid solution, or why there is none."""
+
+    best: GridSolution | None
+    longest: GridSolution | None = None
+    reason: str = ""
+
+
+def _bisect(solver, dt, lo, hi, hi_sol):
+    """Smallest feasible ``n`` in ``(lo, hi]``, ``lo`` infeasible and ``hi`` feasible."""
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        sol = solver.solve(mid, dt)
+        if sol.feasible:
+            hi, hi_sol = mid, sol
+        else:
+            lo = mid
+    return hi, hi_sol
+
+
+def _bracket_up(solver, dt, n_lo, n_cap, growth=1.5):
+    """Grow ``n`` from the infeasible ``n_lo`` until feasible or past ``n_cap``.
+
+    Returns ``(lo, hi, hi_solution)`` with ``hi_solution = None`` when nothing up to ``n_cap``
+    was feasible (then ``lo`` is the last infeasible ``n`` tried, ``n_cap`` itself).
+    """
+    lo = n_lo
+    n = max(n_lo + 1, int(math.ceil(n_lo * 1.25)))
+    while True:
+        n = min(n, n_cap)
+        sol = solver.solve(n, dt)
+        if sol.feasible:
+            return lo, n, sol
+        lo = n
+        if n >= n_cap:
+            return lo, None, None
+        n = max(n + 1, int(math.ceil(n * growth)))
+
+
+def shortest(solver: GridSolver, dt: float, n_max: int, lower: float = 0.0) -> SearchResult:
+    """Smallest feasible grid length on the grid ``j dt``, ``j <= n_max``.
+
+    Grows the length geometrically from the infeasible lower bound ``lower`` (s), then bisects.
+    When nothing up to ``n_max`` is feasible, ``longest`` is the solve at ``n_max``.
+    """
+    n_max = max(1, int(n_max))
+    n_lo = min(max(0, int(math.ceil(lower / dt - 1e-9)) - 1), n_max - 1)
+    lo, hi, hi_sol = _bracket_up(solver, dt, n_lo, n_max)
+    if hi_sol is None:
+        last = solver.solve(n_max, dt)
+        return SearchResult(None, last, _why(last, n_max * dt))
+    _, best = _bisect(solver, dt, lo, hi, hi_sol)
+    return SearchResult(best)
+
+
+def refine(solver: GridSolver, dt: float, coarse: GridSolution, n_max: int) -> SearchResult:
+    """Shortest feasible grid length on the fine grid ``j dt`` below a coarse solution.
+
+    The coarse grid is a subset of the fine one, so the fine optimum is at most the coarse
+    length; it lies just below, so probe two coarse steps down and widen while feasible.
+    """
+    k = max(1, int(round(coarse.dt / dt)))
+    hi = min(coarse.n_steps * k, n_max)
+    hi_sol = None
+    lo = max(0, hi - 2 * k)
+    while lo > 0:
+        probe = solver.solve(lo, dt)
+        if not probe.feasible:
+            break
+        hi, hi_sol = lo, probe
+        lo = max(0, lo - 2 * k)
+    if hi_sol is None:
+        hi_sol = solver.solve(hi, dt)
+    if not hi_sol.feasible:
+        # Extra constraint points may have been added since the coarse solve.
+        return shortest(solver, dt, n_max, lower=lo * dt)
+    _, best = _bisect(solver, dt, lo, hi, hi_sol)
+    return SearchResult(best)
+
+
+def search(
+    solver: GridSolver,
+    dt: float,
+    max_duration: float | None,
+    cap_duration: float,
+    coarse_factor: int = 1,
+    coarse: SearchResult | None = None,
+) -> SearchResult:
+    """Shortest feasible grid solution on the grid ``j dt`` (coarse bracket, then fine).
+
+    Parameters
+    ----------
+    solver : GridSolver
+    dt : float
+        Design-grid spacing, s.
+    max_duration : float or None
+        Longest shaper allowed, s; the search fails beyond it.
+    cap_duration : float
+        Give up beyond this duration when ``max_duration`` is not set, s.
+    coarse_factor : int
+        Bracket on the grid ``j (coarse_factor dt)`` first.
+    coarse : SearchResult, optional
+        That coarse search, when it has been run already.
+
+    Returns
+    -------
+    SearchResult
+        ``best`` is the minimal feasible grid solution; when none exists within the limit,
+        ``longest`` is the solve at the longest allowed grid (what is achievable there).
+    """
+    n_max = max_steps(dt, max_duration, cap_duration)
+    lower = duration_lower_bound(solver.req)
+    k = max(1, int(coarse_factor))
+    if coarse is None and k > 1 and n_max // k >= 2:
+        coarse = shortest(solver, k * dt, n_max // k, lower)
+    if coarse is not None:
+        if coarse.best is not None:
+            return refine(solver, dt, coarse.best, n_max)
+        # Nothing on the coarse grid: only the longest fine grid can still be feasible.
+        last = solver.solve(n_max, dt)
+        if not last.feasible:
+            return SearchResult(None, last, _why(last, n_max * dt))
+    return shortest(solver, dt, n_max, lower)
+
+
+def max_steps(dt: float, max_duration: float | None, cap_duration: float) -> int:
+    """Longest grid allowed: ``max_duration`` (or ``cap_duration``) in steps of ``dt``."""
+    limit = max_duration if max_duration is not None else cap_duration
+    return max(1, int(math.floor(limit / dt + 1e-9)))
+
+
+def _why(sol: GridSolution, duration: float) -> str:
+    if sol.status == "optimal":
+        return (
+            f"within {duration:.6g} s the smallest reachable vibration is {sol.level:.4g} "
+            "times each tolerance"
+        )
+    if sol.status == "infeasible":
+        return f"no shaper within {duration:.6g} s meets the equality and bound constraints"
+    return f"the solver failed at {duration:.6g} s ({sol.status})"

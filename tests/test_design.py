@@ -1,0 +1,291 @@
+"""design(spec) end to end: known optima from specs alone, every objective, failures as values.
+
+References: closed forms of shapedesign.library (Smith 1957, Singer & Seering 1990, Singhose,
+Seering & Singer 1994, Singhose et al. 1997) and /work/shared/reference/closed_forms.md.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+
+import shapedesign as sd
+from shapedesign.design import DesignResult, DesignStatus, design
+from shapedesign.sensitivity import residual_vibration
+from shapedesign.spec import ShaperSpec
+
+
+def _band(lo, hi, tol=0.05, **extra):
+    return ShaperSpec(modes=[{"frequency": {"min": lo, "max": hi}, "tolerance": tol}], **extra)
+
+
+def _assert_verified(result: DesignResult):
+    assert isinstance(result, DesignResult)
+    assert result.success, result.message
+    assert result.status is DesignStatus.OPTIMAL
+    assert result.verification is not None and result.verification.passed
+    assert result.solve_time > 0
+
+
+# -- known time-optimal shapers from the tolerance band alone ----------------------------------
+@pytest.mark.parametrize(
+    ("band", "duration", "reference"),
+    [
+        ((0.800275, 1.199725), 1.0, sd.library.ei),
+        ((0.63773, 1.36227), 1.5, sd.library.ei2),
+        ((0.51805, 1.48195), 2.0, sd.library.ei3),
+    ],
+    ids=["EI", "two-hump EI", "three-hump EI"],
+)
+def test_band_gives_multi_hump_ei_duration(band, duration, reference):
+    result = design(_band(*band))
+    _assert_verified(result)
+    assert result.shaper.duration == pytest.approx(duration, rel=1e-3)
+    assert result.objective_value == pytest.approx(result.shaper.duration)
+    # Equal ripple: the optimum touches the tolerance somewhere in the band.
+    assert result.verification.worst_vibration == pytest.approx(0.05, rel=1e-3)
+    # It is never longer than the closed form, which also meets the band.
+    ref = reference(1.0)
+    assert sd.verify(ref, _band(*band)).check("mode[0].vibration").value < 0.05 * 1.0001
+    assert result.shaper.duration <= ref.duration * (1 + 1e-3)
+
+
+def test_ei_band_reproduces_ei_impulses():
+    result = design(_band(0.800275, 1.199725))
+    ei = sd.library.ei(1.0)
+    assert result.shaper.n_impulses == 3
+    np.testing.assert_allclose(result.shaper.amplitudes, ei.amplitudes, atol=1e-3)
+    np.testing.assert_allclose(result.shaper.times, ei.times, atol=1e-3)
+
+
+@pytest.mark.parametrize("zeta", [0.0, 0.1])
+@pytest.mark.parametrize("n", [0, 1, 2])
+def test_zero_vibration_and_derivatives_reproduce_zv_family(n, zeta):
+    spec = ShaperSpec(
+        modes=[{"frequency": 1.0, "damping_ratio": zeta, "zero_vibration": True, "derivatives": n}]
+    )
+    result = design(spec)
+    _assert_verified(result)
+    ref = sd.library.zvdn(n, 1.0, zeta)
+    assert result.shaper.n_impulses == ref.n_impulses
+    np.testing.assert_allclose(result.shaper.amplitudes, ref.amplitudes, atol=1e-4)
+    np.testing.assert_allclose(result.shaper.times, ref.times, atol=1e-4)
+
+
+def test_unity_magnitude_zero_vibration():
+    spec = ShaperSpec(
+        modes=[{"frequency": 1.0, "zero_vibration": True}],
+        amplitudes={"min": -1.0, "max": 1.0},
+        partial_sums={"min": 0.0, "max": 1.0},
+    )
+    result = design(spec)
+    _assert_verified(result)
+    ref = sd.library.um_zv(1.0)
+    assert result.shaper.duration == pytest.approx(1.0 / 3.0, abs=1e-4)
+    np.testing.assert_allclose(result.shaper.amplitudes, ref.amplitudes, atol=1e-4)
+    np.testing.assert_allclose(result.shaper.times, ref.times, atol=1e-4)
+    # Negative impulses buy time: a third shorter than the positive ZV.
+    assert result.shaper.duration < sd.library.zv(1.0).duration
+
+
+# -- multi-mode ---------------------------------------------------------------------------------
+TWO_MODES = [
+    {"frequency": {"min": 0.9, "max": 1.1}, "tolerance": 0.05},
+    {"frequency": {"min": 2.5, "max": 3.0}, "tolerance": 0.05},
+]
+
+
+def test_concurrent_never_longer_than_convolved():
+    concurrent = design(ShaperSpec(modes=TWO_MODES, multimode="concurrent"))
+    convolved = design(ShaperSpec(modes=TWO_MODES, multimode="convolved"))
+    _assert_verified(concurrent)
+    _assert_verified(convolved)
+    assert concurrent.shaper.duration <= convolved.shaper.duration + 1e-9
+    # The convolution is the product of the single-mode designs (seed §9.2.5).
+    singles = [design(ShaperSpec(modes=[m])).shaper for m in TWO_MODES]
+    assert convolved.shaper.duration == pytest.approx(sum(s.duration for s in singles), rel=1e-9)
+    assert isinstance(convolved.statistics["grid_steps"], list)
+
+
+def test_zero_vibration_mode_with_band_mode():
+    spec = ShaperSpec(
+        modes=[
+            {"frequency": {"min": 0.9, "max": 1.1}, "tolerance": 0.05},
+            {"frequency": 4.0, "damping_ratio": 0.02, "zero_vibration": True},
+        ]
+    )
+    result = design(spec)
+    _assert_verified(result)
+    assert abs(residual_vibration(result.shaper, 4.0, 0.02)) < 1e-6
+
+
+# -- damping ranges and sample grids ---------------------------------------------------------------
+def test_damping_range_verifies_over_the_box():
+    spec = ShaperSpec(
+        modes=[
+            {
+                "frequency": {"min": 0.8, "max": 1.2},
+                "damping_ratio": {"min": 0.0, "max": 0.1},
+                "tolerance": 0.05,
+            }
+        ]
+    )
+    result = design(spec)
+    _assert_verified(result)
+    # Robust to damping costs time: longer than the undamped band's optimum (about 1.002 s).
+    assert result.shaper.duration > 1.002
+    f = np.linspace(0.8, 1.2, 401)
+    for z in (0.0, 0.05, 0.1):
+        assert np.max(residual_vibration(result.shaper, f, z)) <= 0.05 * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("zeta", [0.0, 0.05])
+def test_sample_grid_puts_every_impulse_on_a_sample(zeta):
+    spec = ShaperSpec(
+        modes=[{"frequency": {"min": 0.8, "max": 1.2}, "damping_ratio": zeta, "tolerance": 0.05}],
+        sample_time=0.01,
+    )
+    result = design(spec)
+    _assert_verified(result)
+    assert result.shaper.is_aligned(0.01)
+    assert result.statistics["time_step"] == pytest.approx(0.01)
+    assert not result.statistics["polished"]
+    # On a 10 ms grid the optimum cannot beat the continuous one (about 1.002 s at zeta = 0).
+    assert result.shaper.duration >= 0.99
+    assert result.shaper.duration <= 1.1
+
+
+def test_sample_grid_zero_vibration_is_exact_on_the_grid():
+    # ZV at 37 Hz, zeta = 0.1 on a 1 kHz grid: rounding a continuous ZV leaves 4 %
+    # (closed_forms.md); designing on the grid leaves nothing.
+    spec = ShaperSpec(
+        modes=[{"frequency": 37.0, "damping_ratio": 0.1, "zero_vibration": True}],
+        sample_time=0.001,
+    )
+    result = design(spec)
+    _assert_verified(result)
+    assert result.shaper.is_aligned(0.001)
+    assert residual_vibration(result.shaper, 37.0, 0.1) < 1e-6
+    rounded = sd.library.zv(37.0, 0.1).discretize(0.001, method="round")
+    assert residual_vibration(rounded, 37.0, 0.1) > 0.01
+
+
+# -- other objectives ----------------------------------------------------------------------------
+def test_min_vibration_at_fixed_duration():
+    spec = ShaperSpec(
+        modes=[{"frequency": {"min": 0.8, "max": 1.2}}],
+        objective="min-vibration",
+        max_duration=0.9,
+    )
+    result = design(spec)
+    _assert_verified(result)
+    assert result.shaper.duration <= 0.9 * (1 + 1e-9)
+    worst = result.verification.worst_vibration
+    assert worst == pytest.approx(result.objective_value, rel=1e-3)
+    # Shorter than EI, so it cannot reach 5 % over the band, but does far better than ZVD
+    # squeezed into the same time.
+    assert 0.05 < worst < 0.2
+    zvd = sd.library.zvd(1.0 / 0.9)
+    assert worst < np.max(residual_vibration(zvd, np.linspace(0.8, 1.2, 801)))
+
+
+def test_min_vibration_longer_duration_does_better():
+    def worst(duration):
+        spec = ShaperSpec(
+            modes=[{"frequency": {"min": 0.8, "max": 1.2}}],
+            objective="min-vibration",
+            max_duration=duration,
+        )
+        return design(spec).objective_value
+
+    assert worst(1.2) < worst(0.9)
+
+
+def test_min_weighted_vibration_over_a_spectrum():
+    freqs = [0.8, 0.9, 1.0, 1.1, 1.2]
+    weights = [1.0, 2.0, 4.0, 2.0, 1.0]
+    spec = ShaperSpec(
+        objective="min-weighted-vibration",
+        max_duration=1.0,
+        spectrum={"frequencies": freqs, "weights": weights},
+    )
+    result = design(spec)
+    _assert_verified(result)
+    assert result.shaper.duration <= 1.0 + 1e-9
+    w = np.array(weights) / sum(weights)
+    v = residual_vibration(result.shaper, np.array(freqs))
+    assert result.objective_value == pytest.approx(float(w @ v**2), rel=1e-9)
+    # Optimal: no worse than EI or ZVD of the same duration on the same weighted measure.
+    for ref in (sd.library.ei(1.0), sd.library.zvd(1.0)):
+        assert result.objective_value <= float(w @ residual_vibration(ref, np.array(freqs)) ** 2)
+
+
+# -- failures are values -------------------------------------------------------------------------
+def test_infeasible_duration_reports_what_is_achievable():
+    result = design(_band(0.8, 1.2, max_duration=0.8))
+    assert result.success is False
+    assert result.status is DesignStatus.INFEASIBLE
+    assert "smallest tolerance reachable is" in result.message
+    reachable = float(result.message.split("reachable is ")[1].split()[0])
+    # The best shaper within 0.8 s is attached and really has that worst vibration.
+    assert result.shaper is not None and result.shaper.duration <= 0.8 + 1e-9
+    assert result.verification is not None and not result.verification.passed
+    assert result.verification.worst_vibration == pytest.approx(reachable, rel=1e-2)
+    assert reachable > 0.05
+    # And how long it would have to be (the optimum is about 1.002 s).
+    assert "would be needed" in result.message
+
+
+def test_zero_vibration_too_short_is_infeasible():
+    spec = ShaperSpec(modes=[{"frequency": 1.0, "zero_vibration": True}], max_duration=0.4)
+    result = design(spec)
+    assert result.status is DesignStatus.INFEASIBLE
+    assert not result.success
+    assert "0.4" in result.message
+
+
+def test_result_to_dict_is_json_ready():
+    import json
+
+    result = design(ShaperSpec(modes=[{"frequency": 2.0, "zero_vibration": True}]))
+    data = json.loads(json.dumps(result.to_dict()))
+    assert data["status"] == "optimal" and data["success"] is True
+    assert data["duration"] == pytest.approx(0.25)
+    assert data["verification"]["passed"] is True
+    assert set(data["shaper"]) >= {"amplitudes", "times"}
+    assert data["statistics"]["solves"] >= 1
+
+
+def test_polish_off_keeps_grid_times():
+    result = design(_band(0.800275, 1.199725), polish=False)
+    _assert_verified(result)
+    dt = result.statistics["time_step"]
+    k = result.shaper.times / dt
+    np.testing.assert_allclose(k, np.round(k), atol=1e-9)
+    # Within a grid step or two of the continuous optimum.
+    assert 1.0 <= result.shaper.duration <= 1.0 + 3 * dt
+
+
+def test_design_accepts_a_mapping_and_rejects_other_input():
+    result = design({"modes": [{"frequency": 1.0, "zero_vibration": True}]})
+    assert result.success
+    with pytest.raises(ValueError, match="spec"):
+        design(42)
+    with pytest.raises(ValueError, match="backend"):
+        design({"modes": [{"frequency": 1.0, "zero_vibration": True}]}, backend="nope")
+
+
+def test_top_level_exports_without_loading_solvers():
+    assert sd.design is design
+    assert sd.DesignStatus is DesignStatus
+    assert sd.DesignResult is DesignResult
+    import subprocess
+
+    code = (
+        "import sys, shapedesign; "
+        "print(any(m in sys.modules for m in ('clarabel', 'cvxpy', 'casadi')))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
