@@ -5,6 +5,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from shapedesign.feedforward import FrictionSystem, Trajectory, simulate_friction_system
 
@@ -72,6 +74,47 @@ def test_newton_holds_while_sliding():
     assert np.max(np.abs(residual[safe])) < 2e-3
 
 
+def _karnopp(gain, duration=20.0, dt=2e-4, period=8.0):
+    """Independent fixed-step stick-slip model (Karnopp's zero-velocity band), no feedforward."""
+    s = FrictionSystem(gain=gain)
+    fc, fs = s.coulomb_force, s.static_force
+    w = 2 * math.pi / period
+    v_eps = 2 * dt * fc / s.base_mass
+    xa = va = xb = vb = 0.0
+    out_t, out_x, out_stuck = [], [], []
+    n = round(duration / dt)
+    every = round(0.01 / dt)
+    for i in range(n + 1):
+        t = i * dt
+        r = 1.0 - math.cos(w * t)
+        spring = s.stiffness * (xa - xb) + s.damping * (va - vb)
+        f_net = gain * (r - xa) - spring
+        stuck = abs(va) < v_eps and abs(f_net) <= fs
+        if i % every == 0:
+            out_t.append(t)
+            out_x.append(xa)
+            out_stuck.append(stuck)
+        if stuck:
+            va = 0.0
+        else:
+            direction = math.copysign(1.0, va if abs(va) >= v_eps else f_net)
+            va += dt * (f_net - fc * direction) / s.base_mass
+            xa += dt * va
+        vb += dt * spring / s.appendage_mass
+        xb += dt * vb
+    return np.array(out_t), np.array(out_x), np.array(out_stuck)
+
+
+@pytest.mark.parametrize("gain", [3.0, 7.0])
+def test_event_model_agrees_with_karnopp(gain):
+    res = _run(gain, feedforward=False)
+    t, x, stuck = _karnopp(gain)
+    assert np.allclose(t, res.time)
+    # First-order method: about 1e-5 at this step, halving with the step.
+    assert np.max(np.abs(x - res.base_position)) < 1e-4
+    assert np.mean(stuck != res.stuck) < 0.005
+
+
 def test_feedback_alone_improves_with_gain():
     errs = [_run(k, feedforward=False).base_rms_error for k in (3.0, 5.0, 7.0, 9.0)]
     assert all(e1 > e2 for e1, e2 in zip(errs[:-1], errs[1:], strict=True))
@@ -118,6 +161,30 @@ def test_static_ratio_makes_the_base_stick_at_reversals():
     assert res.stick_fraction > 0.0
     assert np.all(res.base_velocity[res.stuck] == 0.0)
     assert np.all(np.abs(res.net_force[res.stuck]) <= res.static_force * (1 + 1e-9))
+
+
+@settings(max_examples=8, deadline=None)
+@given(
+    gain=st.floats(0.5, 10.0),
+    error=st.floats(-0.2, 0.2),
+    static_ratio=st.floats(1.0, 1.6),
+    feedforward=st.booleans(),
+)
+def test_stick_slip_invariants(gain, error, static_ratio, feedforward):
+    system = FrictionSystem(gain=gain, static_ratio=static_ratio)
+    res = simulate_friction_system(
+        system, PATH_8, 10.0, feedforward=feedforward, model=system.with_model_error(error)
+    )
+    assert res.success
+    assert np.all(res.base_velocity[res.stuck] == 0.0)
+    assert np.all(np.abs(res.net_force[res.stuck]) <= res.static_force * (1 + 1e-9))
+    # Kinetic friction opposes the sliding velocity with exactly F_c.
+    moving = np.abs(res.base_velocity) > 1e-9
+    assert np.allclose(
+        res.friction_force[moving], -system.coulomb_force * np.sign(res.base_velocity[moving])
+    )
+    kinds = [k for _, k in res.events]
+    assert all(a != b for a, b in zip(kinds[:-1], kinds[1:], strict=True))
 
 
 @pytest.mark.parametrize(
