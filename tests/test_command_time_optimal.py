@@ -17,26 +17,26 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
 from shapedesign.command import time_optimal
-from shapedesign.plants import SpringMass, TwoMass, XYStage, simulate
+from shapedesign.plants import Crane, SpringMass, TwoMass, XYStage, simulate
 
 OMEGA = np.sqrt(2.0)
 PLANT = TwoMass(1.0, 1.0, 1.0)
 
 
-def _conditions(times, derivatives):
+def _conditions(times, derivatives, omega=OMEGA, mass_distance=2.0):
     """Residuals of the reduced conditions for steps +1, -2, +2, ..., -2, +1 at ``times``:
     the rigid-body displacement, then ``d^k S / dw^k = 0`` for ``k = 0..derivatives``."""
     t = np.asarray(times)
     amps = np.array([1.0] + [-2.0 if k % 2 == 0 else 2.0 for k in range(len(t) - 2)] + [1.0])
     tf = t[-1]
     s = t - tf / 2
-    rigid = np.sum(amps * (tf - t) ** 2) - 2 * 2.0 * 1.0  # 2 M d with M = 2, d = 1
+    rigid = np.sum(amps * (tf - t) ** 2) - 2 * mass_distance  # 2 M d (M = 2, d = 1)
     # d^k/dw^k cos(w s) = s^k cos(w s + k pi / 2)
-    flex = [np.sum(amps * s**k * np.cos(OMEGA * s + k * np.pi / 2)) for k in range(derivatives + 1)]
+    flex = [np.sum(amps * s**k * np.cos(omega * s + k * np.pi / 2)) for k in range(derivatives + 1)]
     return [rigid, *flex]
 
 
-def _reference(derivatives, guess):
+def _reference(derivatives, guess, **plant):
     """Antisymmetric switch times ``t_1 .. t_{r+1}, t_f/2, t_f - t_{r+1} .. t_f - t_1``."""
 
     def times(z):
@@ -44,7 +44,7 @@ def _reference(derivatives, guess):
         first = list(first)
         return [0.0, *first, tf / 2, *[tf - x for x in first[::-1]], tf]
 
-    z = fsolve(lambda z: _conditions(times(z), derivatives), guess, xtol=1e-12)
+    z = fsolve(lambda z: _conditions(times(z), derivatives, **plant), guess, xtol=1e-12)
     return np.array(times(z)[1:-1]), z[-1]
 
 
@@ -152,6 +152,22 @@ def test_robust_command_is_insensitive_to_the_frequency(nominal, robust):
     assert out["nominal", 0.04] / out["nominal", 0.02] == pytest.approx(2.0, rel=0.1)
     assert out["robust", 0.04] / out["robust", 0.02] == pytest.approx(4.0, rel=0.15)
     assert out["robust", 0.04] < 0.2 * out["nominal", 0.04]
+
+
+def test_crane_time_optimal_and_its_nonlinear_check():
+    """Trolley acceleration steps: the same reduced conditions with M = 1, w = sqrt(g / L)."""
+    crane = Crane(2.0)
+    res = time_optimal(crane, distance=1.0, u_max=1.0, verify_nonlinear=False)
+    assert res.success and res.n_switches == 3, res.message
+    ref_switches, ref_tf = _reference(0, [0.7, 2.8], omega=np.sqrt(9.81 / 2.0), mass_distance=1.0)
+    assert res.final_time == pytest.approx(ref_tf, abs=1e-7)
+    assert np.allclose(res.switch_times, ref_switches, atol=1e-7)
+    assert res.verification.terminal_error < 1e-8 and not res.verification.nonlinear
+    # On the nonlinear pendulum the linear design leaves a small swing (about 0.1 rad peaks).
+    non = time_optimal(crane, distance=1.0, u_max=1.0)
+    assert non.verification.nonlinear
+    assert 1e-5 < non.verification.state_errors["theta"] < 1e-2
+    assert not non.verification.passed and "terminal error" in non.verification.messages[0]
 
 
 def test_spring_mass_position_command_matches_phase_plane_solution():

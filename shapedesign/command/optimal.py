@@ -297,7 +297,8 @@ def verify_command(
         t,
         nonlinear=nonlinear,
         breakpoints=result.breakpoints[:-1],
-        settle_time=tf,
+        # The residual is computed below at t_f itself; keep simulate's read-out inside [0, t_f].
+        settle_time=max(0.0, tf - plant.settling_margin),
         method=method,
         rtol=1e-10,
         atol=1e-12,
