@@ -17,6 +17,12 @@ the response to the held feedback samples and the response to the feedforward.
   to ``r``: exactly ``r`` for a perfect model (so the perfect-model error is round-off), and a
   first-order filter (discretised with a first-order hold) otherwise.
 
+``feedforward="sampled"`` is the digital implementation instead: one value per controller
+sample, held with the feedback. Each value is the inverse averaged over its hold interval
+(``m_hat [r'(t2) - r'(t1)] / T + b_hat [r(t2) - r(t1)] / T``), so a held sample delivers the
+same impulse as the continuous inverse; what is left is an inter-sample error of order
+``(omega T)^2``.
+
 A measured disturbance force (seed Fig. 9.21) can be added, with or without its feedforward
 ``-d`` sent ahead by the time the measurement precedes the disturbance; it reaches the plant as
 a continuous force, simulated with a first-order hold on the output grid.
@@ -27,12 +33,6 @@ Fig. 9.23-9.24 (``K = 7`` step effort within +-20 over 10 s) match a loop whose 
 0.1 s — continuous P control with ``tau = 0.1`` (``sample_time`` -> 0), or 10 Hz with
 ``delay = 0.05`` — which grows as ``e^{0.09 t}``. Either way ``K = 1, 3`` are stable and
 ``K = 7`` is not, which is what the figures show.
-
-``feedforward="sampled"`` is the digital implementation instead: one value per controller
-sample, held with the feedback. Each value is the inverse averaged over its hold interval
-(``m_hat [r'(t2) - r'(t1)] / T + b_hat [r(t2) - r(t1)] / T``), so a held sample delivers the
-same impulse as the continuous inverse; what is left is an inter-sample error of order
-``(omega T)^2``.
 """
 
 from __future__ import annotations
