@@ -207,8 +207,8 @@ def test_state_space_and_registry():
     assert isinstance(plant, Crane) and plant.input == "velocity"
     ss = plant.state_space()
     assert np.array_equal(ss.A, plant.A) and np.array_equal(ss.B, plant.B)
-    assert set(PLANTS) == {"spring-mass", "two-mass", "crane", "xy-stage"}
+    assert set(PLANTS) == {"spring_mass", "two_mass", "crane", "xy_stage"}
     with pytest.raises(ValueError, match="kind"):
         make_plant("boat")
     with pytest.raises(ValueError, match="stiffness"):
-        make_plant("two-mass", m1=1.0, m2=1.0, stiffness=1.0)
+        make_plant("two_mass", m1=1.0, m2=1.0, stiffness=1.0)

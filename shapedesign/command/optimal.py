@@ -365,7 +365,9 @@ def time_optimal(
     robust_derivatives : int
         0: the terminal state is exact for the nominal mode. ``r >= 1``: also its first ``r``
         derivatives with respect to the mode frequency vanish (robust time-optimal; Liu & Wie
-        1992, Singh & Vadali 1993). YAML ``robust_derivatives``.
+        1992, Singh & Vadali 1993), at most 4. For the floating oscillator 1 and 2 refine to
+        5 and 7 switches; higher orders may keep the (verified) grid command when the LP's
+        optimum chatters. YAML ``robust_derivatives``.
     deflection_bound : float, optional
         ``|deflection| <= deflection_bound`` at every grid sample (spring stretch, payload sway
         in m); the command then has singular arcs and is returned on the grid.
@@ -423,8 +425,8 @@ def time_optimal(
     if not np.isfinite(d) or d == 0:
         raise ValueError(f"distance must be finite and non-zero, got {distance!r}")
     u_max = _check_positive("u_max", u_max)
-    if int(robust_derivatives) != robust_derivatives or not 0 <= robust_derivatives <= 3:
-        raise ValueError(f"robust_derivatives must be 0, 1, 2 or 3, got {robust_derivatives!r}")
+    if int(robust_derivatives) != robust_derivatives or not 0 <= robust_derivatives <= 4:
+        raise ValueError(f"robust_derivatives must be an integer 0..4, got {robust_derivatives!r}")
     r = int(robust_derivatives)
     deflection_bound = _check_positive("deflection_bound", deflection_bound, allow_none=True)
     fuel_bound = _check_positive("fuel_bound", fuel_bound, allow_none=True)

@@ -322,18 +322,18 @@ class XYStage(_FirstMode, Plant):
         return np.array([d[0], 0.0, d[1], 0.0]), d.copy()
 
 
-#: Plant kinds by name (the ``plant: {kind: ...}`` field of a YAML ``kind: command`` problem).
+#: Plant kinds by name (the ``plant: {type: ...}`` tags of a YAML ``kind: command`` problem).
 PLANTS = {
-    "spring-mass": SpringMass,
-    "two-mass": TwoMass,
+    "spring_mass": SpringMass,
+    "two_mass": TwoMass,
     "crane": Crane,
-    "xy-stage": XYStage,
+    "xy_stage": XYStage,
 }
 
 
 def make_plant(kind: str, **params) -> Plant:
     """Build a plant by name with its keyword parameters, e.g.
-    ``make_plant("two-mass", m1=1, m2=1, k=1)``.
+    ``make_plant("two_mass", m1=1, m2=1, k=1)``.
 
     Raises
     ------
