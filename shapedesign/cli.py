@@ -73,11 +73,9 @@ def solve(
     with guard(debug):
         check_output(json_out, "--json")
         check_output(plot, "--plot")
-        spec = load_spec(problem)
-        if getattr(spec, "kind", "shaper") == "command":
-            from ._cli_command import solve_command
-
-            raise typer.Exit(solve_command(spec, problem, json_out, plot, out, err))
+        spec = load_spec(problem, allow_command=True)
+        if spec.kind == "command":
+            raise typer.Exit(_solve_command(spec, problem, json_out, plot, backend))
         if backend is not None:
             from .design import backends
 
@@ -123,6 +121,24 @@ def solve(
             err.print(f"no shaper to plot; {plot} not written", markup=False)
         ok = bool(result.success) and report is not None and report.passed
         raise typer.Exit(EXIT_OK if ok else EXIT_FAILED)
+
+
+def _solve_command(spec, problem: Path, json_out, plot, backend) -> int:
+    from .cli_support import command_figure, command_result_to_dict, print_command
+    from .command_spec import solve_command
+
+    if backend is not None:
+        raise InputError("--backend: not used by kind: command problems (they solve an LP)")
+    with err.status(f"solving {problem.name} ...", spinner="dots"):
+        result = solve_command(spec)
+    print_command(result, spec, problem)
+    data = command_result_to_dict(result, spec, problem) if json_out is not None else None
+    figure = command_figure(result, spec) if plot is not None and result.success else None
+    if data is not None:
+        write_json(json_out, data)
+    if figure is not None:
+        save_figure(figure, plot)
+    return EXIT_OK if result.success else EXIT_FAILED
 
 
 def _design(spec, problem: Path):
@@ -226,22 +242,28 @@ def list_all(debug: Debug = False):
         if folder is None:
             out.print("no problems/ folder found (looked in $SHAPEDESIGN_PROBLEMS, ./problems)")
         else:
-            from .spec import ProblemError, load_problem
+            from .spec import ProblemError
 
             table = Table(title=f"Problems in {folder}")
             for col in ("file", "name", "objective", "modes (Hz)"):
                 table.add_column(col, overflow="fold")
-            for path in sorted(folder.glob("*.yaml")):
+            paths = sorted(folder.glob("*.yaml")) + sorted(folder.glob("commands/*.yaml"))
+            for path in paths:
+                shown = str(path.relative_to(folder))
                 try:
-                    spec = load_problem(path)
+                    spec = load_spec(path, allow_command=True)
                 except ProblemError as exc:
-                    table.add_row(path.name, "-", "INVALID", str(exc))
+                    table.add_row(shown, "-", "INVALID", str(exc))
+                    continue
+                if spec.kind == "command":
+                    plant = spec.plant.type.replace("_", "-")
+                    table.add_row(shown, spec.name, "time-optimal command", f"plant {plant}")
                     continue
                 bands = ", ".join(
                     f"{lo:g}" if lo == hi else f"{lo:g}-{hi:g}"
                     for lo, hi in (m.frequency_range for m in spec.modes)
                 )
-                table.add_row(path.name, spec.name, spec.objective, bands or "spectrum")
+                table.add_row(shown, spec.name, spec.objective, bands or "spectrum")
             out.print(table)
         from .library import SHAPERS
         from .sensitivity import insensitivity

@@ -75,10 +75,21 @@ def check_output(path: Path | None, option: str) -> None:
         raise InputError(f"{option} {path}: directory {parent} is not writable")
 
 
+def plain_json(value):
+    """``value`` with NaN and infinities replaced by ``None`` (JSON has no such numbers)."""
+    if isinstance(value, dict):
+        return {k: plain_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain_json(v) for v in value]
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
 def write_json(path: Path, data: dict) -> None:
     from .atomic import write_text
 
-    write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+    write_text(path, json.dumps(plain_json(data), indent=2, allow_nan=False) + "\n")
     err.print(f"wrote {path}", markup=False)
 
 
@@ -104,10 +115,28 @@ def use_agg() -> None:
 
 
 # -- inputs ----------------------------------------------------------------------------------
-def load_spec(path: Path):
-    from .spec import load_problem
+def load_spec(path: Path, allow_command: bool = False):
+    """A problem file: a shaper spec, or (``allow_command``) a ``kind: command`` spec."""
+    from .spec import ProblemError, load_problem
 
-    return load_problem(path)
+    try:
+        return load_problem(path)
+    except ProblemError as exc:
+        if exc.field != "kind" or not allow_command:
+            raise
+        from .command_spec import load_command_problem
+
+        try:
+            return load_command_problem(path)
+        except ProblemError as again:
+            if again.field == "kind":
+                raise ProblemError(
+                    "expected 'shaper' (the default) or 'command'",
+                    path=path,
+                    field="kind",
+                    line=exc.line,
+                ) from None
+            raise
 
 
 def json_error(path: Path, exc: json.JSONDecodeError) -> InputError:
@@ -323,5 +352,79 @@ def solution_figure(shaper, spec):
     f0, z0 = spec.modes[0].nominal if spec.modes else (lo, 0.0)
     axes = (fig.add_subplot(grid[1]), fig.add_subplot(grid[2]))
     plot_shaped_response(shaper, f0, z0, sample_time=spec.sample_time, labels=["shaped"], axes=axes)
+    fig.tight_layout()
+    return fig
+
+
+# -- kind: command ---------------------------------------------------------------------------
+def command_result_to_dict(result, spec, problem_path: Path | None = None) -> dict:
+    """JSON form of a time-optimal command result, with the spec echoed back."""
+    return {
+        "shapedesign_version": __version__,
+        "kind": "command",
+        **result.to_dict(),
+        "problem": {
+            "path": None if problem_path is None else str(problem_path),
+            "spec": spec.model_dump(mode="json"),
+        },
+    }
+
+
+def print_command(result, spec, problem: Path) -> None:
+    """Readable report of a time-optimal command."""
+    out.print(f"problem {problem} ({spec.name or 'unnamed'}): time-optimal command", markup=False)
+    line = f"status {result.status}, solve time {result.solve_time:.3f} s"
+    out.print(line, markup=False)
+    if result.message:
+        out.print(f"  {result.message}", markup=False)
+    if result.status != "optimal":
+        return
+    table = Table(title=f"final time {result.final_time:.6g} s, {result.n_switches} switches")
+    for col in ("stretch", "from (s)", "to (s)", "input"):
+        table.add_column(col, justify="right")
+    edges = np.concatenate([[0.0], result.breakpoints])
+    if result.refined:
+        for i, level in enumerate(result.levels):
+            table.add_row(str(i), f"{edges[i]:.6g}", f"{edges[i + 1]:.6g}", f"{level:.6g}")
+        out.print(table)
+    else:
+        out.print(f"grid command: {result.grid_input.size} samples of {result.sample_time:.4g} s")
+    v = result.verification
+    if v is not None:
+        verdict = "PASSED" if v.passed else "FAILED"
+        out.print(
+            f"simulation check {verdict} ({v.method}{', nonlinear' if v.nonlinear else ''}): "
+            f"terminal error {v.terminal_error:.3g}, residual vibration "
+            f"{v.residual_vibration:.3g}, peak deflection {v.peak_deflection:.4g}, "
+            f"fuel {v.fuel:.4g}",
+            markup=False,
+        )
+        for message in v.messages:
+            out.print(f"  {message}", markup=False)
+
+
+def command_figure(result, spec):
+    """The command ``u(t)`` (top) and the simulated plant outputs (bottom)."""
+    use_agg()
+    import matplotlib.pyplot as plt
+
+    from .command_spec import build_plant
+    from .plants import simulate
+
+    plant = build_plant(spec)
+    t_end = 1.5 * result.final_time
+    t = np.linspace(0.0, t_end, 1500)
+    sim = simulate(plant, result.input, t, breakpoints=result.breakpoints)
+    fig, (ax_u, ax_y) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+    ax_u.plot(t, result.input(t), drawstyle="steps-post")
+    ax_u.set_ylabel(f"input {plant.input_names[0]}")
+    ax_u.set_title(f"{spec.name or 'command'}: time-optimal, t_f = {result.final_time:.4g} s")
+    for k, name in enumerate(plant.output_names):
+        ax_y.plot(sim.time, sim.outputs[:, k], label=name)
+    ax_y.axhline(spec.distance, color="0.5", linestyle="--", label="target")
+    ax_y.set_xlabel("Time (s)")
+    ax_y.legend()
+    for ax in (ax_u, ax_y):
+        ax.grid(True, alpha=0.3)
     fig.tight_layout()
     return fig

@@ -338,3 +338,37 @@ def test_solve_plot_is_a_png_and_a_failed_plot_leaves_no_files(tmp_path, monkeyp
     assert failed.exit_code == 3
     assert "internal error: RuntimeError: figure failed" in failed.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["band.yaml"]
+
+
+def test_command_problem_bad_input(tmp_path):
+    base = "kind: command\nplant: {type: two_mass, m1: 1, m2: 1, k: 1}\ndistance: 1\nu_max: 1\n"
+    cases = [
+        (base.replace("command", "comand"), [":1: kind", "'shaper' (the default) or 'command'"]),
+        (base.replace("two_mass", "three_mass"), [":2: plant", "two_mass, spring_mass or crane"]),
+        (base.replace("k: 1", "k: -1"), [":2: plant.k", "greater than 0"]),
+        (base.replace("u_max: 1\n", ""), ["u_max", "required field is missing"]),
+        (base + "robust: 1\n", [":5: robust", "unknown key"]),
+    ]
+    for k, (text, words) in enumerate(cases):
+        problem = write(tmp_path / f"c{k}.yaml", text)
+        assert_bad_input(run("solve", problem), str(problem), *words)
+    problem = write(tmp_path / "ok.yaml", base)
+    assert_bad_input(run("solve", problem, "--backend", "cvxpy"), "--backend", "kind: command")
+    # verify and sweep take shaper problems only.
+    shaper = tmp_path / "ei.json"
+    shaper.write_text(export.to_json(library.ei(1.0)))
+    assert_bad_input(run("verify", shaper, problem), str(problem), "kind")
+
+
+def test_infeasible_command_exits_1(tmp_path):
+    problem = write(
+        tmp_path / "slow.yaml",
+        "kind: command\nplant: {type: two_mass, m1: 1, m2: 1, k: 1}\n"
+        "distance: 1\nu_max: 1\nmax_final_time: 2.0\n",
+    )
+    out = tmp_path / "slow.json"
+    result = run("solve", problem, "--json", out)
+    assert result.exit_code == 1, result.output
+    data = json.loads(out.read_text())
+    assert data["status"] == "infeasible" and data["success"] is False
+    assert data["final_time"] is None  # NaN in the result, null in JSON

@@ -145,3 +145,46 @@ def test_fixed_duration_head_tester_beats_library_shapers_that_fit(solved):
     for s in (library.zvd(110.0, 0.02), library.ei(110.0, 0.02), library.mzv(110.0, 0.02)):
         assert s.duration <= spec.max_duration
         assert ours < float(np.max(sd.residual_vibration(s, f, 0.02)))
+
+
+# -- kind: command problems (problems/commands/) ---------------------------------------------
+COMMANDS = sorted((PROBLEMS / "commands").glob("*.yaml"))
+
+
+@pytest.fixture(scope="module")
+def commands(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("commands")
+    out = {}
+    for path in COMMANDS:
+        target = folder / f"{path.stem}.json"
+        result = runner.invoke(app, ["solve", str(path), "--json", str(target)])
+        out[path.name] = (result.exit_code, result.output, json.loads(target.read_text()))
+    return out
+
+
+def test_command_problems_solve_and_pass_the_simulation_check(commands):
+    assert len(COMMANDS) >= 3
+    for name, (code, output, data) in commands.items():
+        assert code == 0, (name, output)
+        assert data["kind"] == "command" and data["status"] == "optimal" and data["success"]
+        assert data["verification"]["passed"] is True
+        assert data["problem"]["spec"]["kind"] == "command"
+
+
+def test_floating_oscillator_is_bang_bang_and_antisymmetric(commands):
+    plain = commands["floating_oscillator.yaml"][2]
+    robust = commands["robust_floating_oscillator.yaml"][2]
+    assert len(plain["switch_times"]) == 3 and len(robust["switch_times"]) == 5
+    assert robust["final_time"] > plain["final_time"]
+    for data in (plain, robust):
+        assert set(np.abs(data["levels"])) == {1.0}  # |u| = u_max throughout
+        t_f, s = data["final_time"], np.array(data["switch_times"])
+        # Rest-to-rest time-optimal commands of this plant are antisymmetric about t_f / 2.
+        np.testing.assert_allclose(s + s[::-1], t_f, atol=1e-6)
+
+
+def test_crane_command_is_checked_on_the_nonlinear_pendulum(commands):
+    data = commands["crane_move.yaml"][2]
+    assert data["levels"] and max(abs(u) for u in data["levels"]) == pytest.approx(0.5)
+    assert data["verification"]["terminal_error"] < 2e-3  # the file's 2 mm placement tolerance
+    assert data["verification"]["residual_vibration"] < 2e-3

@@ -1,0 +1,175 @@
+"""``kind: command`` problem files: a plant, a move and actuator limits for a time-optimal command.
+
+Pure data, like :mod:`shapedesign.spec`: pydantic models with unknown keys rejected, and a YAML
+loader whose errors name the file, the field and its line (a
+:class:`~shapedesign.spec.ProblemError`). :func:`solve_command` maps the fields one by one onto
+:func:`shapedesign.command.time_optimal`.
+
+Example::
+
+    kind: command
+    name: floating-oscillator
+    plant: {type: two_mass, m1: 1.0, m2: 1.0, k: 1.0}
+    distance: 1.0          # m
+    u_max: 1.0             # N, |u| <= u_max
+    robust_derivatives: 1  # robust to the mode frequency
+
+Units: SI throughout (m, kg, N/m, s); ``u_max`` in the plant input's unit (N for ``two_mass``,
+m/s^2 for a crane driven by trolley acceleration, m for ``spring_mass``'s setpoint).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .spec import ProblemError, _field_path, _node_line
+
+__all__ = [
+    "TwoMassPlant",
+    "SpringMassPlant",
+    "CranePlant",
+    "CommandSpec",
+    "parse_command_problem",
+    "load_command_problem",
+    "build_plant",
+    "solve_command",
+]
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class TwoMassPlant(_Model):
+    """Floating oscillator: force on ``m1`` (kg), spring ``k`` (N/m), damper ``c`` (N s/m)."""
+
+    type: Literal["two_mass"]
+    m1: Positive
+    m2: Positive
+    k: Positive
+    c: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+
+
+class SpringMassPlant(_Model):
+    """A mode driven through its base; the input is the position setpoint."""
+
+    type: Literal["spring_mass"]
+    frequency: Positive = Field(description="Natural frequency in Hz")
+    damping_ratio: Annotated[float, Field(ge=0, lt=1)] = 0.0
+
+
+class CranePlant(_Model):
+    """Gantry crane, trolley acceleration (m/s^2) as the input; cable length in m."""
+
+    type: Literal["crane"]
+    cable_length: Positive
+    g: Positive = 9.81
+
+
+Plant = Annotated[TwoMassPlant | SpringMassPlant | CranePlant, Field(discriminator="type")]
+
+
+class CommandSpec(_Model):
+    """A time-optimal rest-to-rest command problem (issue 5; ``time_optimal``'s arguments)."""
+
+    kind: Literal["command"]
+    name: str = ""
+    description: str = ""
+    plant: Plant
+    distance: float = Field(allow_inf_nan=False, description="Move length, m")
+    u_max: Positive = Field(description="Actuator limit |u| <= u_max, the input's unit")
+    robust_derivatives: Annotated[int, Field(ge=0, le=4)] = 0
+    deflection_bound: Positive | None = Field(default=None, description="|deflection| bound, m")
+    fuel_bound: Positive | None = Field(default=None, description="integral |u| dt bound")
+    sample_time: Positive | None = Field(default=None, description="LP grid, s")
+    samples_per_period: Annotated[int, Field(ge=8, le=1000)] = 60
+    max_final_time: Positive | None = Field(default=None, description="Give up beyond, s")
+    refine: bool = True
+    verify_nonlinear: bool = Field(
+        default=True, description="Check on the plant's nonlinear ODE (the crane's pendulum)"
+    )
+    verify_tolerance: Annotated[float, Field(gt=0, lt=1)] = Field(
+        default=1e-6, description="Terminal error allowed, relative to max(1, |distance|)"
+    )
+
+
+def parse_command_problem(data, path=None, node=None) -> CommandSpec:
+    """Validate a parsed YAML mapping; :class:`ProblemError` names the field and line."""
+    if not isinstance(data, dict):
+        raise ProblemError(f"expected a mapping, got {type(data).__name__}", path=path)
+    try:
+        return CommandSpec.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = tuple(err["loc"])
+        msg = err["msg"].removeprefix("Value error, ")
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key"
+        elif err["type"] == "missing":
+            msg = "required field is missing"
+        elif err["type"] == "union_tag_invalid":
+            msg = "expected plant type two_mass, spring_mass or crane"
+        # pydantic puts the plant's tag into the location (plant.two_mass.m1); the file has not.
+        tags = ("two_mass", "spring_mass", "crane")
+        loc = tuple(
+            p for i, p in enumerate(loc) if not (i == 1 and loc[0] == "plant" and p in tags)
+        )
+        field, line = _field_path(loc), _node_line(node, loc)
+        raise ProblemError(msg, path=path, field=field or None, line=line) from None
+
+
+def load_command_problem(path) -> CommandSpec:
+    """Load a ``kind: command`` YAML file (errors as in :func:`shapedesign.spec.load_problem`)."""
+    import yaml
+
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ProblemError(f"cannot read problem file: {exc.strerror or exc}", path=path) from None
+    try:
+        node = yaml.compose(text)
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        problem = getattr(exc, "problem", None) or str(exc)
+        line = mark.line + 1 if mark is not None else None
+        raise ProblemError(f"malformed YAML: {problem}", path=path, line=line) from None
+    return parse_command_problem(data, path=path, node=node)
+
+
+def build_plant(spec: CommandSpec):
+    """The :mod:`shapedesign.plants` model the spec describes."""
+    from .plants import Crane, SpringMass, TwoMass
+
+    p = spec.plant
+    if isinstance(p, TwoMassPlant):
+        return TwoMass(p.m1, p.m2, p.k, p.c)
+    if isinstance(p, SpringMassPlant):
+        return SpringMass(p.frequency, p.damping_ratio)
+    return Crane(p.cable_length, g=p.g)
+
+
+def solve_command(spec: CommandSpec):
+    """Run :func:`shapedesign.command.time_optimal` on the spec; returns its result."""
+    from .command import time_optimal
+
+    options = spec.model_dump(
+        include={
+            "robust_derivatives",
+            "deflection_bound",
+            "fuel_bound",
+            "sample_time",
+            "samples_per_period",
+            "max_final_time",
+            "refine",
+            "verify_nonlinear",
+            "verify_tolerance",
+        }
+    )
+    return time_optimal(build_plant(spec), spec.distance, spec.u_max, **options)
