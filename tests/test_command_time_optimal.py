@@ -13,10 +13,13 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
 from shapedesign.command import time_optimal
+from shapedesign.command._lp import GridProblem, lift, solve_grid, terminal_conditions
 from shapedesign.plants import Crane, SpringMass, TwoMass, XYStage, simulate
 
 OMEGA = np.sqrt(2.0)
@@ -251,3 +254,53 @@ def test_bad_arguments_name_themselves(kwargs, name):
     args = {"plant": PLANT, "distance": 1.0, "u_max": 1.0} | kwargs
     with pytest.raises(ValueError, match=name):
         time_optimal(**args)
+
+
+@settings(max_examples=6, deadline=None)
+@given(
+    m1=st.floats(0.3, 3.0),
+    m2=st.floats(0.3, 3.0),
+    k=st.floats(0.3, 3.0),
+    distance=st.floats(0.2, 3.0),
+    u_max=st.floats(0.5, 2.0),
+)
+def test_undamped_floating_oscillators_give_verified_antisymmetric_commands(
+    m1, m2, k, distance, u_max
+):
+    plant = TwoMass(m1, m2, k)
+    res = time_optimal(plant, distance=distance, u_max=u_max)
+    assert res.status == "optimal" and res.success and res.refined, res.message
+    s = res.switch_times
+    assert s.size % 2 == 1
+    assert np.allclose(s + s[::-1], res.final_time, atol=1e-7 * res.final_time)
+    # Slower than the rigid body, never slower than the grid it came from.
+    assert res.final_time > 2 * np.sqrt((m1 + m2) * distance / u_max)
+    assert res.final_time <= res.grid_final_time + 1e-12
+    assert np.all(np.abs(res.levels) == u_max)
+
+
+def test_lp_oracle_agrees_with_an_independent_clarabel_solve():
+    """Feasibility at the optimal grid size and just below it, HiGHS against Clarabel."""
+    import clarabel
+    from scipy import sparse
+
+    res = time_optimal(PLANT, distance=1.0, u_max=1.0, robust_derivatives=1, refine=False)
+    n_opt = int(round(res.grid_final_time / res.sample_time))
+    model = lift(PLANT, 1.0, 1, res.sample_time)
+    for n, feasible in ((n_opt, True), (n_opt - 1, False)):
+        assert (solve_grid(GridProblem(model, res.sample_time, 1.0), n).status == "optimal") is (
+            feasible
+        )
+        _, _, a_eq, rhs, _ = terminal_conditions(model, res.sample_time, n)
+        settings_ = clarabel.DefaultSettings()
+        settings_.verbose = False
+        a = sparse.csc_matrix(np.vstack([a_eq, np.eye(n), -np.eye(n)]))
+        b = np.concatenate([rhs, np.ones(2 * n)])
+        cones = [clarabel.ZeroConeT(a_eq.shape[0]), clarabel.NonnegativeConeT(2 * n)]
+        sol = clarabel.DefaultSolver(
+            sparse.csc_matrix((n, n)), np.zeros(n), a, b, cones, settings_
+        ).solve()
+        assert (str(sol.status) == "Solved") is feasible, sol.status
+        if feasible:
+            u = np.asarray(sol.x)
+            assert np.abs(a_eq @ u - rhs).max() < 1e-7 and np.abs(u).max() <= 1 + 1e-7
