@@ -32,6 +32,7 @@ __all__ = [
     "ShaperSpec",
     "ProblemError",
     "load_problem",
+    "read_problem_yaml",
     "parse_problem",
     "problem_schema",
 ]
@@ -485,6 +486,30 @@ def _resolve_spectrum(spec: ShaperSpec, path, node) -> ShaperSpec:
     return spec.model_copy(update={"spectrum": inline})
 
 
+def read_problem_yaml(path):
+    """Parse a YAML problem file: ``(data, node)``, the plain data and the node tree (for lines).
+
+    Raises
+    ------
+    ProblemError
+        For a missing or unreadable file or malformed YAML, naming the file (and the line).
+    """
+    import yaml
+
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ProblemError(f"cannot read problem file: {exc.strerror or exc}", path=path) from None
+    try:
+        return yaml.safe_load(text), yaml.compose(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = mark.line + 1 if mark is not None else None
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ProblemError(f"malformed YAML: {problem}", path=path, line=line) from None
+
+
 def load_problem(path) -> ShaperSpec:
     """Load and validate a YAML problem file.
 
@@ -503,21 +528,7 @@ def load_problem(path) -> ShaperSpec:
         For a missing or unreadable file, malformed YAML, an unknown key, a wrong type or an
         out-of-range value; the message names the file, the field and its line.
     """
-    import yaml
-
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ProblemError(f"cannot read problem file: {exc.strerror or exc}", path=path) from None
-    try:
-        node = yaml.compose(text)
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise ProblemError(f"malformed YAML: {problem}", path=path, line=line) from None
+    data, node = read_problem_yaml(path)
     if data is None:
         raise ProblemError("problem file is empty", path=path)
     return parse_problem(data, path=path, node=node)
