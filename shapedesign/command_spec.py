@@ -20,12 +20,11 @@ m/s^2 for a crane driven by trolley acceleration, m for ``spring_mass``'s setpoi
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from .spec import ProblemError, _field_path, _node_line
+from .spec import ProblemError, _field_path, _node_line, read_problem_yaml
 
 __all__ = [
     "TwoMassPlant",
@@ -125,21 +124,9 @@ def parse_command_problem(data, path=None, node=None) -> CommandSpec:
 
 def load_command_problem(path) -> CommandSpec:
     """Load a ``kind: command`` YAML file (errors as in :func:`shapedesign.spec.load_problem`)."""
-    import yaml
-
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ProblemError(f"cannot read problem file: {exc.strerror or exc}", path=path) from None
-    try:
-        node = yaml.compose(text)
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        problem = getattr(exc, "problem", None) or str(exc)
-        line = mark.line + 1 if mark is not None else None
-        raise ProblemError(f"malformed YAML: {problem}", path=path, line=line) from None
+    data, node = read_problem_yaml(path)
+    if data is None:
+        raise ProblemError("problem file is empty", path=path)
     return parse_command_problem(data, path=path, node=node)
 
 
