@@ -28,6 +28,19 @@ def test_baseline_parameters_and_friction_level():
     assert math.isclose(s.appendage_frequency, math.sqrt(30) / (2 * math.pi))
 
 
+def test_effort_magnitudes_match_fig_9_34_and_9_36():
+    # The figures' axes support F_c = mu m_A g: without feedforward the effort stays within
+    # +-6 for K <= 7 (Fig. 9.34); the feedforward effort lies within [-4, 6] (Fig. 9.36).
+    for k in (3.0, 5.0, 7.0):
+        assert 4.0 < _run(k, feedforward=False).max_effort < 6.0
+    ff = _run(3.0).effort
+    assert -4.0 < ff.min() < -3.5 and 3.5 < ff.max() < 6.0
+    # Counting mass B's weight too (F_c = 4.41) would break both axes.
+    heavy = FrictionSystem(gain=7.0, normal_force=1.5 * 9.81)
+    assert simulate_friction_system(heavy, PATH_8, 20.0, feedforward=False).max_effort > 6.0
+    assert simulate_friction_system(heavy, PATH_8, 20.0).effort.min() < -4.0
+
+
 def test_gain_one_never_breaks_free():
     # Fig. 9.32: "for a gain of 1 the control effort is too small to overcome the friction".
     res = _run(1.0, feedforward=False)

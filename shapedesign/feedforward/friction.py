@@ -24,7 +24,9 @@ Here the velocity during stick is exactly 0.0.
 
 Normal force: the seed gives only "coefficient of friction 0.3". Read as ``F_c = mu m_A g``
 (``2.94`` N), ``K = 1`` with a 0-2 cosine path can never exceed it (max effort 2), which is the
-seed's Fig. 9.32 observation; ``normal_force`` overrides the choice.
+seed's Fig. 9.32 observation, and the efforts stay inside the axes of Fig. 9.34 (+-6) and
+Fig. 9.36 (-4 to 6); counting mass B's weight as well (4.41 N) would leave both. The
+``normal_force`` parameter overrides the choice.
 """
 
 from __future__ import annotations

@@ -176,8 +176,8 @@ def zpetc(
         coefficients are extra delay and are moved into ``delay``.
     a : array_like, shape (n + 1,)
         Denominator coefficients in powers of ``z^-1``, ``a[0] != 0``; all poles must lie
-        strictly inside the unit circle (ZPETC cancels ``A``, so it needs a stable system —
-        typically the closed loop).
+        strictly inside the unit circle: the cascade ZPETC -> G is only useful when ``G``
+        itself is stable, so build the ZPETC on the closed loop (seed Eq. 9.32).
     delay : int
         ``d >= 0`` samples of pure delay.
     margin : float
