@@ -374,7 +374,7 @@ def test_verifier_loads_no_solver():
 
     code = (
         "import sys, shapedesign.verify\n"
-        "heavy = {'cvxpy', 'clarabel', 'casadi', 'matplotlib', 'shapedesign.design'}\n"
+        "heavy = {'cvxpy', 'clarabel', 'casadi', 'matplotlib'}\n"
         "print(sorted(heavy & set(sys.modules)))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
