@@ -226,3 +226,11 @@ def test_bad_simulation_arguments():
         simulate_friction_system(s, PATH_8, 0.0)
     with pytest.raises(ValueError, match="error"):
         s.with_model_error(-1.0)
+
+
+def test_event_limit_is_a_status_not_an_exception():
+    res = simulate_friction_system(FrictionSystem(gain=3.0), PATH_8, 20.0, feedforward=False,
+                                   max_events=2)  # fmt: skip
+    assert not res.success and res.status == "event-limit"
+    assert len(res.events) == 2
+    assert res.time[-1] < 20.0 and res.time.shape == res.base_position.shape
