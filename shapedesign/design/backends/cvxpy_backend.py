@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import inspect
 import time
+import warnings
 
 import numpy as np
 
@@ -107,8 +108,18 @@ def solve(program, solver=None, constraints=None, objective=None, **options) -> 
     if name not in cp.installed_solvers():
         raise ValueError(f"solver must be one of {cp.installed_solvers()}, got {solver!r}")
     problem, x = to_cvxpy(program, constraints, objective)
+    if name == "CLARABEL":
+        from .clarabel_direct import TOLERANCE
+
+        # The same accuracy as the direct backend, so both agree to well below 1e-6.
+        for key in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
+            options.setdefault(key, TOLERANCE)
+        options.setdefault("tol_ktratio", 1e-7)
     try:
-        problem.solve(solver=name, **options)
+        with warnings.catch_warnings():
+            # "Solution may be inaccurate" is kept as the status instead (optimal_inaccurate).
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=name, **options)
     except cp.error.SolverError as exc:
         return Solution("error", None, float("nan"), 0, time.perf_counter() - start, str(exc))
     elapsed = time.perf_counter() - start
