@@ -211,6 +211,8 @@ def test_bad_duration_and_frequency():
         cosine_feedforward_amplitude(0.0, 1.0, 0.5)
     with pytest.raises(ValueError, match="trajectory"):
         simulate_delay_system(DelaySystem(), lambda t: t, 1.0)
+    with pytest.raises(ValueError, match="gain"):
+        discrete_closed_loop(DelaySystem(gain=0.0))
 
 
 def test_seed_figure_magnitudes_with_near_continuous_feedback():

@@ -178,6 +178,10 @@ def discrete_closed_loop(system: DelaySystem, tolerance: float = 1e-12):
     delay : int
         ``d >= 1`` samples.
     """
+    if not isinstance(system, DelaySystem):
+        raise ValueError(f"system must be a DelaySystem, got {type(system).__name__}")
+    if system.gain == 0.0:
+        raise ValueError("system.gain must be > 0: with K = 0 there is no closed loop")
     A, B, C = _closed_loop_ss(system)
     num, den = ss2tf(A, B[:, None], C[None, :], np.zeros((1, 1)))
     num = np.atleast_1d(np.squeeze(num))
