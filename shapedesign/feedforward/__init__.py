@@ -10,10 +10,11 @@ generators. They do not fight the feedback loop, so they are the more robust cho
 
 **Feedforward control** produces a *force acting on the plant* that is added to the feedback
 controller's force. There is no feedforward without a feedback loop. The plant inversion of a
-delay system and the cancellation of a measured disturbance (:mod:`.delay`, seed §9.3.1 and
-Fig. 9.21) and the friction compensation of :mod:`.friction`
-(seed §9.3.2) are feedforward: they track better than command generation but depend on the model
-and can overrule the loop (a 5 % model error destabilises the ``K = 7`` delay loop, Fig. 9.27).
+delay system, the cancellation of a measured disturbance (:mod:`.delay`, seed §9.3.1 and
+Fig. 9.21) and the friction compensation of :mod:`.friction` (seed §9.3.2) are feedforward:
+they track better than command generation but depend on the model and can overrule the loop
+(perfect inversion hides the unstable ``K = 7`` delay loop; a 5 % model error excites it,
+Fig. 9.27).
 
 When to use which: with feedback that must reject disturbances and a model of modest accuracy,
 generate commands; when tracking must be tight and the model (and the desired trajectory's
