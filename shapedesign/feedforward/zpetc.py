@@ -207,7 +207,7 @@ def zpetc(
     >>> c = zpetc([1.0, -1.5], [1.0, -0.5], delay=1)      # zero at z = 1.5: non-minimum phase
     >>> c.preview
     2
-    >>> abs(c.tracking_response(0.0) - 1.0) < 1e-12
+    >>> bool(abs(c.tracking_response(0.0) - 1.0) < 1e-12)
     True
     """
     b = _checks.vector("b", b)
