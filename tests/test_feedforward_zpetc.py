@@ -186,3 +186,21 @@ def test_bad_desired():
         c.filter(np.ones((4, 2)))
     with pytest.raises(ValueError, match="desired"):
         c.filter([1.0, np.nan])
+
+
+def test_margin_trades_exactness_for_effort():
+    # Cancelling the sampling zero at -0.983 (margin 0) makes the reference ring from sample
+    # to sample; keeping it (margin 0.05) costs a small error but a fraction of the effort.
+    system = DelaySystem(gain=3.0)
+    b, a, d = discrete_closed_loop(system)
+    k = np.arange(120)
+    yd = np.asarray(Trajectory.cosine(0.25).position((k - 10) * 0.1))
+    path = Trajectory.from_samples(k * 0.1, yd)
+    out = {}
+    for margin in (0.0, 0.05):
+        ref = zpetc(b, a, d, margin=margin, sample_time=0.1).filter(yd)
+        res = simulate_delay_system(system, path, 11.9, feedforward="none", reference=ref)
+        out[margin] = (np.max(np.abs(np.diff(ref))), res.max_effort, res.max_error)
+    assert out[0.0][0] > 5 * out[0.05][0]
+    assert out[0.0][1] > 3 * out[0.05][1]
+    assert out[0.0][2] < 1e-3 < out[0.05][2] < 0.05
