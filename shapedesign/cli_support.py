@@ -329,7 +329,12 @@ def result_to_dict(result, spec, problem_path: Path | None = None) -> dict:
 
 
 def solution_figure(shaper, spec):
-    """Sensitivity over each mode's band (top) and the shaped step response (bottom)."""
+    """Sensitivity over each mode's band (top) and the shaped step response (bottom).
+
+    Each mode's curve is drawn at its highest damping ratio, its band shaded (a single
+    frequency marked by a dotted line); a measured spectrum is drawn, scaled, behind the curves.
+    The step response is that of the first mode's nominal plant (or the spectrum's peak).
+    """
     use_agg()
     import matplotlib.pyplot as plt
 
@@ -339,17 +344,29 @@ def solution_figure(shaper, spec):
     grid = fig.add_gridspec(3, 1, height_ratios=[1.2, 1, 1])
     ax_v = fig.add_subplot(grid[0])
     lo, hi = spec.lowest_frequency, spec.highest_frequency
-    f = np.linspace(0.5 * lo, 1.5 * hi, 1200)
-    for i, mode in enumerate(spec.modes or [None]):
-        z = 0.0 if mode is None else mode.damping_range[1]
-        tol = None if mode is None else mode.tolerance
-        plot_sensitivity(shaper, f, damping_ratio=z, tolerance=tol, labels=[f"mode {i}"], ax=ax_v)
-        if mode is not None:
-            f_lo, f_hi = mode.frequency_range
-            if f_hi > f_lo:
-                ax_v.axvspan(f_lo, f_hi, color=f"C{i}", alpha=0.12)
-    ax_v.set_title(f"{spec.name or 'shaper'}: sensitivity (shaded: each mode's band)")
+    f = np.linspace(0.5 * lo, 1.5 * hi, 1500)
     f0, z0 = spec.modes[0].nominal if spec.modes else (lo, 0.0)
+    if spec.spectrum is not None and spec.spectrum.frequencies:
+        sf = np.asarray(spec.spectrum.frequencies)
+        w = np.asarray(spec.spectrum.weights)
+        ax_v.fill_between(sf, 100.0 * w / w.max(), color="0.85", label="spectrum (scaled)")
+        if not spec.modes:
+            f0 = float(sf[np.argmax(w)])
+    for i, mode in enumerate(spec.modes):
+        z = mode.damping_range[1]
+        label = f"mode {i} (ζ = {z:g})"
+        plot_sensitivity(
+            shaper, f, damping_ratio=z, tolerance=mode.tolerance, labels=[label], ax=ax_v
+        )
+        f_lo, f_hi = mode.frequency_range
+        if f_hi > f_lo:
+            ax_v.axvspan(f_lo, f_hi, color=f"C{i}", alpha=0.12)
+        else:
+            ax_v.axvline(f_lo, color=f"C{i}", linestyle=":")
+    if not spec.modes:
+        plot_sensitivity(shaper, f, labels=["undamped"], ax=ax_v)
+    shaded = " (shaded: each mode's band)" if spec.modes else " against the measured spectrum"
+    ax_v.set_title(f"{spec.name or 'shaper'}: residual vibration{shaded}")
     axes = (fig.add_subplot(grid[1]), fig.add_subplot(grid[2]))
     plot_shaped_response(shaper, f0, z0, sample_time=spec.sample_time, labels=["shaped"], axes=axes)
     fig.tight_layout()
