@@ -212,3 +212,17 @@ def test_state_space_and_registry():
         make_plant("boat")
     with pytest.raises(ValueError, match="stiffness"):
         make_plant("two_mass", m1=1.0, m2=1.0, stiffness=1.0)
+
+
+def test_sample_aligned_rk4_agrees_with_adaptive_piecewise_solve():
+    """A smooth sampled command (hundreds of jumps) on the nonlinear crane: both integrators."""
+    crane = Crane(2.0, input="velocity")
+    t = np.arange(0.0, 8.0, 0.01)
+    cmd = np.where(t < 6.0, 0.8 * np.sin(np.pi * t / 3.0) ** 2, 0.0)
+    auto = simulate(crane, cmd, t)  # > 200 jumps: RK4 by default
+    adaptive = simulate(crane, cmd, t, method="LSODA", rtol=1e-10, atol=1e-12)
+    assert np.abs(auto.states - adaptive.states).max() < 1e-5  # states of order 1
+    assert auto.residual_vibration == pytest.approx(adaptive.residual_vibration, rel=1e-5)
+    # A stiff speed loop (tau = 1 ms) stays stable: the step follows the fastest eigenvalue.
+    stiff = simulate(Crane(2.0, input="velocity", velocity_time_constant=0.001), cmd, t)
+    assert np.all(np.isfinite(stiff.states)) and stiff.states[-1, 1] == pytest.approx(0, abs=1e-9)

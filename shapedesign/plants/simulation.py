@@ -126,6 +126,31 @@ def _simulate_ode(plant, u_of, t, x0, breakpoints, nonlinear, method, rtol, atol
     return x
 
 
+def _simulate_rk4(plant, u, t, x0, nonlinear, h_max):
+    """Classical Runge-Kutta with steps aligned to the samples (the input is constant on each)."""
+    rhs = plant.ode if nonlinear else (lambda ti, xi, ui: plant.A @ xi + plant.B @ ui)
+    x = np.empty((t.size, plant.n_states))
+    x[0] = state = np.asarray(x0, dtype=float)
+    for k in range(t.size - 1):
+        span = t[k + 1] - t[k]
+        n = max(1, int(np.ceil(span / h_max)))
+        h, uk, tk = span / n, u[k], t[k]
+        for i in range(n):
+            ti = tk + i * h
+            k1 = rhs(ti, state, uk)
+            k2 = rhs(ti + h / 2, state + h / 2 * k1, uk)
+            k3 = rhs(ti + h / 2, state + h / 2 * k2, uk)
+            k4 = rhs(ti + h, state + h * k3, uk)
+            state = state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x[k + 1] = state
+    return x
+
+
+# Above this many input jumps a sampled command is integrated with sample-aligned RK4 steps
+# instead of one adaptive solve per constant stretch (which would cost a solver start each).
+_MAX_SEGMENTS = 200
+
+
 def simulate(
     plant: Plant,
     command,
@@ -135,7 +160,7 @@ def simulate(
     nonlinear: bool = True,
     breakpoints=None,
     settle_time: float | None = None,
-    method: str = "Radau",
+    method: str | None = None,
     rtol: float = 1e-9,
     atol: float = 1e-12,
     max_step: float | None = None,
@@ -164,8 +189,12 @@ def simulate(
     settle_time : float, optional
         When the command stops changing; default: the last change of a sampled command, the
         last breakpoint of a callable, else ``t[-1]``.
-    method : str
-        ``solve_ivp`` method (``"Radau"``, ``"LSODA"``, ``"BDF"``, ``"RK45"``, ...).
+    method : str, optional
+        ``solve_ivp`` method (``"Radau"``, ``"LSODA"``, ``"BDF"``, ``"RK45"``, ...) integrated
+        piecewise between the input's jumps, or ``"RK4"``: classical Runge-Kutta with steps
+        aligned to the samples of ``t`` (the input held over each; a fifth of ``max_step``).
+        Default: ``"Radau"`` (stiff), or ``"RK4"`` for a sampled command with more than 200
+        jumps, where one adaptive solve per constant stretch would be slow.
     rtol, atol : float
         Integrator tolerances.
     max_step : float, optional
@@ -197,18 +226,30 @@ def simulate(
         if max_step is None:
             max_step = 0.05 / max(f for f, _ in plant.modes)
         bps = breakpoints if changes is None else t[changes]
-        x = _simulate_ode(
-            plant,
-            u_of,
-            t,
-            x0,
-            bps,
-            nonlinear and plant.is_nonlinear,
-            method,
-            rtol,
-            atol,
-            max_step,
-        )
+        use_nonlinear = nonlinear and plant.is_nonlinear
+        many = changes is not None and changes.size > _MAX_SEGMENTS
+        if method is None:
+            method = "RK4" if many else "Radau"
+        if method == "RK4":
+            # Accuracy: a fifth of max_step; stability: inside RK4's region for the fastest
+            # (e.g. speed-loop) eigenvalue of the linear model, |h lambda| <= 1 < 2.78.
+            rho = float(np.abs(np.linalg.eigvals(plant.A)).max())
+            x = _simulate_rk4(
+                plant, u, t, x0, use_nonlinear, min(max_step / 5, 1 / max(rho, 1e-300))
+            )
+        else:
+            x = _simulate_ode(
+                plant,
+                u_of,
+                t,
+                x0,
+                bps,
+                nonlinear and plant.is_nonlinear,
+                method,
+                rtol,
+                atol,
+                max_step,
+            )
     if settle_time is None:
         if changes is not None:
             settle_time = float(t[changes[-1]]) if changes.size else float(t[0])
