@@ -51,6 +51,50 @@ class PolishResult:
     message: str
 
 
+# Built IPOPT problems, keyed by structure (impulse count, point capacity, objective, zero-mode
+# orders): every number of a spec is a parameter, so a problem is built once per structure.
+_CACHE: dict = {}
+_CACHE_SIZE = 64
+
+
+def _build(m: int, capacity: int, minimax: bool, orders: tuple):
+    """The symbolic NLP for ``m`` impulses and ``capacity`` constraint points (all parameters).
+
+    Parameters ``p``: ``capacity`` rows of (frequency, damping ratio, limit), then the
+    zero-vibration modes' (frequency, damping ratio), then the reference time.
+    """
+    import casadi as ca
+
+    a = ca.SX.sym("a", m)
+    gaps = ca.SX.sym("d", m - 1)
+    t = ca.vertcat(0, ca.cumsum(gaps))
+    t_end = t[m - 1]
+    w = ca.SX.sym("w") if minimax else None
+    pts = ca.SX.sym("pts", capacity, 3)
+    modes = ca.SX.sym("modes", len(orders), 2)
+    t_ref = ca.SX.sym("t_ref")
+    omega = 2 * math.pi * pts[:, 0]
+    zeta = pts[:, 1]
+    decay = ca.exp(-ca.mtimes(zeta * omega, (t_end - t).T))
+    phase = ca.mtimes(omega * ca.sqrt(1 - zeta * zeta), t.T)
+    c = ca.mtimes(decay * ca.cos(phase), a)
+    s = ca.mtimes(decay * ca.sin(phase), a)
+    ratio = (c * c + s * s) / (pts[:, 2] * pts[:, 2])
+    g = [ratio - w if minimax else ratio]
+    for j, order in enumerate(orders):
+        om = 2 * math.pi * modes[j, 0]
+        z0 = modes[j, 1]
+        dec = ca.exp(-z0 * om * (t_ref - t))
+        ph = om * ca.sqrt(1 - z0 * z0) * t
+        for k in range(order + 1):
+            weight = a * dec * (t / t_ref) ** k
+            g += [ca.dot(weight, ca.cos(ph)), ca.dot(weight, ca.sin(ph))]
+    g += [ca.sum1(a), ca.cumsum(a)[: m - 1], t_end]
+    x = ca.vertcat(a, gaps, w) if minimax else ca.vertcat(a, gaps)
+    p = ca.vertcat(ca.vec(pts), ca.vec(modes), t_ref)
+    return {"x": x, "f": w if minimax else t_end, "g": ca.vertcat(*g), "p": p}
+
+
 class Polisher:
     """An IPOPT problem for a fixed impulse count, re-solvable with new exchange points.
 
@@ -78,68 +122,45 @@ class Polisher:
         reference_time: float = 1.0,
         slots: int = 24,
     ):
-        import casadi as ca
-
         self.req = req
         self.m = m = int(n_impulses)
+        if m < 2:
+            raise ValueError(f"n_impulses must be >= 2, got {n_impulses!r}")
         self.objective = objective
         self.slots = int(slots)
         self.extra: list = []
         self.added: list = []  # the points as given to add_points
-        self._dropped: set = set()  # rows of design-grid points replaced by exchange points
-        a = ca.SX.sym("a", m)
-        gaps = ca.SX.sym("d", m - 1)
-        t = ca.vertcat(0, ca.cumsum(gaps))
-        t_end = t[m - 1]
+        self._dropped: set = set()  # design-grid points replaced by exchange points
         minimax = objective == "min-vibration"
-        w = ca.SX.sym("w") if minimax else None
-        # The slots are parameters: frequency, damping ratio and limit of each extra point.
-        p = ca.SX.sym("p", self.slots, 3)
-
-        def vib2(f, z, scale):
-            """``(V / scale)^2`` at column vectors of points, shape (K, 1)."""
-            omega = 2 * math.pi * f
-            decay = ca.exp(-ca.mtimes(z * omega, (t_end - t).T))
-            phase = ca.mtimes(omega * ca.sqrt(1 - z * z), t.T)
-            c = ca.mtimes(decay * ca.cos(phase), a)
-            s = ca.mtimes(decay * ca.sin(phase), a)
-            return (c * c + s * s) / (scale * scale)
-
-        groups = []  # (expression, lower, upper) blocks of g
-        limit = (1.0 - MARGIN) ** 2
         sel = np.ones(req.frequency.size, bool) if minimax else req.hard
         self._fixed_points = np.flatnonzero(sel)
-        if sel.any():
-            ratio = vib2(
-                ca.DM(req.frequency[sel]), ca.DM(req.damping_ratio[sel]), ca.DM(req.scale[sel])
-            )
-            groups.append((ratio - w if minimax else ratio, -np.inf, 0.0 if minimax else limit))
-        n_before = sum(int(g.numel()) for g, _, _ in groups)
-        # Unused slots get an infinite upper bound at solve time (a constant constraint held at
-        # its bound would break IPOPT's constraint qualification).
-        self._slot_rows = np.arange(n_before, n_before + self.slots)
-        slot_ratio = vib2(p[:, 0], p[:, 1], p[:, 2])
-        groups.append((slot_ratio - (w if minimax else limit), -np.inf, 0.0))
-        for f0, z0, nd in req.zero_modes:
-            omega = 2 * math.pi * f0
-            decay = ca.exp(-z0 * omega * (reference_time - t))
-            phase = omega * math.sqrt(1 - z0 * z0) * t
-            for order in range(nd + 1):
-                weight = a * decay * (t / reference_time) ** order
-                for trig in (ca.cos, ca.sin):
-                    groups.append((ca.dot(weight, trig(phase)), 0.0, 0.0))
-        groups.append((ca.sum1(a), 1.0, 1.0))
-        if req.partial_sum_bounds is not None and m > 1:
-            lo, hi = req.partial_sum_bounds
-            groups.append((ca.cumsum(a)[: m - 1], lo, hi))
-        if max_duration is not None:
-            groups.append((t_end, 0.0, float(max_duration)))
-        g = ca.vertcat(*[expr for expr, _, _ in groups])
-        self._lbg = np.concatenate([np.full(int(e.numel()), lo) for e, lo, _ in groups])
-        self._ubg = np.concatenate([np.full(int(e.numel()), hi) for e, _, hi in groups])
-        x = ca.vertcat(a, gaps, w) if minimax else ca.vertcat(a, gaps)
-        self._nlp = {"x": x, "f": w if minimax else t_end, "g": g, "p": ca.vec(p)}
-        self._solvers = {}
+        n_fixed = self._fixed_points.size
+        capacity = -(-(n_fixed + self.slots) // 16) * 16  # rounded up: fewer distinct builds
+        self._capacity = capacity
+        orders = tuple(int(nd) for _, _, nd in req.zero_modes)
+        self._key = (m, capacity, minimax, orders)
+        self._minimax = minimax
+        # Numbers: fixed points, then (unused) slots; zero modes; reference time.
+        pts = np.tile([1.0, 0.0, 1.0], (capacity, 1))
+        pts[:n_fixed, 0] = req.frequency[sel]
+        pts[:n_fixed, 1] = req.damping_ratio[sel]
+        pts[:n_fixed, 2] = req.scale[sel]
+        self._pts = pts
+        modes = np.array([[f0, z0] for f0, z0, _ in req.zero_modes], dtype=float).reshape(-1, 2)
+        self._tail = np.concatenate([modes.ravel(order="F"), [float(reference_time)]])
+        limit = (1.0 - MARGIN) ** 2
+        lbg = [np.full(capacity, -np.inf)]
+        ubg = [np.full(capacity, np.inf)]
+        ubg[0][:n_fixed] = 0.0 if minimax else limit
+        self._limit = 0.0 if minimax else limit
+        n_zero = sum(2 * (nd + 1) for nd in orders)
+        lbg += [np.zeros(n_zero), [1.0]]
+        ubg += [np.zeros(n_zero), [1.0]]
+        ps = req.partial_sum_bounds or (-np.inf, np.inf)
+        lbg += [np.full(m - 1, ps[0]), [0.0]]
+        ubg += [np.full(m - 1, ps[1]), [np.inf if max_duration is None else float(max_duration)]]
+        self._lbg = np.concatenate(lbg)
+        self._ubg = np.concatenate(ubg)
         a_lo, a_hi = req.amplitude_bounds
         lbx = [a_lo] * m + [0.0] * (m - 1)
         ubx = [a_hi] * m + [np.inf] * (m - 1)
@@ -154,7 +175,12 @@ class Polisher:
     def _solver(self, attempt: int):
         import casadi as ca
 
-        if attempt not in self._solvers:
+        entry = _CACHE.get(self._key)
+        if entry is None:
+            if len(_CACHE) >= _CACHE_SIZE:
+                _CACHE.pop(next(iter(_CACHE)))
+            entry = _CACHE[self._key] = {"nlp": _build(*self._key)}
+        if attempt not in entry:
             opts = {
                 "ipopt.print_level": 0,
                 "ipopt.sb": "yes",
@@ -164,8 +190,8 @@ class Polisher:
                 "ipopt.max_iter": 80,
             }
             opts.update({f"ipopt.{k}": v for k, v in _ATTEMPTS[attempt].items()})
-            self._solvers[attempt] = ca.nlpsol("polish", "ipopt", self._nlp, opts)
-        return self._solvers[attempt]
+            entry[attempt] = ca.nlpsol("polish", "ipopt", entry["nlp"], opts)
+        return entry[attempt]
 
     def add_points(self, points) -> bool:
         """Add ``[(mode_index, frequency, damping_ratio), ...]``; False if the slots are full.
@@ -192,22 +218,19 @@ class Polisher:
                 (np.abs(req.frequency[same] - f) < half_f)
                 & (np.abs(req.damping_ratio[same] - z) <= half_z + 1e-15)
             ]
-            rows = np.searchsorted(self._fixed_points, near)
-            ok = rows < self._fixed_points.size
-            rows = rows[ok][self._fixed_points[rows[ok]] == near[ok]]
+            rows = np.flatnonzero(np.isin(self._fixed_points, near))
             self._dropped.update(int(r) for r in rows)
         return True
 
     def _params(self):
-        p = np.tile([1.0, 0.0, 1.0], (self.slots, 1))
+        pts = self._pts.copy()
         ubg = self._ubg.copy()
         ubg[list(self._dropped)] = np.inf
-        for j in range(self.slots):
-            if j < len(self.extra):
-                p[j] = self.extra[j]
-            else:
-                ubg[self._slot_rows[j]] = np.inf
-        return p.ravel(order="F"), ubg
+        n_fixed = self._fixed_points.size
+        for j, point in enumerate(self.extra):
+            pts[n_fixed + j] = point
+            ubg[n_fixed + j] = self._limit
+        return np.concatenate([pts.ravel(order="F"), self._tail]), ubg
 
     def solve(self, start: Shaper) -> PolishResult:
         """Solve from ``start`` (``n_impulses`` impulses); the result has the same count."""
