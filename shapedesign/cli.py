@@ -86,19 +86,15 @@ def solve(
                 update={"solver": spec.solver.model_copy(update={"backend": backend})}
             )
         result = _design(spec, problem)
-        report = result.verification
-        if report is None and result.shaper is not None:
-            from .verify import verify
-
-            report = verify(result.shaper, spec)
+        report = result.verification  # design() attaches it whenever there is a shaper
         out.print(
             f"problem {problem} ({spec.name or 'unnamed'}): objective {spec.objective}",
             markup=False,
         )
         line = f"status {status_text(result.status)}"
-        line += f", backend {getattr(result, 'backend', '?')}, solve time {result.solve_time:.3f} s"
+        line += f", backend {result.backend}, solve time {result.solve_time:.3f} s"
         out.print(line, markup=False)
-        if getattr(result, "message", ""):
+        if result.message:
             out.print(f"  {result.message}", markup=False)
         if result.shaper is not None:
             out.print(impulse_table(result.shaper, spec.sample_time))
@@ -109,8 +105,6 @@ def solve(
         data = figure = None
         if json_out is not None:
             data = result_to_dict(result, spec, problem)
-            if report is not None and result.verification is None:
-                data["verification"] = verification_json(report)
         if plot is not None and result.shaper is not None:
             figure = solution_figure(result.shaper, spec)
         if data is not None:
@@ -344,6 +338,12 @@ def export(
             text = export_shaper(shaper, key, sample_time=sample_time, **options)
         except ValueError as exc:
             raise InputError(f"{shaper_file}: cannot export as {key}: {exc}") from None
+        if sample_time is not None and not shaper.is_aligned(sample_time):
+            err.print(
+                f"note: impulses moved onto the {sample_time:g} s grid by the {method!r} method; "
+                "check the result with shapedesign verify",
+                markup=False,
+            )
         for warning in firmware_warnings(shaper, key):
             err.print(f"warning: {warning}", markup=False)
         if output is None:
