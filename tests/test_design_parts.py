@@ -215,3 +215,28 @@ def test_collapse_merges_coincident_impulses():
     assert c.n_impulses == 3
     np.testing.assert_allclose(c.amplitudes, [0.25, 0.5, 0.25])
     assert _collapse(sd.library.zvd(1.0)).isclose(sd.library.zvd(1.0))
+
+
+def test_constraint_generation_matches_the_full_program():
+    spec = ShaperSpec(
+        modes=[
+            {
+                "frequency": {"min": 0.7, "max": 1.3},
+                "damping_ratio": {"min": 0.0, "max": 0.1},
+                "tolerance": 0.05,
+            }
+        ]
+    )
+    req = requirements(spec)
+    assert req.frequency.size > 60  # generated, not solved whole
+    solver = GridSolver(req, backends.get("clarabel"))
+    generated = solver.solve(70, 1 / 60)
+    assert solver.active.sum() < req.frequency.size
+    program = build_program(req, 70, 1 / 60, "minimax")
+    full = backends.get("clarabel")(program)
+    assert generated.level == pytest.approx(full.x[program.index["v"]], rel=1e-7)
+    # The generated solution meets every point of the box at its level.
+    v = residual_vibration(
+        Shaper(generated.amplitudes, generated.times), req.frequency, req.damping_ratio
+    )
+    assert np.max(v / req.scale) <= generated.level * (1 + 1e-7)

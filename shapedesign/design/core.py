@@ -248,6 +248,17 @@ def _split(shaper: Shaper, dt: float):
         yield Shaper(amps, times)
 
 
+def _polish_points(solver):
+    """Requirements for the polish: the grid's generated (active) points when it has them.
+
+    The points a grid solve needed are those that matter near the optimum; the exchange loop
+    adds any others the verifier finds violated.
+    """
+    if solver.active is None or solver.active.size != solver.req.frequency.size:
+        return solver.req
+    return solver.req.subset(solver.active)
+
+
 def _polish_grid(ctx, req, grid, objective):
     """Polish from the merged grid solution; if that fails, from one impulse more.
 
@@ -272,7 +283,7 @@ def _finish(ctx, solver, grid, objective):
     """From a grid solution to a verified shaper: polish (if allowed), else grid exchange."""
     stats = {"grid_steps": grid.n_steps, "time_step": grid.dt, "polished": False}
     if ctx.polish and objective in ("min-duration", "min-vibration"):
-        polished = _polish_grid(ctx, solver.req, grid, objective)
+        polished = _polish_grid(ctx, _polish_points(solver), grid, objective)
         if polished is not None:
             shaper, report = polished
             better = (
@@ -310,7 +321,7 @@ def _min_duration(ctx, spec) -> _Outcome:
         if ctx.polish and coarse.best is not None:
             # The polish frees the times, so a coarse grid that finds the impulse structure is
             # enough; the fine grid is the fallback.
-            polished = _polish_grid(ctx, solver.req, coarse.best, "min-duration")
+            polished = _polish_grid(ctx, _polish_points(solver), coarse.best, "min-duration")
             if polished is not None and polished[0].duration <= coarse.best.duration + 1e-12:
                 shaper, report = polished
                 stats = {

@@ -79,6 +79,22 @@ class Requirements:
     def positive(self) -> bool:
         return self.amplitude_bounds[0] >= 0.0
 
+    def subset(self, mask) -> Requirements:
+        """A copy with only the band points where ``mask`` is true."""
+        mask = np.asarray(mask, dtype=bool)
+        return Requirements(
+            frequency=self.frequency[mask],
+            damping_ratio=self.damping_ratio[mask],
+            scale=self.scale[mask],
+            hard=self.hard[mask],
+            mode_index=self.mode_index[mask],
+            zero_modes=self.zero_modes,
+            amplitude_bounds=self.amplitude_bounds,
+            partial_sum_bounds=self.partial_sum_bounds,
+            weights_frequency=self.weights_frequency,
+            weights=self.weights,
+        )
+
     def with_points(self, points) -> Requirements:
         """A copy with extra constraint points ``[(mode_index, frequency, damping_ratio), ...]``.
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..sensitivity import vibration_kernels
 from .formulation import MARGIN, ConeProgram, Requirements, build_program
 
 __all__ = [
@@ -69,9 +70,31 @@ class GridSolution:
         return self.n_steps * self.dt
 
 
+# Above this many band points a grid solve generates its constraints: it starts from a subset
+# and adds the points its solution violates until none is (the answer is the full program's).
+GENERATION_THRESHOLD = 60
+
+
+def _initial_subset(req: Requirements) -> np.ndarray:
+    """Every third frequency at the lowest, middle and highest damping ratio of each mode."""
+    active = np.zeros(req.frequency.size, dtype=bool)
+    for mode in np.unique(req.mode_index):
+        own = req.mode_index == mode
+        f = np.unique(req.frequency[own])
+        z = np.unique(req.damping_ratio[own])
+        f_keep = np.union1d(f[::3], f[-1:])
+        z_keep = np.unique([z[0], z[z.size // 2], z[-1]])
+        active |= own & np.isin(req.frequency, f_keep) & np.isin(req.damping_ratio, z_keep)
+    return active
+
+
 @dataclass
 class GridSolver:
-    """Builds and solves grid programs for one set of requirements, counting the work."""
+    """Builds and solves grid programs for one set of requirements, counting the work.
+
+    With many band points (damping ranges) it generates constraints: the active subset of
+    points is kept between solves, since neighbouring grid lengths share their worst points.
+    """
 
     req: Requirements
     backend: object
@@ -80,6 +103,20 @@ class GridSolver:
     iterations: int = 0
     solver_time: float = 0.0
     errors: list = field(default_factory=list)
+    active: np.ndarray | None = None
+
+    def _once(self, req, n_steps, dt, kind, last_sign, zero_mask):
+        program = build_program(req, n_steps, dt, kind, last_sign=last_sign, zero_mask=zero_mask)
+        sol = self.backend(program, **self.options)
+        self.solves += 1
+        self.iterations += sol.iterations
+        self.solver_time += sol.solve_time
+        if sol.status == "error":
+            self.errors.append(sol.message)
+        level = math.inf
+        if sol.ok:
+            level = float(sol.x[program.index["v"]]) if "v" in program.index else 0.0
+        return GridSolution(n_steps, dt, program, sol.status, sol.x, level, sol.objective)
 
     def solve(
         self, n_steps: int, dt: float, kind: str | None = None, last_sign: int = 0, zero_mask=None
@@ -91,19 +128,33 @@ class GridSolver:
         """
         if kind is None:
             kind = "minimax" if self.req.has_band else "sparse"
-        program = build_program(
-            self.req, n_steps, dt, kind, last_sign=last_sign, zero_mask=zero_mask
-        )
-        sol = self.backend(program, **self.options)
-        self.solves += 1
-        self.iterations += sol.iterations
-        self.solver_time += sol.solve_time
-        if sol.status == "error":
-            self.errors.append(sol.message)
-        level = math.inf
-        if sol.ok:
-            level = float(sol.x[program.index["v"]]) if "v" in program.index else 0.0
-        return GridSolution(n_steps, dt, program, sol.status, sol.x, level, sol.objective)
+        req = self.req
+        n_points = req.frequency.size
+        if kind == "sparse" or n_points <= GENERATION_THRESHOLD:
+            return self._once(req, n_steps, dt, kind, last_sign, zero_mask)
+        if self.active is None:
+            self.active = _initial_subset(req)
+        elif self.active.size < n_points:  # exchange points were added: keep them all
+            self.active = np.r_[self.active, np.ones(n_points - self.active.size, dtype=bool)]
+        check = np.ones(n_points, dtype=bool) if kind == "minimax" else req.hard
+        times = np.arange(int(n_steps) + 1) * float(dt)
+        c, s = vibration_kernels(times, req.frequency[check], req.damping_ratio[check])
+        scale = req.scale[check]
+        while True:
+            sol = self._once(req.subset(self.active), n_steps, dt, kind, last_sign, zero_mask)
+            if sol.status != "optimal":
+                return sol
+            a = sol.amplitudes
+            ratio = np.hypot(c @ a, s @ a) / scale
+            bound = sol.level if kind == "minimax" else 1.0 - MARGIN
+            over = np.zeros(n_points, dtype=bool)
+            over[check] = ratio > bound * (1 + 1e-9) + 1e-12
+            over &= ~self.active
+            if not over.any():
+                if kind == "minimax":
+                    sol.level = max(sol.level, float(ratio.max()))
+                return sol
+            self.active |= over
 
 
 def duration_lower_bound(req: Requirements) -> float:
