@@ -33,9 +33,15 @@ import numpy as np
 
 from ..plants import Plant, _positive, simulate, zoh_matrices
 from ._lp import GridProblem, lift, solve_grid, terminal_conditions
-from ._switching import extract_switches, refine_switches, terminal_state
+from ._switching import extract_switches, refine_switches
 
-__all__ = ["time_optimal", "TimeOptimalResult", "TimeOptimalVerification", "STATUSES"]
+__all__ = [
+    "time_optimal",
+    "verify_command",
+    "TimeOptimalResult",
+    "TimeOptimalVerification",
+    "STATUSES",
+]
 
 #: Values of :attr:`TimeOptimalResult.status`.
 STATUSES = ("optimal", "infeasible", "solver-error")
@@ -535,9 +541,3 @@ def time_optimal(
         )
         result = done("optimal", message, verification=check, **kw)
     return result
-
-
-def terminal_residual(plant: Plant, result: TimeOptimalResult, distance: float, derivatives=0):
-    """Exact lifted terminal error of a refined result (model check, no simulation)."""
-    model = lift(plant, distance, derivatives, result.sample_time)
-    return terminal_state(model, result.levels, result.durations) - model.target
