@@ -30,6 +30,8 @@ __all__ = ["design"]
 _EXCHANGE_ROUNDS = 10
 # Without max_duration the time-optimal search gives up beyond this many longest periods.
 _CAP_PERIODS = 40.0
+# Coarse-grid steps of slack in the time-optimal search when the polish follows.
+_COARSE_SLACK = 2
 
 
 def _verify(shaper, spec):
@@ -317,7 +319,10 @@ def _min_duration(ctx, spec) -> _Outcome:
     n_max = max_steps(dt, spec.max_duration, cap)
     coarse = None
     if k > 1 and n_max // k >= 2:
-        coarse = shortest(solver, k * dt, n_max // k, duration_lower_bound(req))
+        # With the polish to follow, the coarse length need not be exact: a step or two of
+        # slack saves solves, and a slightly longer start is strictly feasible for IPOPT.
+        slack = _COARSE_SLACK if ctx.polish else 0
+        coarse = shortest(solver, k * dt, n_max // k, duration_lower_bound(req), slack)
         if ctx.polish and coarse.best is not None:
             # The polish frees the times, so a coarse grid that finds the impulse structure is
             # enough; the fine grid is the fallback.

@@ -186,50 +186,73 @@ class SearchResult:
     reason: str = ""
 
 
-def _bisect(solver, dt, lo, hi, hi_sol):
-    """Smallest feasible ``n`` in ``(lo, hi]``, ``lo`` infeasible and ``hi`` feasible."""
-    while hi - lo > 1:
+def _bisect(solver, dt, lo, hi, hi_sol, lo_level=None, slack=0):
+    """Smallest feasible ``n`` in ``(lo, hi]``, ``lo`` infeasible and ``hi`` feasible.
+
+    The next length is interpolated where ``log v*`` crosses 0 (regula falsi with the Illinois
+    modification: an end kept twice has its value halved), falling back to halving when no
+    level is known. Stops when ``hi - lo <= slack + 1`` (``slack`` grid steps of tolerance).
+    """
+    a = math.log(lo_level) if lo_level is not None and 1 < lo_level < math.inf else None
+    b = math.log(hi_sol.level) if 0 < hi_sol.level < 1 else None
+    kept = 0  # +1 for each consecutive move of hi, -1 for each of lo
+    while hi - lo > 1 + slack:
         mid = (lo + hi) // 2
+        if a is not None and b is not None:
+            root = lo + (hi - lo) * a / (a - b)
+            mid = min(max(int(math.ceil(root - 1e-9)), lo + 1), hi - 1)
         sol = solver.solve(mid, dt)
         if sol.feasible:
             hi, hi_sol = mid, sol
+            b = math.log(sol.level) if sol.level > 0 else None
+            kept = kept + 1 if kept > 0 else 1
+            if kept > 1 and a is not None:
+                a *= 0.5
         else:
             lo = mid
+            a = math.log(sol.level) if 1 < sol.level < math.inf else None
+            kept = kept - 1 if kept < 0 else -1
+            if kept < -1 and b is not None:
+                b *= 0.5
     return hi, hi_sol
 
 
 def _bracket_up(solver, dt, n_lo, n_cap, growth=1.5):
     """Grow ``n`` from the infeasible ``n_lo`` until feasible or past ``n_cap``.
 
-    Returns ``(lo, hi, hi_solution)`` with ``hi_solution = None`` when nothing up to ``n_cap``
-    was feasible (then ``lo`` is the last infeasible ``n`` tried, ``n_cap`` itself).
+    Returns ``(lo, lo_level, hi, hi_solution)`` with ``hi_solution = None`` when nothing up to
+    ``n_cap`` was feasible (then ``lo`` is the last infeasible ``n`` tried, ``n_cap`` itself);
+    ``lo_level`` is the minimax level there (``None`` when ``lo`` was not solved).
     """
-    lo = n_lo
+    lo, lo_level = n_lo, None
     n = max(n_lo + 1, int(math.ceil(n_lo * 1.25)))
     while True:
         n = min(n, n_cap)
         sol = solver.solve(n, dt)
         if sol.feasible:
-            return lo, n, sol
-        lo = n
+            return lo, lo_level, n, sol
+        lo, lo_level = n, sol.level
         if n >= n_cap:
-            return lo, None, None
+            return lo, lo_level, None, None
         n = max(n + 1, int(math.ceil(n * growth)))
 
 
-def shortest(solver: GridSolver, dt: float, n_max: int, lower: float = 0.0) -> SearchResult:
+def shortest(
+    solver: GridSolver, dt: float, n_max: int, lower: float = 0.0, slack: int = 0
+) -> SearchResult:
     """Smallest feasible grid length on the grid ``j dt``, ``j <= n_max``.
 
-    Grows the length geometrically from the infeasible lower bound ``lower`` (s), then bisects.
-    When nothing up to ``n_max`` is feasible, ``longest`` is the solve at ``n_max``.
+    Grows the length geometrically from the infeasible lower bound ``lower`` (s), then bisects
+    (to within ``slack`` steps). When nothing up to ``n_max`` is feasible, ``longest`` is the
+    solve at ``n_max``.
     """
     n_max = max(1, int(n_max))
     n_lo = min(max(0, int(math.ceil(lower / dt - 1e-9)) - 1), n_max - 1)
-    lo, hi, hi_sol = _bracket_up(solver, dt, n_lo, n_max)
+    lo, lo_level, hi, hi_sol = _bracket_up(solver, dt, n_lo, n_max)
     if hi_sol is None:
         last = solver.solve(n_max, dt)
         return SearchResult(None, last, _why(last, n_max * dt))
-    _, best = _bisect(solver, dt, lo, hi, hi_sol)
+    _, best = _bisect(solver, dt, lo, hi, hi_sol, lo_level, slack)
     return SearchResult(best)
 
 
@@ -241,11 +264,12 @@ def refine(solver: GridSolver, dt: float, coarse: GridSolution, n_max: int) -> S
     """
     k = max(1, int(round(coarse.dt / dt)))
     hi = min(coarse.n_steps * k, n_max)
-    hi_sol = None
+    hi_sol = lo_level = None
     lo = max(0, hi - 2 * k)
     while lo > 0:
         probe = solver.solve(lo, dt)
         if not probe.feasible:
+            lo_level = probe.level
             break
         hi, hi_sol = lo, probe
         lo = max(0, lo - 2 * k)
@@ -254,7 +278,7 @@ def refine(solver: GridSolver, dt: float, coarse: GridSolution, n_max: int) -> S
     if not hi_sol.feasible:
         # Extra constraint points may have been added since the coarse solve.
         return shortest(solver, dt, n_max, lower=lo * dt)
-    _, best = _bisect(solver, dt, lo, hi, hi_sol)
+    _, best = _bisect(solver, dt, lo, hi, hi_sol, lo_level)
     return SearchResult(best)
 
 
