@@ -417,9 +417,15 @@ def sweep(
 def _root(
     version: Annotated[bool, typer.Option("--version", help="Print the version and exit.")] = False,
 ):
+    """Design, verify, sweep and export input shapers for flexible machines."""
     if version:
         typer.echo(f"shapedesign {__version__}")
         raise typer.Exit(0)
+    # One BLAS thread: these dense problems are small, and extra threads only fight the solver
+    # (measured 2-3x slower designs on a busy 2-core machine). OPENBLAS_NUM_THREADS overrides.
+    from ._blas import limit_blas_threads
+
+    limit_blas_threads(1)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -335,7 +335,12 @@ def run_sweep(spec, parameter: str, values, jobs: int = 1, console=None, source=
     else:
         # Submit everything before the progress bar starts its refresh thread, so the worker
         # processes are created from a parent without extra threads.
-        with ProcessPoolExecutor(max_workers=min(int(jobs), len(values))) as pool:
+        # Each worker gets one BLAS thread, so the processes share the cores instead of each
+        # process's BLAS threads competing for them.
+        from ._blas import limit_blas_threads
+
+        workers = min(int(jobs), len(values))
+        with ProcessPoolExecutor(max_workers=workers, initializer=limit_blas_threads) as pool:
             futures = {pool.submit(_design_point, data, index): k for k, data in enumerate(payload)}
             with progress:
                 task = progress.add_task(f"sweeping {parameter}", total=len(values))

@@ -372,3 +372,33 @@ def test_infeasible_command_exits_1(tmp_path):
     data = json.loads(out.read_text())
     assert data["status"] == "infeasible" and data["success"] is False
     assert data["final_time"] is None  # NaN in the result, null in JSON
+
+
+def test_blas_threads_limited_through_the_libraries_own_calls(monkeypatch):
+    import ctypes
+    import sys as _sys
+
+    from shapedesign._blas import limit_blas_threads
+
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    if not _sys.platform.startswith("linux"):
+        assert limit_blas_threads(1) == []
+        return
+    changed = limit_blas_threads(1)
+    assert changed, "numpy's bundled OpenBLAS is loaded and found"
+    for path in changed:
+        lib = ctypes.CDLL(path)
+        getter = next(
+            getattr(lib, n)
+            for n in (
+                "scipy_openblas_get_num_threads64_",
+                "scipy_openblas_get_num_threads",
+                "openblas_get_num_threads64_",
+                "openblas_get_num_threads",
+            )
+            if hasattr(lib, n)
+        )
+        assert getter() == 1
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    assert limit_blas_threads(1) == []  # the user's choice wins
