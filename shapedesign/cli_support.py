@@ -286,11 +286,8 @@ def print_verification(spec, report) -> None:
         if c.name == "weighted_vibration":
             out.print(f"weighted RMS vibration over the spectrum: {c.value:.4g}", markup=False)
     verdict = "PASSED" if report.passed else "FAILED"
-    out.print(
-        f"verification {verdict}: worst vibration {report.worst_vibration:.4g} "
-        f"over {len(report.checks)} checks",
-        markup=False,
-    )
+    worst = f"worst vibration {report.worst_vibration:.4g} over " if spec.modes else ""
+    out.print(f"verification {verdict}: {worst}{len(report.checks)} checks", markup=False)
     for c in report.failed:
         limit = "-" if c.limit is None else f"{c.limit:.6g}"
         out.print(f"  FAIL {c.name}: value {c.value:.6g}, limit {limit}; {c.detail}", markup=False)
