@@ -128,3 +128,11 @@ def test_sweep_command_writes_table_json_and_plot(tmp_path):
     assert data["monotone"] is True and data["parameter"] == "insensitivity"
     assert [p["value"] for p in data["points"]] == pytest.approx([0.2, 0.4])
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_damping_range_sweep_costs_duration():
+    result = run_sweep(BAND, "damping_range", [0.0, 0.1], jobs=1)
+    assert result.all_success and result.monotone()
+    undamped, damped = (p["duration"] for p in result.points)
+    assert undamped == pytest.approx(1.0, rel=2e-3)  # the 0.8-1.2 Hz band at zeta = 0: EI-like
+    assert damped > undamped  # covering zeta in [0, 0.1] as well takes longer
