@@ -10,6 +10,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import shapedesign as sd
 from shapedesign.design import DesignResult, DesignStatus, design
@@ -289,3 +291,36 @@ def test_top_level_exports_without_loading_solvers():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+@settings(max_examples=8, deadline=None)
+@given(
+    st.floats(min_value=0.2, max_value=50.0),
+    st.floats(min_value=0.0, max_value=0.3),
+)
+def test_zero_vibration_design_is_the_zv_shaper(frequency, zeta):
+    spec = ShaperSpec(
+        modes=[{"frequency": frequency, "damping_ratio": zeta, "zero_vibration": True}]
+    )
+    result = design(spec)
+    assert result.success, result.message
+    ref = sd.library.zv(frequency, zeta)
+    assert result.shaper.n_impulses == 2
+    np.testing.assert_allclose(result.shaper.times, ref.times, rtol=1e-7, atol=1e-12)
+    np.testing.assert_allclose(result.shaper.amplitudes, ref.amplitudes, atol=1e-7)
+
+
+def test_min_vibration_with_an_unreachable_tolerance_is_infeasible():
+    spec = ShaperSpec(
+        modes=[{"frequency": {"min": 0.5, "max": 1.5}, "tolerance": 0.01}],
+        objective="min-vibration",
+        max_duration=1.0,
+    )
+    result = design(spec)
+    assert result.status is DesignStatus.INFEASIBLE
+    assert result.objective_value > 1.0  # the worst V over the tolerance
+    assert result.shaper is not None and result.shaper.duration <= 1.0 + 1e-9
+    assert result.verification.worst_vibration == pytest.approx(
+        0.01 * result.objective_value, rel=1e-3
+    )
+    assert "smallest tolerance reachable" in result.message

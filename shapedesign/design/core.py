@@ -210,7 +210,10 @@ def _polish(ctx, req, start: Shaper, objective, max_duration):
                 return None
         polisher = polishers[m]
         polisher.add_points([p for p in added if p not in polisher.added])
-        result = polisher.solve(current)
+        try:
+            result = polisher.solve(current)
+        except RuntimeError:  # a CasADi evaluation error: fall back to the grid shaper
+            return None
         ctx.polish_rounds += 1
         ctx.polish_iterations += result.iterations
         if not result.success or result.shaper is None:
@@ -288,11 +291,11 @@ def _finish(ctx, solver, grid, objective):
         polished = _polish_grid(ctx, _polish_points(solver), grid, objective)
         if polished is not None:
             shaper, report = polished
-            better = (
-                shaper.duration <= grid.duration * (1 + 1e-9) + 1e-12
-                if objective == "min-duration"
-                else True
-            )
+            if objective == "min-duration":
+                better = shaper.duration <= grid.duration * (1 + 1e-9) + 1e-12
+            else:
+                # The grid's level is its minimax value over every design point.
+                better = _worst_ratio(shaper, solver.req) <= grid.level * (1 + 1e-7) + 1e-12
             if better:
                 stats["polished"] = True
                 return shaper, report, stats
@@ -418,7 +421,7 @@ def _fixed_duration(ctx, spec, objective) -> _Outcome:
         value = float(req.weights @ v**2)
         what = f"weighted mean square vibration {value:.4g}"
     else:
-        value = _worst_ratio(shaper, spec, solver.req)
+        value = _worst_ratio(shaper, solver.req)
         what = f"worst vibration {report.worst_vibration:.4g}"
     stats = _stats(solver, stats)
     if not report.passed:
@@ -438,7 +441,7 @@ def _fixed_duration(ctx, spec, objective) -> _Outcome:
     )
 
 
-def _worst_ratio(shaper, spec, req):
+def _worst_ratio(shaper, req):
     """Largest ``V / scale`` over the minimax points (the min-vibration objective)."""
     v = residual_vibration(shaper, req.frequency, req.damping_ratio)
     return float(np.max(np.asarray(v) / req.scale)) if req.frequency.size else 0.0
@@ -457,7 +460,7 @@ def _stats(solver, extra):
 def _convolved(ctx, spec) -> _Outcome:
     """Design each mode alone (time-optimal), then convolve the shapers (seed §9.2.5)."""
     parts, totals = [], {"solves": 0, "iterations": 0, "solver_time": 0.0}
-    steps = []
+    steps, polished = [], []
     for i, mode in enumerate(spec.modes):
         sub = spec.model_copy(
             update={"modes": [mode], "multimode": "concurrent", "max_duration": None}
@@ -470,6 +473,7 @@ def _convolved(ctx, spec) -> _Outcome:
         for key in totals:
             totals[key] += out.stats.get(key, 0)
         steps.append(out.stats.get("grid_steps"))
+        polished.append(bool(out.stats.get("polished")))
         if out.shaper is None or out.status is not DesignStatus.OPTIMAL:
             return _Outcome(out.status, None, None, f"mode {i}: {out.message}", stats=totals)
         parts.append(out.shaper)
@@ -478,6 +482,7 @@ def _convolved(ctx, spec) -> _Outcome:
         shaper = shaper.convolve(other)
     report = _verify(shaper, spec)
     totals["grid_steps"] = steps
+    totals["polished"] = all(polished)
     status = DesignStatus.OPTIMAL if report.passed else DesignStatus.VERIFICATION_FAILED
     message = (
         f"convolution of {len(parts)} time-optimal shapers: {shaper.n_impulses} impulses, "
