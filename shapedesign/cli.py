@@ -284,14 +284,23 @@ def list_all(debug: Debug = False):
 @app.command()
 def schema(
     output: Annotated[Path | None, typer.Option("--output", "-o", help="Write here.")] = None,
+    kind: Annotated[str, typer.Option(help="Problem kind: shaper or command.")] = "shaper",
     debug: Debug = False,
 ):
     """Print the JSON Schema of a problem file (for editor completion)."""
     with guard(debug):
         check_output(output, "--output")
-        from .spec import problem_schema
+        if kind == "shaper":
+            from .spec import problem_schema
 
-        text = json.dumps(problem_schema(), indent=2) + "\n"
+            data = problem_schema()
+        elif kind == "command":
+            from .command_spec import CommandSpec
+
+            data = CommandSpec.model_json_schema()
+        else:
+            raise InputError(f"--kind {kind}: expected shaper or command")
+        text = json.dumps(data, indent=2) + "\n"
         if output is None:
             typer.echo(text, nl=False)
         else:

@@ -86,6 +86,9 @@ def test_schema_prints_and_writes(tmp_path):
     out = tmp_path / "schema.json"
     assert run("schema", "-o", out).exit_code == 0
     assert json.loads(out.read_text()) == schema
+    command = json.loads(run("schema", "--kind", "command").stdout)
+    assert {"plant", "distance", "u_max", "robust_derivatives"} <= set(command["properties"])
+    assert_bad_input(run("schema", "--kind", "plant"), "--kind plant", "shaper or command")
 
 
 def test_shaper_prints_and_writes_library_shaper(tmp_path):
