@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -30,6 +31,10 @@ __all__ = ["design"]
 _EXCHANGE_ROUNDS = 10
 # Without max_duration the time-optimal search gives up beyond this many longest periods.
 _CAP_PERIODS = 40.0
+# Polish solves allowed in one design, and split starts tried when the merged one fails: a
+# structure the polish cannot find quickly falls back to the (verified) grid shaper.
+_POLISH_BUDGET = 16
+_SPLIT_TRIES = 3
 # Coarse-grid steps of slack in the time-optimal search when the polish follows.
 _COARSE_SLACK = 2
 
@@ -199,7 +204,7 @@ def _polish(ctx, req, start: Shaper, objective, max_duration):
     floor = 0  # collapsing below this count was tried and failed
     for _ in range(_EXCHANGE_ROUNDS):
         m = current.n_impulses
-        if m < 2:
+        if m < 2 or ctx.polish_rounds >= _POLISH_BUDGET:
             return None
         if m not in polishers:
             try:
@@ -273,11 +278,17 @@ def _polish_grid(ctx, req, grid, objective):
     start = merge_runs(grid.amplitudes, grid.times)
     if start.n_impulses < 2:
         return None
+    a_lo, a_hi = req.amplitude_bounds
+    slack = 1e-6 * max(1.0, abs(a_lo), abs(a_hi))
+    if np.any(start.amplitudes > a_hi + slack) or np.any(start.amplitudes < a_lo - slack):
+        # Runs of saturated amplitudes (bang-bang, signed shapers): the optimum is spread over
+        # the grid, not a few impulses, and merging it would break the bounds.
+        return None
     polished = _polish(ctx, req, start, objective, ctx.spec.max_duration)
     if polished is not None:
         return polished
     best = None
-    for alt in _split(start, grid.dt):
+    for alt in itertools.islice(_split(start, grid.dt), _SPLIT_TRIES):
         got = _polish(ctx, req, alt, objective, ctx.spec.max_duration)
         if got is not None and (best is None or got[0].duration < best[0].duration):
             best = got

@@ -108,7 +108,8 @@ class Polisher:
     max_duration : float, optional
         Upper limit of the last impulse time, s.
     reference_time : float
-        A time scale (s) for the zero-vibration moments, so they are of order one.
+        Time unit of the problem inside IPOPT (s), e.g. the start's duration, so that the
+        variables and the zero-vibration moments are of order one at any frequency.
     slots : int
         Extra constraint points available to the exchange loop.
     """
@@ -141,13 +142,16 @@ class Polisher:
         self._key = (m, capacity, minimax, orders)
         self._minimax = minimax
         # Numbers: fixed points, then (unused) slots; zero modes; reference time.
+        # Times in units of reference_time (frequencies in cycles per reference_time): the
+        # same well-scaled problem for a 100 Hz mode as for a 1 Hz one.
+        self._time_unit = unit = float(reference_time)
         pts = np.tile([1.0, 0.0, 1.0], (capacity, 1))
-        pts[:n_fixed, 0] = req.frequency[sel]
+        pts[:n_fixed, 0] = req.frequency[sel] * unit
         pts[:n_fixed, 1] = req.damping_ratio[sel]
         pts[:n_fixed, 2] = req.scale[sel]
         self._pts = pts
-        modes = np.array([[f0, z0] for f0, z0, _ in req.zero_modes], dtype=float).reshape(-1, 2)
-        self._tail = np.concatenate([modes.ravel(order="F"), [float(reference_time)]])
+        modes = np.array([[f0 * unit, z0] for f0, z0, _ in req.zero_modes], dtype=float)
+        self._tail = np.concatenate([modes.reshape(-1, 2).ravel(order="F"), [1.0]])
         limit = (1.0 - MARGIN) ** 2
         lbg = [np.full(capacity, -np.inf)]
         ubg = [np.full(capacity, np.inf)]
@@ -158,7 +162,8 @@ class Polisher:
         ubg += [np.zeros(n_zero), [1.0]]
         ps = req.partial_sum_bounds or (-np.inf, np.inf)
         lbg += [np.full(m - 1, ps[0]), [0.0]]
-        ubg += [np.full(m - 1, ps[1]), [np.inf if max_duration is None else float(max_duration)]]
+        t_max = np.inf if max_duration is None else float(max_duration) / unit
+        ubg += [np.full(m - 1, ps[1]), [t_max]]
         self._lbg = np.concatenate(lbg)
         self._ubg = np.concatenate(ubg)
         a_lo, a_hi = req.amplitude_bounds
@@ -208,7 +213,8 @@ class Polisher:
             if len(self.extra) >= self.slots:
                 return False
             self.added.append((mode, f, z))
-            self.extra.append((float(f), float(z), float(req.scale[owners[int(mode)]])))
+            scale = float(req.scale[owners[int(mode)]])
+            self.extra.append((float(f) * self._time_unit, float(z), scale))
             same = np.flatnonzero(req.mode_index == int(mode))
             freqs = np.unique(req.frequency[same])
             zetas = np.unique(req.damping_ratio[same])
@@ -236,7 +242,7 @@ class Polisher:
         """Solve from ``start`` (``n_impulses`` impulses); the result has the same count."""
         if start.n_impulses != self.m:
             raise ValueError(f"start must have {self.m} impulses, got {start.n_impulses}")
-        x0 = list(start.amplitudes) + list(np.diff(start.times))
+        x0 = list(start.amplitudes) + list(np.diff(start.times) / self._time_unit)
         if self.objective == "min-vibration":
             v = residual_vibration(start, self.req.frequency, self.req.damping_ratio)
             x0.append(float(np.max((np.asarray(v) / self.req.scale) ** 2)))
@@ -255,9 +261,10 @@ class Polisher:
         x = np.asarray(out["x"], dtype=float).ravel()
         m = self.m
         amps = x[:m]
-        times = np.concatenate([[0.0], np.cumsum(x[m : 2 * m - 1])])
+        times = np.concatenate([[0.0], np.cumsum(x[m : 2 * m - 1])]) * self._time_unit
         try:
-            shaper = Shaper.from_impulses(amps, times, tol=1e-9 * max(times[-1], 1e-9))
+            shaper = Shaper.from_impulses(amps, times, tol=1e-9 * max(times[-1], 1e-300))
         except ValueError as exc:
             return PolishResult(None, False, iterations, math.nan, f"{status}: {exc}")
-        return PolishResult(shaper, ok, iterations, float(out["f"]), status)
+        value = float(out["f"]) * (1.0 if self._minimax else self._time_unit)
+        return PolishResult(shaper, ok, iterations, value, status)

@@ -28,9 +28,11 @@ def to_clarabel(program):
 
     Returns
     -------
-    P : scipy.sparse.csc_matrix, shape (n, n), upper triangle of ``2 L'L`` (or empty)
-    q : ndarray, shape (n,)
-    A : scipy.sparse.csc_matrix, shape (m, n)
+    P : scipy.sparse.csc_matrix, shape (n', n')
+        Empty, or ``diag(0, 2 I)`` over ``n' = n + p`` variables when the objective has
+        ``||L x||^2`` (``L`` of shape (p, n)): the extra variables are ``y = L x``.
+    q : ndarray, shape (n',)
+    A : scipy.sparse.csc_matrix, shape (m, n')
     b : ndarray, shape (m,)
     sizes : (n_zero, n_nonneg, n_soc)
         Rows of the zero cone, of the non-negative cone, and the number of 3-d cones.
@@ -59,12 +61,18 @@ def to_clarabel(program):
     b = np.concatenate(
         [p.b_eq, p.lower[fix_rows], p.b_ub, -p.lower[lo_rows], p.upper[hi_rows], soc_b.ravel()]
     )
-    if p.L is not None:
-        P = sparse.triu(sparse.csc_matrix(2.0 * p.L.T @ p.L), format="csc")
-    else:
-        P = sparse.csc_matrix((n, n))
+    n_zero = p.A_eq.shape[0] + fix_rows.size
     n_nonneg = p.A_ub.shape[0] + lo_rows.size + hi_rows.size
-    return P, p.q.copy(), sparse.csc_matrix(A), b, (p.A_eq.shape[0] + fix_rows.size, n_nonneg, k)
+    q = p.q.copy()
+    if p.L is None:
+        return sparse.csc_matrix((n, n)), q, sparse.csc_matrix(A), b, (n_zero, n_nonneg, k)
+    # ||L x||^2 through lifted variables y = L x: P = diag(0, 2 I) stays sparse, where
+    # 2 L'L would be a dense n x n block in every factorisation.
+    n_y = p.L.shape[0]
+    A = np.vstack([np.hstack([p.L, -np.eye(n_y)]), np.hstack([A, np.zeros((A.shape[0], n_y))])])
+    b = np.concatenate([np.zeros(n_y), b])
+    P = sparse.diags(np.r_[np.zeros(n), np.full(n_y, 2.0)], format="csc")
+    return P, np.r_[q, np.zeros(n_y)], sparse.csc_matrix(A), b, (n_zero + n_y, n_nonneg, k)
 
 
 def solve(program, max_iter: int = 200, **options) -> Solution:
@@ -117,7 +125,7 @@ def solve(program, max_iter: int = 200, **options) -> Solution:
     name = str(result.status).split(".")[-1]
     iterations = int(result.iterations)
     if name in _OPTIMAL:
-        x = np.asarray(result.x, dtype=float)
+        x = np.asarray(result.x, dtype=float)[: program.n_variables]
         return Solution("optimal", x, float(result.obj_val), iterations, elapsed, name)
     status = "infeasible" if name in _INFEASIBLE else "error"
     return Solution(status, None, float("nan"), iterations, elapsed, name)
