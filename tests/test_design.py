@@ -324,3 +324,37 @@ def test_min_vibration_with_an_unreachable_tolerance_is_infeasible():
         0.01 * result.objective_value, rel=1e-3
     )
     assert "smallest tolerance reachable" in result.message
+
+
+def test_time_optimal_design_scales_with_frequency():
+    # Residual vibration depends on f t only: a 100x higher band gives a 100x shorter shaper.
+    low = design(_band(0.8, 1.2))
+    high = design(_band(80.0, 120.0))
+    _assert_verified(high)
+    assert high.shaper.duration == pytest.approx(low.shaper.duration / 100.0, rel=1e-5)
+    np.testing.assert_allclose(high.shaper.amplitudes, low.shaper.amplitudes, atol=1e-5)
+
+
+def test_negative_impulses_shorten_the_band_shaper():
+    positive = design(_band(0.8, 1.2))
+    signed = design(_band(0.8, 1.2, amplitudes={"min": -0.5, "max": 1.0}))
+    _assert_verified(signed)
+    assert signed.shaper.amplitudes.min() < -0.1
+    assert signed.shaper.amplitudes.min() >= -0.5 - 1e-9
+    assert signed.shaper.duration < 0.8 * positive.shaper.duration
+
+
+def test_weighted_vibration_with_a_hard_band():
+    spec = ShaperSpec(
+        modes=[{"frequency": {"min": 2.5, "max": 3.0}, "tolerance": 0.05}],
+        objective="min-weighted-vibration",
+        max_duration=1.0,
+        spectrum={"frequencies": [0.8, 1.0, 1.2], "weights": [1.0, 2.0, 1.0]},
+    )
+    result = design(spec)
+    _assert_verified(result)
+    f = np.linspace(2.5, 3.0, 501)
+    assert np.max(residual_vibration(result.shaper, f)) <= 0.05 * (1 + 1e-6)
+    # The hard band costs weighted vibration compared with the spectrum alone.
+    free = design(spec.model_copy(update={"modes": []}))
+    assert free.success and free.objective_value < result.objective_value
