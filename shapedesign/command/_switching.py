@@ -170,15 +170,53 @@ def refine_switches(
 
     levels = np.asarray(levels, dtype=float)
     h0 = np.asarray(durations, dtype=float)
-    m = levels.size
     size = model.A.shape[0]
     aug = np.zeros((size + 1, size + 1))
     aug[:size, :size] = model.A
     aug[:size, size] = model.B[:, 0]
     w = _taylor_w(ca, aug, tau_max=2.0 * h0.sum())
-    steps = np.diff(np.concatenate([[0.0], levels]))
     q = model.basis / row_scale[None, :]
+    best, message = None, "switch-time refinement failed"
+    # IPOPT keeps unneeded stretches at a sliver above zero; drop them (a stretch shorter than
+    # 1e-6 of the move) and re-solve with the simpler structure until it stops changing.
+    for _ in range(4):
+        h_opt, message = _solve_durations(ca, w, q, model.target, levels, h0, fuel_bound)
+        if h_opt is None:
+            break
+        lv, hv = _collapse(levels, h_opt, 1e-6 * h_opt.sum())
+        residual = q.T @ (terminal_state(model, lv, hv) - model.target)
+        if np.all(np.abs(residual) <= tolerance):
+            best, best_message = (lv, hv), message
+        if lv.size == levels.size:
+            break
+        levels, h0 = lv, hv
+    if best is None:
+        if h_opt is not None:
+            message = (
+                f"refined switch times miss the terminal conditions by {np.abs(residual).max():.3g}"
+            )
+        return None, message
+    return best, best_message
 
+
+def _collapse(levels, durations, shortest):
+    """Drop stretches shorter than ``shortest`` and merge neighbours with equal levels."""
+    lv, hv = [], []
+    for level, width in zip(levels, durations, strict=True):
+        if width <= shortest:
+            continue
+        if lv and lv[-1] == level:
+            hv[-1] += width
+        else:
+            lv.append(level)
+            hv.append(width)
+    return np.array(lv), np.array(hv)
+
+
+def _solve_durations(ca, w, q, target, levels, h0, fuel_bound):
+    """IPOPT: minimise the final time over the stretch durations; ``(h, message)``."""
+    m = levels.size
+    steps = np.diff(np.concatenate([[0.0], levels]))
     opti = ca.Opti()
     h = opti.variable(m)
     total = ca.sum1(h)
@@ -188,7 +226,7 @@ def refine_switches(
         x_end = x_end + steps[k] * w(total - elapsed)
         elapsed = elapsed + h[k]
     opti.minimize(total)
-    opti.subject_to(ca.mtimes(ca.DM(q.T), x_end - ca.DM(model.target)) == 0)
+    opti.subject_to(ca.mtimes(ca.DM(q.T), x_end - ca.DM(target)) == 0)
     opti.subject_to(h >= 0)
     if fuel_bound is not None:
         opti.subject_to(ca.dot(ca.DM(np.abs(levels)), h) <= fuel_bound)
@@ -196,30 +234,12 @@ def refine_switches(
     opti.solver(
         "ipopt",
         {"ipopt.sb": "yes", "ipopt.print_level": 0, "print_time": 0},
-        {"tol": 1e-12, "constr_viol_tol": 1e-12, "max_iter": 80, "max_cpu_time": 5.0},
+        {"tol": 1e-12, "constr_viol_tol": 1e-12, "max_iter": 40, "max_cpu_time": 2.0},
     )
     try:
         sol = opti.solve()
-        h_opt = np.asarray(sol.value(h), dtype=float).ravel()
-        message = "IPOPT: " + str(sol.stats().get("return_status", "solved"))
     except RuntimeError:
         status = opti.stats().get("return_status", "unknown")
         return None, f"switch-time refinement failed (IPOPT: {status})"
-    h_opt = np.maximum(h_opt, 0.0)
-    # Collapsed stretches disappear; neighbours with equal levels merge.
-    keep = h_opt > 1e-9 * h_opt.sum()
-    lv, hv = [], []
-    for level, width in zip(levels[keep], h_opt[keep], strict=True):
-        if lv and lv[-1] == level:
-            hv[-1] += width
-        else:
-            lv.append(level)
-            hv.append(width)
-    lv, hv = np.array(lv), np.array(hv)
-    residual = q.T @ (terminal_state(model, lv, hv) - model.target)
-    if not np.all(np.abs(residual) <= tolerance):
-        return (
-            None,
-            f"refined switch times miss the terminal conditions by {np.abs(residual).max():.3g}",
-        )
-    return (lv, hv), message
+    h_opt = np.maximum(np.asarray(sol.value(h), dtype=float).ravel(), 0.0)
+    return h_opt, "IPOPT: " + str(sol.stats().get("return_status", "solved"))

@@ -255,13 +255,44 @@ def _shortest_grid(problem: GridProblem, n_min: int, n_max: int):
     return best, None
 
 
-def _refine_from_grid(model, grid, dt, n, u_max, fuel_bound):
-    """Switch structure of a grid input, refined by IPOPT: ``(levels, durations)`` or None."""
+def _refine_from_grid(model, grid, dt, n, u_max, fuel_bound, folds=0):
+    """Switch structure of a grid input, refined by IPOPT: ``(levels, durations)`` or None.
+
+    With ``folds > 0``, on failure the shortest interior stretch is folded into its neighbours
+    and the refinement retried, up to ``folds`` times.
+    """
     levels, durations = extract_switches(grid, dt, u_max, allow_coast=fuel_bound is not None)
     if not levels.size:
         return None, "no switching structure"
     *_, scale = terminal_conditions(model, dt, n)
-    return refine_switches(model, levels, durations, scale, fuel_bound)
+    # A grid optimum that chatters (short excursions between saturated stretches) gives too
+    # many switches for IPOPT to sort out; fold the shortest interior stretch into its
+    # neighbours and try again.
+    for _ in range(folds + 1):
+        refined, note = refine_switches(model, levels, durations, scale, fuel_bound)
+        if refined is not None or levels.size <= 3:
+            return refined, note
+        levels, durations = _fold_shortest(levels, durations)
+    return refined, note
+
+
+def _fold_shortest(levels, durations):
+    """Remove the shortest interior stretch; its neighbours share its time (and merge when
+    their levels agree)."""
+    k = 1 + int(np.argmin(durations[1:-1]))
+    h = durations.copy()
+    h[k - 1] += h[k] / 2
+    h[k + 1] += h[k] / 2
+    out_l, out_h = [], []
+    for i, (level, width) in enumerate(zip(levels, h, strict=True)):
+        if i == k:
+            continue
+        if out_l and out_l[-1] == level:
+            out_h[-1] += width
+        else:
+            out_l.append(level)
+            out_h.append(width)
+    return np.array(out_l), np.array(out_h)
 
 
 def _dense_peak_deflection(plant: Plant, grid: np.ndarray, dt: float, substeps: int = 20):
@@ -517,11 +548,11 @@ def time_optimal(
                 refined, note2 = _refine_from_grid(
                     finer.model, grid2, dt / 2, best2[0], u_max, fuel_bound
                 )
-                note = (
-                    note2
-                    if refined is not None
-                    else f"{note}; on a grid of {dt / 2:.6g} s: {note2}"
-                )
+                note = f"{note}; from a grid of {dt / 2:.6g} s: {note2}"
+        if refined is None:
+            # Otherwise simplify the structure: fold away the shortest excursions.
+            refined, note3 = _refine_from_grid(model, grid, dt, n, u_max, fuel_bound, folds=4)
+            note = f"{note}; folding short stretches: {note3}"
         if refined is not None:
             lv, hv = refined
             kw.update(levels=lv, durations=hv, final_time=float(hv.sum()), refined=True)
