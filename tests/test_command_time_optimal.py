@@ -143,12 +143,19 @@ def test_second_order_robust_command_has_seven_switches(robust):
     assert res.final_time > robust.final_time
 
 
-def test_robust_command_is_insensitive_to_the_frequency(nominal, robust):
-    """Residual vibration grows like eps for the nominal command and like eps^2 for the robust."""
+@pytest.mark.parametrize("damping", [0.0, 0.2])
+def test_robust_command_is_insensitive_to_the_frequency(damping, nominal, robust):
+    """Residual vibration grows like eps for the nominal command and like eps^2 for the robust
+    (damped too: A and B stay quadratic in the frequency at a fixed damping ratio)."""
+    base = TwoMass(1.0, 1.0, 1.0, damping)
+    if damping:
+        nominal = time_optimal(base, distance=1.0, u_max=1.0)
+        robust = time_optimal(base, distance=1.0, u_max=1.0, robust_derivatives=1)
+        assert nominal.success and robust.success and robust.n_switches == 5
     out = {}
     for label, res in (("nominal", nominal), ("robust", robust)):
         for eps in (0.02, 0.04):
-            plant = PLANT.with_frequency(PLANT.frequency * (1 + eps))
+            plant = base.with_frequency(base.frequency * (1 + eps))
             t = np.linspace(0.0, res.final_time, 400)
             sim = simulate(plant, res.input, t, breakpoints=res.switch_times, settle_time=t[-1])
             out[label, eps] = sim.residual_vibration
