@@ -1,0 +1,305 @@
+"""From a grid solution to a verified shaper: the grid exchange loop and the polish loop.
+
+On a fixed grid (a ``sample_time``, or no polish) the exchange re-solves the cone program with
+the verifier's worst points and settles the damped normalisation (design.md §2); otherwise the
+merged grid impulses start the CasADi polish, whose equal-ripple optimum is re-solved with the
+verifier's worst points until the dense check passes.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..sensitivity import residual_vibration
+from ..shaper import Shaper
+from ..spec import ShaperSpec
+from .extract import grid_shaper, merge_runs, support
+
+__all__ = [
+    "Context",
+    "finish",
+    "polish_grid",
+    "polish_points",
+    "sparsify",
+    "verify_shaper",
+    "worst_ratio",
+]
+
+# Exchange rounds (worst points added, re-solved) before giving up on verification.
+_EXCHANGE_ROUNDS = 10
+# Polish solves allowed in one design, and split starts tried when the merged one fails: a
+# structure the polish cannot find quickly falls back to the (verified) grid shaper.
+_POLISH_BUDGET = 16
+_SPLIT_TRIES = 3
+
+
+def verify_shaper(shaper, spec):
+    """The independent verification (:func:`shapedesign.verify.verify`), loaded on use."""
+    from ..verify import verify
+
+    return verify(shaper, spec)
+
+
+@dataclass
+class Context:
+    """What one design needs and counts: the spec, the backend, whether to polish."""
+
+    spec: ShaperSpec
+    backend: object
+    backend_options: dict
+    polish: bool
+    polish_rounds: int = 0
+    polish_iterations: int = 0
+    exchange_points: int = 0
+
+
+def _violations(report):
+    """Worst points above their tolerance, as ``(mode_index, frequency, damping_ratio)``."""
+    out = []
+    for p in report.worst_points:
+        tol = p.tolerance
+        if tol is not None and p.vibration > tol * (1.0 - 1e-7):
+            out.append((p.mode_index, p.frequency, p.damping_ratio))
+    return out
+
+
+def _clean(shaper: Shaper) -> Shaper:
+    """Drop round-off impulses of a polished shaper, keeping ``sum A``."""
+    return grid_shaper(shaper.amplitudes, shaper.times, name=shaper.name, zero=1e-9)
+
+
+# -- the grid path ------------------------------------------------------------------------------
+def _grid_exchange(ctx, solver, sol, objective):
+    """Exchange loop on a fixed grid: re-solve with the verifier's worst points until it passes.
+
+    Also settles the damped normalisation (design.md §2): when the grid's end is not the
+    shaper's last impulse, the grid constraint was optimistic, so the last grid amplitude is held
+    away from zero (and, for the time-optimal search, the grid lengthened) until it holds.
+    """
+    spec = ctx.spec
+    damped = bool(np.any(solver.req.damping_ratio > 0))
+    time_optimal = objective == "min-duration"
+    n_max = None
+    if spec.max_duration is not None:
+        n_max = int(math.floor(spec.max_duration / sol.dt + 1e-9))
+    last_sign = 0
+    shaper = report = None
+    kind = "weighted" if objective == "min-weighted-vibration" else None
+    for _ in range(_EXCHANGE_ROUNDS + 1):
+        sol = sparsify(solver, sol, last_sign, kind)
+        amps = sol.amplitudes
+        shaper = grid_shaper(amps, sol.times)
+        nz = np.flatnonzero(np.abs(amps) > 1e-7 * np.abs(amps).max())
+        if damped and nz[-1] < amps.size - 1 and last_sign == 0 and solver.req.has_band:
+            last_sign = 1 if amps[nz[-1]] > 0 else -1
+            sol = _resolve(solver, sol, last_sign, time_optimal, n_max, objective)
+            if sol is None:
+                break
+            continue
+        report = verify_shaper(shaper, spec)
+        if report.passed:
+            return shaper, report, sol
+        points = _violations(report)
+        if not points:
+            break
+        ctx.exchange_points += len(points)
+        solver.req = solver.req.with_points(points)
+        sol = _resolve(solver, sol, last_sign, time_optimal, n_max, objective)
+        if sol is None:
+            break
+    if report is None or report.shaper is not shaper:
+        report = verify_shaper(shaper, spec)
+    return shaper, report, sol
+
+
+def sparsify(solver, sol, last_sign=0, kind=None):
+    """Re-solve on the support of ``sol`` so that round-off amplitudes become exact zeros.
+
+    Interior-point solutions leave ~1e-9 on grid slots that are not impulses; dropping them
+    would perturb ``V`` by as much, so the support is fixed and the program solved again.
+    Returns ``sol`` itself when the restricted program is worse.
+    """
+    amps = sol.amplitudes
+    mask = ~support(amps, 1e-6)
+    if not mask.any():
+        return sol
+    new = solver.solve(sol.n_steps, sol.dt, kind=kind, last_sign=last_sign, zero_mask=mask)
+    if new.status != "optimal" or new.level > max(sol.level, 0.0) * (1 + 1e-7) + 1e-12:
+        return sol
+    if kind == "weighted" and new.objective > sol.objective * (1 + 1e-6) + 1e-12:
+        return sol
+    if "v" not in sol.program.index and not new.feasible:
+        return sol
+    return new
+
+
+def _resolve(solver, sol, last_sign, time_optimal, n_max, objective):
+    kind = "weighted" if objective == "min-weighted-vibration" else None
+    new = solver.solve(sol.n_steps, sol.dt, kind=kind, last_sign=last_sign)
+    if not time_optimal:
+        return new if new.status == "optimal" else None
+    n = sol.n_steps
+    # Lengthen one step at a time: the extra constraints rarely cost more than a step or two.
+    while not new.feasible and (n_max is None or n < n_max) and n < sol.n_steps + 50:
+        n += 1
+        new = solver.solve(n, sol.dt, last_sign=last_sign)
+    return new if new.feasible else None
+
+
+# -- the polish path ----------------------------------------------------------------------------
+def _collapse(shaper: Shaper) -> Shaper:
+    """Merge impulses that the polish drove together and drop those it drove to zero.
+
+    Two impulses at one time (or one of zero amplitude) make the polish degenerate; the same
+    shaper with fewer impulses is a clean start for the next solve.
+    """
+    a, t = shaper.amplitudes.copy(), shaper.times
+    small = np.abs(a) < 1e-6 * np.abs(a).max()
+    if small.any() and not small.all():
+        a[np.argmax(np.abs(a))] += a[small].sum()
+        a, t = a[~small], t[~small]
+    close = 1e-4 * max(shaper.duration, 1e-12)
+    merged_a, merged_t = [a[0]], [t[0]]
+    for ai, ti in zip(a[1:], t[1:], strict=True):
+        if ti - merged_t[-1] < close and merged_a[-1] + ai != 0.0:
+            total = merged_a[-1] + ai
+            merged_t[-1] = (merged_a[-1] * merged_t[-1] + ai * ti) / total
+            merged_a[-1] = total
+        else:
+            merged_a.append(ai)
+            merged_t.append(ti)
+    return Shaper.from_impulses(merged_a, merged_t, name=shaper.name)
+
+
+def _polish(ctx, req, start: Shaper, objective, max_duration):
+    """Polish with times free and exchange worst points; ``(shaper, report)`` or ``None``."""
+    from .polish import Polisher
+
+    spec = ctx.spec
+    added: list = []
+    polishers: dict = {}
+    current = start
+    fallback = None  # the start before a collapse, should the collapsed count fail
+    floor = 0  # collapsing below this count was tried and failed
+    for _ in range(_EXCHANGE_ROUNDS):
+        m = current.n_impulses
+        if m < 2 or ctx.polish_rounds >= _POLISH_BUDGET:
+            return None
+        if m not in polishers:
+            try:
+                polishers[m] = Polisher(
+                    req, m, objective, max_duration, reference_time=max(start.duration, 1e-9)
+                )
+            except Exception:  # noqa: BLE001 - a failed model build falls back to the grid
+                return None
+        polisher = polishers[m]
+        polisher.add_points([p for p in added if p not in polisher.added])
+        try:
+            result = polisher.solve(current)
+        except RuntimeError:  # a CasADi evaluation error: fall back to the grid shaper
+            return None
+        ctx.polish_rounds += 1
+        ctx.polish_iterations += result.iterations
+        if not result.success or result.shaper is None:
+            if fallback is None:
+                return None
+            # The merged impulses were needed (a band at the limit of the smaller count).
+            floor = m + 1
+            current, fallback = fallback, None
+            continue
+        collapsed = _collapse(result.shaper)
+        if floor <= collapsed.n_impulses < m:
+            # Should the smaller count fail, restart from this solve's (well separated) start.
+            fallback = current
+            current = collapsed
+            continue
+        shaper = _clean(result.shaper)
+        report = verify_shaper(shaper, spec)
+        if report.passed:
+            return shaper, report
+        points = _violations(report)
+        if not points:
+            return None
+        ctx.exchange_points += len(points)
+        added += points
+        if len(added) > polisher.slots:
+            return None
+        current = result.shaper
+    return None
+
+
+def _split(shaper: Shaper, dt: float):
+    """Starts with one more impulse: each interior impulse split in two, ``dt`` apart."""
+    a, t = shaper.amplitudes, shaper.times
+    for i in range(1, a.size - 1):
+        amps = np.r_[a[:i], a[i] / 2, a[i] / 2, a[i + 1 :]]
+        times = np.r_[t[:i], t[i] - dt / 2, t[i] + dt / 2, t[i + 1 :]]
+        yield Shaper(amps, times)
+
+
+def polish_points(solver):
+    """Requirements for the polish: the grid's generated (active) points when it has them.
+
+    The points a grid solve needed are those that matter near the optimum; the exchange loop
+    adds any others the verifier finds violated.
+    """
+    if solver.active is None or solver.active.size != solver.req.frequency.size:
+        return solver.req
+    return solver.req.subset(solver.active)
+
+
+def polish_grid(ctx, req, grid, objective):
+    """Polish from the merged grid solution; if that fails, from one impulse more.
+
+    A grid too coarse to separate two close impulses merges them (four-impulse optima near
+    the EI's insensitivity limit); splitting an interior impulse recovers the structure.
+    """
+    start = merge_runs(grid.amplitudes, grid.times)
+    if start.n_impulses < 2:
+        return None
+    a_lo, a_hi = req.amplitude_bounds
+    slack = 1e-6 * max(1.0, abs(a_lo), abs(a_hi))
+    if np.any(start.amplitudes > a_hi + slack) or np.any(start.amplitudes < a_lo - slack):
+        # Runs of saturated amplitudes (bang-bang, signed shapers): the optimum is spread over
+        # the grid, not a few impulses, and merging it would break the bounds.
+        return None
+    polished = _polish(ctx, req, start, objective, ctx.spec.max_duration)
+    if polished is not None:
+        return polished
+    best = None
+    for alt in itertools.islice(_split(start, grid.dt), _SPLIT_TRIES):
+        got = _polish(ctx, req, alt, objective, ctx.spec.max_duration)
+        if got is not None and (best is None or got[0].duration < best[0].duration):
+            best = got
+    return best
+
+
+def finish(ctx, solver, grid, objective):
+    """From a grid solution to a verified shaper: polish (if allowed), else grid exchange."""
+    stats = {"grid_steps": grid.n_steps, "time_step": grid.dt, "polished": False}
+    if ctx.polish and objective in ("min-duration", "min-vibration"):
+        polished = polish_grid(ctx, polish_points(solver), grid, objective)
+        if polished is not None:
+            shaper, report = polished
+            if objective == "min-duration":
+                better = shaper.duration <= grid.duration * (1 + 1e-9) + 1e-12
+            else:
+                # The grid's level is its minimax value over every design point.
+                better = worst_ratio(shaper, solver.req) <= grid.level * (1 + 1e-7) + 1e-12
+            if better:
+                stats["polished"] = True
+                return shaper, report, stats
+    shaper, report, final = _grid_exchange(ctx, solver, grid, objective)
+    if final is not None:
+        stats["grid_steps"] = final.n_steps
+    return shaper, report, stats
+
+
+def worst_ratio(shaper, req):
+    """Largest ``V / scale`` over the requirement points (the min-vibration objective)."""
+    v = residual_vibration(shaper, req.frequency, req.damping_ratio)
+    return float(np.max(np.asarray(v) / req.scale)) if req.frequency.size else 0.0
