@@ -214,6 +214,7 @@ class Crane(_FirstMode, Plant):
         return (float(self.cable_length(t + h)) - float(self.cable_length(t - h))) / (2 * h)
 
     def with_frequency(self, frequency: float) -> Crane:
+        """A crane of fixed cable length ``g / (2 pi frequency)^2`` (hoisting is dropped)."""
         w = 2 * np.pi * float(check_frequency(frequency))
         return Crane(self.g / (w * w), self.g, self.input, self.velocity_time_constant)
 
