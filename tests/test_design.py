@@ -358,3 +358,24 @@ def test_weighted_vibration_with_a_hard_band():
     # The hard band costs weighted vibration compared with the spectrum alone.
     free = design(spec.model_copy(update={"modes": []}))
     assert free.success and free.objective_value < result.objective_value
+
+
+def test_convolved_signed_shapers_can_fail_verification():
+    # Each factor keeps |A| <= 1, but convolving two signed shapers sums coincident products:
+    # the result breaks the amplitude bounds, and design() says so instead of hiding it.
+    spec = ShaperSpec(
+        modes=[
+            {"frequency": {"min": 0.8, "max": 1.2}, "tolerance": 0.05},
+            {"frequency": 3.0, "zero_vibration": True},
+        ],
+        amplitudes={"min": -1.0, "max": 1.0},
+        multimode="convolved",
+    )
+    result = design(spec)
+    assert result.status is DesignStatus.VERIFICATION_FAILED
+    assert not result.success and result.shaper is not None
+    failed = {c.name for c in result.verification.failed}
+    assert failed & {"amplitudes.min", "amplitudes.max"}
+    assert "amplitudes" in result.message
+    # The vibration requirements themselves hold: only the bounds fail.
+    assert not any(name.startswith("mode") for name in failed)
