@@ -35,6 +35,8 @@ _EXCHANGE_ROUNDS = 10
 # structure the polish cannot find quickly falls back to the (verified) grid shaper.
 _POLISH_BUDGET = 16
 _SPLIT_TRIES = 3
+# Exchange points a polish problem has room for before it is rebuilt larger.
+_SLOTS = 24
 
 
 def verify_shaper(shaper, spec):
@@ -189,10 +191,17 @@ def _polish(ctx, req, start: Shaper, objective, max_duration):
         m = current.n_impulses
         if m < 2 or ctx.polish_rounds >= _POLISH_BUDGET:
             return None
-        if m not in polishers:
+        if m not in polishers or len(added) > polishers[m].slots:
+            # (Re)built with room for every exchange point so far and as many again.
+            slots = max(_SLOTS, 2 * len(added))
             try:
                 polishers[m] = Polisher(
-                    req, m, objective, max_duration, reference_time=max(start.duration, 1e-9)
+                    req,
+                    m,
+                    objective,
+                    max_duration,
+                    reference_time=max(start.duration, 1e-9),
+                    slots=slots,
                 )
             except Exception:  # noqa: BLE001 - a failed model build falls back to the grid
                 return None
@@ -226,8 +235,6 @@ def _polish(ctx, req, start: Shaper, objective, max_duration):
             return None
         ctx.exchange_points += len(points)
         added += points
-        if len(added) > polisher.slots:
-            return None
         current = result.shaper
     return None
 
