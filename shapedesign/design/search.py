@@ -119,12 +119,20 @@ class GridSolver:
         return GridSolution(n_steps, dt, program, sol.status, sol.x, level, sol.objective)
 
     def solve(
-        self, n_steps: int, dt: float, kind: str | None = None, last_sign: int = 0, zero_mask=None
+        self,
+        n_steps: int,
+        dt: float,
+        kind: str | None = None,
+        last_sign: int = 0,
+        zero_mask=None,
+        exact: bool = True,
     ):
         """Build and solve the program of grid length ``n_steps``; returns :class:`GridSolution`.
 
         ``kind`` defaults to the time-optimal oracle (``"minimax"`` with band points, else
-        ``"sparse"``); ``last_sign`` and ``zero_mask`` go to :func:`build_program`.
+        ``"sparse"``); ``last_sign`` and ``zero_mask`` go to :func:`build_program`. With
+        ``exact=False`` a generated solve stops as soon as a subset proves the length
+        infeasible (its level is then only a lower bound): all a bisection needs to know.
         """
         if kind is None:
             kind = "minimax" if self.req.has_band else "sparse"
@@ -144,6 +152,8 @@ class GridSolver:
             sol = self._once(req.subset(self.active), n_steps, dt, kind, last_sign, zero_mask)
             if sol.status != "optimal":
                 return sol
+            if not exact and kind == "minimax" and not sol.feasible:
+                return sol  # a relaxation is already infeasible
             a = sol.amplitudes
             ratio = np.hypot(c @ a, s @ a) / scale
             bound = sol.level if kind == "minimax" else 1.0 - MARGIN
@@ -201,7 +211,7 @@ def _bisect(solver, dt, lo, hi, hi_sol, lo_level=None, slack=0):
         if a is not None and b is not None:
             root = lo + (hi - lo) * a / (a - b)
             mid = min(max(int(math.ceil(root - 1e-9)), lo + 1), hi - 1)
-        sol = solver.solve(mid, dt)
+        sol = solver.solve(mid, dt, exact=False)
         if sol.feasible:
             hi, hi_sol = mid, sol
             b = math.log(sol.level) if sol.level > 0 else None
@@ -228,7 +238,7 @@ def _bracket_up(solver, dt, n_lo, n_cap, growth=1.5):
     n = max(n_lo + 1, int(math.ceil(n_lo * 1.25)))
     while True:
         n = min(n, n_cap)
-        sol = solver.solve(n, dt)
+        sol = solver.solve(n, dt, exact=False)
         if sol.feasible:
             return lo, lo_level, n, sol
         lo, lo_level = n, sol.level
@@ -267,7 +277,7 @@ def refine(solver: GridSolver, dt: float, coarse: GridSolution, n_max: int) -> S
     hi_sol = lo_level = None
     lo = max(0, hi - 2 * k)
     while lo > 0:
-        probe = solver.solve(lo, dt)
+        probe = solver.solve(lo, dt, exact=False)
         if not probe.feasible:
             lo_level = probe.level
             break
