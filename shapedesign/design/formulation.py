@@ -33,9 +33,12 @@ __all__ = [
     "zero_vibration_rows",
 ]
 
-# Design target below the tolerance, relative: the verifier compares against the tolerance
-# itself and the solvers are accurate to about 1e-8.
+# Design target below the tolerance, relative: the verifier accepts 1e-6 above it, so designing
+# 1e-6 below leaves the solvers' round-off (~1e-9) and the exchange loop's refinements room.
 MARGIN = 1e-6
+
+# Smallest magnitude of a last grid amplitude held away from zero, relative to the bound.
+_LAST_FLOOR = 1e-3
 
 
 @dataclass(frozen=True)
@@ -239,7 +242,7 @@ class ConeProgram:
         Positions of auxiliary variables, e.g. ``{"v": N + 1}`` (the minimax level) or
         ``{"u": slice(...)}`` (magnitudes of signed amplitudes).
     kind : str
-        ``"minimax"``, ``"sparse"``, ``"weighted"`` or ``"feasibility"``.
+        ``"minimax"``, ``"sparse"`` or ``"weighted"`` (see :func:`build_program`).
     """
 
     q: np.ndarray
@@ -409,7 +412,3 @@ def build_program(
         index=index,
         kind=kind,
     )
-
-
-# Smallest magnitude of a last grid amplitude held away from zero, relative to the bound.
-_LAST_FLOOR = 1e-3
