@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 
 import shapedesign as sd
 from shapedesign.design import backends
-from shapedesign.design.finish import _collapse
 from shapedesign.design.extract import grid_shaper, merge_runs
+from shapedesign.design.finish import _collapse
 from shapedesign.design.formulation import (
     base_time_step,
     build_program,
