@@ -60,6 +60,10 @@ def test_ei_band_reproduces_ei_impulses():
     assert result.shaper.n_impulses == 3
     np.testing.assert_allclose(result.shaper.amplitudes, ei.amplitudes, atol=1e-3)
     np.testing.assert_allclose(result.shaper.times, ei.times, atol=1e-3)
+    # Certified: the design grid (T/200) holds no feasible shaper a step shorter.
+    dt = 1.0 / (200 * 1.199725)
+    certified = result.statistics["certified_steps"] * dt
+    assert result.shaper.duration - 2 * dt < certified < result.shaper.duration
 
 
 @pytest.mark.parametrize("zeta", [0.0, 0.1])

@@ -74,7 +74,7 @@ def _min_duration(ctx, spec) -> _Outcome:
     cap = _CAP_PERIODS / spec.lowest_frequency
     k = _time_step_factor(spec, dt)
     n_max = max_steps(dt, spec.max_duration, cap)
-    coarse = None
+    coarse = first = None
     if k > 1 and n_max // k >= 2:
         # With the polish to follow, the coarse length need not be exact: a step or two of
         # slack saves solves, and a slightly longer start is strictly feasible for IPOPT.
@@ -86,23 +86,33 @@ def _min_duration(ctx, spec) -> _Outcome:
             polished = polish_grid(ctx, polish_points(solver), coarse.best, "min-duration")
             if polished is not None and polished[0].duration <= coarse.best.duration + 1e-12:
                 shaper, report = polished
-                stats = {
-                    "grid_steps": coarse.best.n_steps,
-                    "time_step": coarse.best.dt,
-                    "polished": True,
-                }
-                return _Outcome(
-                    DesignStatus.OPTIMAL,
-                    shaper,
-                    report,
-                    _optimal_text(shaper),
-                    shaper.duration,
-                    _stats(solver, stats),
-                )
+                # Certificate: no design-grid shaper a step shorter exists, so the polished one
+                # is the global optimum to within a design-grid step (the polish alone is
+                # only a local optimum of its impulse count).
+                n_check = int(math.floor(shaper.duration / dt + 1e-9)) - 1
+                if n_check < 1 or not solver.solve(n_check, dt, exact=False).feasible:
+                    stats = {
+                        "grid_steps": coarse.best.n_steps,
+                        "time_step": coarse.best.dt,
+                        "polished": True,
+                        "certified_steps": n_check,
+                    }
+                    return _Outcome(
+                        DesignStatus.OPTIMAL,
+                        shaper,
+                        report,
+                        _optimal_text(shaper),
+                        shaper.duration,
+                        _stats(solver, stats),
+                    )
+                first = polished
     found = search(solver, dt, spec.max_duration, cap, k, coarse=coarse)
     if found.best is None:
         return _infeasible(ctx, spec, solver, found, dt, cap)
     shaper, report, stats = finish(ctx, solver, found.best, "min-duration")
+    if first is not None and report.passed and first[0].duration < shaper.duration:
+        shaper, report = first
+        stats["polished"] = True
     status = DesignStatus.OPTIMAL if report.passed else DesignStatus.VERIFICATION_FAILED
     message = (
         _optimal_text(shaper)

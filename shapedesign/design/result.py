@@ -50,7 +50,10 @@ class DesignResult:
         ``min-weighted-vibration``.
     statistics : dict
         ``grid_steps`` (N), ``time_step`` (s), ``solves``, ``iterations``, ``solver_time`` (s),
-        ``polish_rounds``, ``polish_iterations``, ``polished`` and ``exchange_points``.
+        ``polish_rounds``, ``polish_iterations``, ``polished`` and ``exchange_points``; for a
+        time-optimal polish from the coarse grid, ``certified_steps``: the design-grid length
+        (in ``resolution.time_step`` or its default) proven infeasible, so no shaper on that
+        grid is more than a step shorter.
     """
 
     status: DesignStatus
