@@ -21,35 +21,45 @@ from .sensitivity import (
     vibration_derivative,
 )
 from .shaper import Shaper
+from .spec import ShaperSpec, load_problem
+from .verify import VerificationReport, verify
 
 __version__ = "0.1.0"
 
-# Public names that live in modules importing solvers or heavy libraries: loaded lazily so that
-# `import shapedesign` stays light (design.md §4).
+# Names whose modules load scipy's ODE machinery, CasADi or compilers: imported on first use.
+# (Solvers themselves are imported inside the backends, so even `design` is light to import.)
 _LAZY = {
-    "verify": "shapedesign.verify",
-    "VerificationReport": "shapedesign.verify",
-    "ShaperSpec": "shapedesign.spec",
-    "load_problem": "shapedesign.spec",
+    "time_optimal": "shapedesign.command",
+    "simulate": "shapedesign.plants",
+    "zpetc": "shapedesign.feedforward",
+    "ShaperFilter": "shapedesign.realtime",
+    "MultiAxisShaperFilter": "shapedesign.realtime",
+    "ShaperSchedule": "shapedesign.realtime_schedule",
+    "ScheduledShaperFilter": "shapedesign.realtime_schedule",
+    "generate_c": "shapedesign.codegen",
 }
 _LAZY_MODULES = (
-    "design",
-    "verify",
-    "spec",
     "plotting",
     "plants",
     "command",
     "feedforward",
     "realtime",
+    "realtime_schedule",
+    "codegen",
     "export",
+    "sweep",
     "cli",
 )
 
 __all__ = [
     "Shaper",
+    "ShaperSpec",
+    "load_problem",
     "design",
     "DesignResult",
     "DesignStatus",
+    "verify",
+    "VerificationReport",
     "library",
     "get_shaper",
     "residual_vibration",

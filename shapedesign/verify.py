@@ -17,8 +17,6 @@ strict comparison would reject correct optima for rounding error in the last dig
 from __future__ import annotations
 
 import math
-import sys
-import types
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -580,17 +578,3 @@ def verify(shaper, spec) -> VerificationReport:
 def verify_dict(data, spec) -> VerificationReport:
     """:func:`verify` for a shaper in plain-data form (e.g. parsed from a result JSON)."""
     return verify(_as_shaper(data), spec)
-
-
-class _CallableModule(types.ModuleType):
-    """Keeps ``shapedesign.verify(shaper, spec)`` working after this module is imported.
-
-    Importing ``shapedesign.verify`` binds the submodule to the package attribute ``verify``,
-    shadowing the lazily exported function of the same name; calling the module calls it.
-    """
-
-    def __call__(self, shaper, spec) -> VerificationReport:
-        return verify(shaper, spec)
-
-
-sys.modules[__name__].__class__ = _CallableModule

@@ -327,12 +327,10 @@ def test_bad_inputs_name_the_argument():
 
 
 def test_summary_and_top_level_export():
-    import shapedesign.verify as module
-
     spec = band_spec(0.79, 1.21)
-    report = sd.verify(library.ei(1.0), spec)  # works although the submodule is imported
-    assert isinstance(report, VerificationReport) and sd.VerificationReport is VerificationReport
-    assert module.verify(library.ei(1.0), spec).worst_vibration == report.worst_vibration
+    report = sd.verify(library.ei(1.0), spec)
+    assert sd.verify is verify and sd.VerificationReport is VerificationReport
+    assert isinstance(report, VerificationReport)
     text = report.summary()
     assert "FAILED" in text and "mode[0].vibration" in text and "0.79" in text
     assert not report and verify(library.ei(1.0), band_spec(0.85, 1.15))
