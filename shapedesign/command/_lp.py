@@ -13,31 +13,45 @@ piecewise-constant input the lifted state after ``N`` samples is linear in the s
 conditions become linear equalities, and ``|u| <= u_max``, transient deflection and fuel bounds
 linear inequalities: a linear program per final time.
 
-The LP is solved by :func:`solve_lp`, a thin adapter over scipy's HiGHS. It is the single place
-to swap in the designer's cone-program backend once that exists.
+The LP is a :class:`~shapedesign.design.formulation.ConeProgram` with no cones
+(:func:`grid_program`), solved through the designer's backend registry (:func:`solve_program`):
+``"highs"`` (dual simplex, vertex solutions) by default, any other registered backend on request.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import linprog
 
+from ..design.formulation import ConeProgram
 from ..plants import Plant, zoh_matrices
 
 __all__ = [
     "LiftedModel",
     "lift",
     "LPSolution",
-    "solve_lp",
+    "DEFAULT_BACKEND",
+    "is_vertex",
+    "solve_program",
     "GridProblem",
     "terminal_conditions",
+    "grid_program",
     "solve_grid",
 ]
 
 # Relative step of the frequency used to read off the quadratic coefficients of A(eps), B(eps).
 _EPS_FIT = 0.25
+
+#: Backend of the grid LPs: HiGHS' dual simplex gives vertex solutions.
+DEFAULT_BACKEND = "highs"
+
+# A variable within this fraction of its bound interval is at the bound (the switch
+# extraction's saturation test uses 1e-6 of u_max; Clarabel's vertices sit ~1e-9 off).
+_VERTEX_TOL = 1e-7
+
+# Relative slack on the optimal objective while moving an interior optimum to a vertex.
+_FACE_SLACK = 1e-9
 
 
 @dataclass(frozen=True)
@@ -138,32 +152,134 @@ def _reachable_basis(a, b, dt, tol=1e-9):
 
 @dataclass(frozen=True)
 class LPSolution:
-    """Outcome of :func:`solve_lp`: ``status`` is "optimal", "infeasible" or "solver-error"."""
+    """Outcome of :func:`solve_program`.
+
+    Attributes
+    ----------
+    status : {"optimal", "infeasible", "solver-error"}
+    x : ndarray or None
+        The solution (a vertex; see :func:`solve_program`), ``None`` unless optimal.
+    message : str
+    objective : float
+        ``q @ x`` of the program (NaN unless optimal).
+    backend : str
+        Registry name of the backend that solved it.
+    solve_time : float
+        Seconds inside the backend, summed over its solves.
+    solves : int
+        Backend calls: 1, or 2 when an interior solution was moved to a vertex.
+    """
 
     status: str
     x: np.ndarray | None
     message: str
     objective: float = float("nan")
+    backend: str = DEFAULT_BACKEND
+    solve_time: float = 0.0
+    solves: int = 1
 
 
-def solve_lp(c, a_ub=None, b_ub=None, a_eq=None, b_eq=None, bounds=None) -> LPSolution:
-    """Minimise ``c @ x`` subject to ``a_ub x <= b_ub``, ``a_eq x = b_eq`` and ``bounds``.
+def _free_and_active(program, x, tol=_VERTEX_TOL):
+    """Variables strictly inside their bounds, and inequality rows that hold with equality."""
+    lo, hi = program.lower, program.upper
+    span = np.where(np.isfinite(hi - lo), hi - lo, 1.0) + np.abs(x) * ~np.isfinite(hi - lo)
+    gap = np.minimum(np.abs(x - lo), np.abs(hi - x))
+    free = int(np.sum(gap > tol * np.maximum(span, 1e-300)))
+    if not program.A_ub.shape[0]:
+        return free, 0
+    slack = program.b_ub - program.A_ub @ x
+    row_scale = np.abs(program.A_ub).max(axis=1) * max(1.0, float(np.abs(x).max()))
+    return free, int(np.sum(slack <= tol * np.maximum(row_scale, 1e-300)))
 
-    A thin adapter over :func:`scipy.optimize.linprog` with HiGHS' dual simplex (a vertex
-    solution: the grid input is bang-bang except at a few samples, which is what the switch
-    extraction expects). Failures come back as a status, never as an exception.
+
+def is_vertex(program, x, tol: float = _VERTEX_TOL) -> bool:
+    """Necessary condition for ``x`` to be a vertex of the LP's feasible set.
+
+    At a vertex ``n`` linearly independent constraints are active, so at most
+    ``m_eq + (active inequality rows)`` variables lie strictly inside their bounds. A
+    simplex (HiGHS) solution passes; an interior-point solution of a problem with a
+    non-trivial optimal face (Clarabel on the feasibility LP: every sample inside ``|u| <
+    u_max``) does not. ``tol`` is relative to each bound interval.
     """
-    try:
-        res = linprog(
-            c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=bounds, method="highs-ds"
-        )
-    except ValueError as exc:  # malformed problem data
-        return LPSolution("solver-error", None, f"linprog rejected the problem: {exc}")
-    if res.status == 0:
-        return LPSolution("optimal", np.asarray(res.x), res.message, float(res.fun))
-    if res.status == 2:
-        return LPSolution("infeasible", None, res.message)
-    return LPSolution("solver-error", None, f"HiGHS status {res.status}: {res.message}")
+    free, active = _free_and_active(program, np.asarray(x, dtype=float), tol)
+    return free <= program.A_eq.shape[0] + active
+
+
+def _toward_bounds(program, x):
+    """Linear objective whose minimum over the optimal face is the vertex nearest ``x``'s
+    orthant: each bounded variable is pushed to the bound it is closer to."""
+    lo, hi = program.lower, program.upper
+    both = np.isfinite(lo) & np.isfinite(hi)
+    direction = np.zeros(x.size)
+    direction[both] = np.sign(x[both] - 0.5 * (lo[both] + hi[both]))
+    direction[np.isfinite(lo) & ~np.isfinite(hi)] = -1.0
+    direction[~np.isfinite(lo) & np.isfinite(hi)] = 1.0
+    return -direction / max(1, x.size)
+
+
+def _to_vertex(program, solution, solve, options):
+    """Move an interior optimum to a vertex of the optimal face (Megiddo 1991's purification,
+    done here by a second solve): keep ``q @ x`` at its optimum, minimise :func:`_toward_bounds`.
+
+    Returns the backend's :class:`~shapedesign.design.backends.Solution` of the second solve,
+    or ``None`` when it fails (the caller keeps the interior point).
+    """
+    x = solution.x
+    q = program.q
+    rows, rhs = program.A_ub, program.b_ub
+    if np.any(q != 0):
+        level = float(q @ x)
+        rows = np.vstack([rows, q[None, :]])
+        rhs = np.concatenate([rhs, [level + _FACE_SLACK * max(1.0, abs(level))]])
+    face = replace(program, q=_toward_bounds(program, x), A_ub=rows, b_ub=rhs)
+    again = solve(face, **options)
+    return again if again.status == "optimal" else None
+
+
+def solve_program(program, backend: str = DEFAULT_BACKEND, **options) -> LPSolution:
+    """Solve a linear :class:`~shapedesign.design.formulation.ConeProgram` through the
+    designer's backend registry (:func:`shapedesign.design.backends.get`).
+
+    The switch extraction expects a vertex (bang-bang except at a few samples). HiGHS' dual
+    simplex returns one; an interior-point backend (``"clarabel"``, ``"cvxpy"``) returns the
+    relative interior of the optimal face, so when :func:`is_vertex` fails the solution is
+    moved to a vertex by a second solve on the optimal face (:func:`_to_vertex`).
+
+    Parameters
+    ----------
+    program : ConeProgram
+        No cones (``head`` of shape ``(0, n)``) and no quadratic term.
+    backend : str
+        Registry name; ``ValueError`` naming ``backend`` if unknown.
+    **options
+        Passed to the backend.
+
+    Returns
+    -------
+    LPSolution
+        Failures come back as a status, never as an exception.
+    """
+    from ..design import backends
+
+    solve = backends.get(backend)
+    sol = solve(program, **options)
+    spent, solves = sol.solve_time, 1
+    if sol.status == "infeasible":
+        return LPSolution("infeasible", None, sol.message, backend=backend, solve_time=spent)
+    if sol.status != "optimal":
+        message = f"backend {backend!r}: {sol.status}: {sol.message}"
+        return LPSolution("solver-error", None, message, backend=backend, solve_time=spent)
+    x, message = np.asarray(sol.x, dtype=float), sol.message
+    if not is_vertex(program, x):
+        vertex = _to_vertex(program, sol, solve, options)
+        solves += 1
+        if vertex is not None:
+            spent += vertex.solve_time
+            x, message = np.asarray(vertex.x, dtype=float), f"{message}; moved to a vertex"
+        else:
+            message = f"{message}; interior solution (the move to a vertex failed)"
+    objective = float(program.q @ x)
+    return LPSolution("optimal", x, message, objective, backend, spent, solves)
 
 
 @dataclass(frozen=True)
@@ -171,7 +287,8 @@ class GridProblem:
     """Data of the rest-to-rest LP on a grid of ``sample_time``.
 
     ``deflection_bound`` limits ``|deflection_C x_k + deflection_D u_k|`` at every sample of the
-    nominal plant; ``fuel_bound`` limits ``sum |u_k| sample_time``.
+    nominal plant; ``fuel_bound`` limits ``sum |u_k| sample_time``. ``backend`` (a name in
+    :func:`shapedesign.design.backends.available`) and ``backend_options`` choose the solver.
     """
 
     model: LiftedModel
@@ -180,6 +297,8 @@ class GridProblem:
     deflection: tuple[np.ndarray, np.ndarray] | None = None
     deflection_bound: float | None = None
     fuel_bound: float | None = None
+    backend: str = DEFAULT_BACKEND
+    backend_options: dict = field(default_factory=dict)
 
 
 def _propagation(model: LiftedModel, dt: float, n_samples: int):
@@ -216,38 +335,59 @@ def terminal_conditions(model: LiftedModel, dt: float, n_samples: int):
     return phi, gamma, a_eq / scale[:, None], rhs / scale, scale
 
 
-def solve_grid(problem: GridProblem, n_samples: int) -> LPSolution:
-    """Is there an input of ``n_samples`` samples that meets every condition? (LP oracle)."""
+def _deflection_rows(problem: GridProblem, phi, gamma, n):
+    """``(rows, offset)`` with the sampled deflection ``= rows @ u + offset``."""
+    m = problem.model
+    c_d, d_d = problem.deflection
+    nom = m.n
+    # Deflection after sample k+1 (k = 0..n-1): C_d x_{k+1} + D_d u_{k+1}, u_n = u_final.
+    xs = np.zeros((n, n))
+    # Build the state rows recursively: S_{k+1} = Phi S_k + Gamma e_k (lifted, then cut).
+    s_rows = np.zeros((m.A.shape[0], n))
+    for k in range(n):
+        s_rows = phi @ s_rows
+        s_rows[:, k] += gamma[:, 0]
+        xs[k] = c_d[0] @ s_rows[:nom]
+        if k + 1 < n:
+            xs[k, k + 1] += d_d[0, 0]
+    offset = np.zeros(n)
+    offset[-1] = d_d[0, 0] * m.u_final
+    if d_d[0, 0] != 0.0:  # at t = 0+ the plant is at rest but the input already acts
+        first = np.zeros((1, n))
+        first[0, 0] = d_d[0, 0]
+        xs, offset = np.vstack([first, xs]), np.concatenate([[0.0], offset])
+    return xs, offset
+
+
+def grid_program(problem: GridProblem, n_samples: int) -> ConeProgram:
+    """The rest-to-rest LP on ``n_samples`` samples as a cone program without cones.
+
+    Variables are the input samples ``u`` (``index["u"]``, on ``times = k * sample_time``,
+    ``k = 0..N-1``) and, under a fuel bound, their magnitudes ``s >= |u|``
+    (``index["fuel"]``). The objective is zero (a feasibility LP), or the fuel ``sum s dt``
+    under a fuel bound so that ``s = |u|`` at the optimum.
+
+    Returns
+    -------
+    ConeProgram
+        ``kind = "lp"``; ``head``, ``offset`` and ``body`` empty, ``L`` is ``None``.
+    """
     m = problem.model
     dt, n = problem.sample_time, int(n_samples)
     phi, gamma, a_eq, rhs, _ = terminal_conditions(m, dt, n)
-    n_var = n
+    fuel = problem.fuel_bound is not None
+    n_var = 2 * n if fuel else n
     rows, rhs_ub = [], []
     if problem.deflection_bound is not None:
-        c_d, d_d = problem.deflection
-        nom = m.n
-        # Deflection after sample k+1 (k = 0..n-1): C_d x_{k+1} + D_d u_{k+1}, u_n = u_final.
-        xs = np.zeros((n, n))
-        # Build the state rows recursively: S_{k+1} = Phi S_k + Gamma e_k (lifted, then cut).
-        s_rows = np.zeros((m.A.shape[0], n))
-        for k in range(n):
-            s_rows = phi @ s_rows
-            s_rows[:, k] += gamma[:, 0]
-            xs[k] = c_d[0] @ s_rows[:nom]
-            if k + 1 < n:
-                xs[k, k + 1] += d_d[0, 0]
-        offset = np.zeros(n)
-        offset[-1] = d_d[0, 0] * m.u_final
-        if d_d[0, 0] != 0.0:  # at t = 0+ the plant is at rest but the input already acts
-            first = np.zeros((1, n))
-            first[0, 0] = d_d[0, 0]
-            xs, offset = np.vstack([first, xs]), np.concatenate([[0.0], offset])
+        xs, offset = _deflection_rows(problem, phi, gamma, n)
         bound = problem.deflection_bound
         rows += [xs, -xs]
         rhs_ub += [bound - offset, bound + offset]
-    if problem.fuel_bound is not None:
+    index = {"u": slice(0, n)}
+    q = np.zeros(n_var)
+    if fuel:
         # s_k >= |u_k|, sum s_k dt <= fuel; minimise fuel so s = |u| at the solution.
-        n_var = 2 * n
+        index["fuel"] = slice(n, 2 * n)
         eye = np.eye(n)
         rows = [np.hstack([r, np.zeros((r.shape[0], n))]) for r in rows]
         rows += [np.hstack([eye, -eye]), np.hstack([-eye, -eye])]
@@ -255,13 +395,35 @@ def solve_grid(problem: GridProblem, n_samples: int) -> LPSolution:
         rows.append(np.hstack([np.zeros((1, n)), np.full((1, n), dt)]))
         rhs_ub.append(np.array([problem.fuel_bound]))
         a_eq = np.hstack([a_eq, np.zeros((a_eq.shape[0], n))])
-    c = np.zeros(n_var)
-    if problem.fuel_bound is not None:
-        c[n:] = dt
-    bounds = [(-problem.u_max, problem.u_max)] * n + [(0, problem.u_max)] * (n_var - n)
-    a_ub = np.vstack(rows) if rows else None
-    b_ub = np.concatenate(rhs_ub) if rhs_ub else None
-    sol = solve_lp(c, a_ub, b_ub, a_eq, rhs, bounds)
+        q[n:] = dt
+    lower = np.full(n_var, -problem.u_max)
+    upper = np.full(n_var, problem.u_max)
+    lower[n:] = 0.0
+    return ConeProgram(
+        q=q,
+        A_eq=a_eq,
+        b_eq=rhs,
+        A_ub=np.vstack(rows) if rows else np.zeros((0, n_var)),
+        b_ub=np.concatenate(rhs_ub) if rhs_ub else np.zeros(0),
+        lower=lower,
+        upper=upper,
+        head=np.zeros((0, n_var)),
+        offset=np.zeros(0),
+        body=np.zeros((0, 2, n_var)),
+        times=np.arange(n) * dt,
+        index=index,
+        kind="lp",
+    )
+
+
+def solve_grid(problem: GridProblem, n_samples: int) -> LPSolution:
+    """Is there an input of ``n_samples`` samples that meets every condition? (LP oracle).
+
+    Solves :func:`grid_program` with ``problem.backend``; ``x`` of the result holds the input
+    samples only, shape (N,).
+    """
+    program = grid_program(problem, n_samples)
+    sol = solve_program(program, problem.backend, **problem.backend_options)
     if sol.x is not None:
-        return LPSolution(sol.status, sol.x[:n], sol.message, sol.objective)
+        return replace(sol, x=program.amplitudes(sol.x))
     return sol

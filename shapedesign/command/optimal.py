@@ -8,8 +8,9 @@ Singer & Seering; Singh & Vadali 1993; Liu & Wie 1992; Pao & Singhose). The meth
    discretised exactly (zero-order hold, augmented matrix exponential); the rest-to-rest
    terminal conditions — and, for ``robust_derivatives = r``, their first ``r`` derivatives with
    respect to the mode frequency — are linear in the samples, as are ``|u| <= u_max``, the
-   transient deflection bound and the fuel bound: a linear program
-   (:func:`shapedesign.command._lp.solve_lp`, HiGHS).
+   transient deflection bound and the fuel bound: a linear program, built as a cone program
+   without cones and solved through the designer's backend registry
+   (:func:`shapedesign.command._lp.solve_program`; HiGHS' dual simplex by default).
 2. **Bisection** on the number of samples: feasibility is monotone in the final time (a
    feasible input can wait at the goal), so the shortest feasible grid final time is found with
    a doubling search and a bisection.
@@ -31,8 +32,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..design import backends
 from ..plants import Plant, _positive, simulate, zoh_matrices
-from ._lp import GridProblem, lift, solve_grid, terminal_conditions
+from ._lp import DEFAULT_BACKEND, GridProblem, lift, solve_grid, terminal_conditions
 from ._switching import extract_switches, refine_switches
 
 __all__ = [
@@ -114,6 +116,8 @@ class TimeOptimalResult:
     robust_derivatives : int
     solve_time : float
         Wall-clock seconds.
+    backend : str
+        Registry name of the backend that solved the grid LPs.
     verification : TimeOptimalVerification or None
     """
 
@@ -129,6 +133,7 @@ class TimeOptimalResult:
     u_final: float = 0.0
     robust_derivatives: int = 0
     solve_time: float = 0.0
+    backend: str = DEFAULT_BACKEND
     verification: TimeOptimalVerification | None = None
 
     @property
@@ -209,6 +214,7 @@ class TimeOptimalResult:
             "u_final": self.u_final,
             "robust_derivatives": self.robust_derivatives,
             "solve_time": self.solve_time,
+            "backend": self.backend,
         }
         if self.verification is not None:
             v = self.verification
@@ -387,6 +393,8 @@ def time_optimal(
     verify: bool = True,
     verify_nonlinear: bool = True,
     verify_tolerance: float = 1e-6,
+    backend: str = DEFAULT_BACKEND,
+    backend_options: dict | None = None,
 ) -> TimeOptimalResult:
     """Shortest rest-to-rest command with ``|u| <= u_max`` (robust, deflection- or fuel-limited).
 
@@ -431,6 +439,14 @@ def time_optimal(
     verify_tolerance : float
         Terminal error allowed by the verification, relative to ``max(1, |distance|)``.
         YAML ``verify_tolerance``.
+    backend : str
+        Backend of the grid LPs, a name in :func:`shapedesign.design.backends.available`.
+        ``"highs"`` (dual simplex) returns vertices, which the switch extraction reads
+        directly; an interior-point backend (``"clarabel"``) costs a second solve per LP that
+        moves its solution to a vertex of the optimal face (it can be a different vertex,
+        so the refined command agrees to the refinement's accuracy, not bit for bit).
+    backend_options : dict, optional
+        Options for the backend (e.g. ``{"method": "highs-ipm"}``, Clarabel settings).
 
     Returns
     -------
@@ -465,6 +481,9 @@ def time_optimal(
     if int(robust_derivatives) != robust_derivatives or not 0 <= robust_derivatives <= 4:
         raise ValueError(f"robust_derivatives must be an integer 0..4, got {robust_derivatives!r}")
     r = int(robust_derivatives)
+    backends.get(backend)  # ValueError naming ``backend`` when unknown
+    if backend_options is not None and not isinstance(backend_options, dict):
+        raise ValueError(f"backend_options must be a dict, got {type(backend_options).__name__}")
     deflection_bound = _check_positive("deflection_bound", deflection_bound, allow_none=True)
     fuel_bound = _check_positive("fuel_bound", fuel_bound, allow_none=True)
     if int(samples_per_period) != samples_per_period or samples_per_period < 4:
@@ -487,6 +506,7 @@ def time_optimal(
             sample_time=dt,
             robust_derivatives=r,
             solve_time=time.perf_counter() - start,
+            backend=backend,
             **kw,
         )
 
@@ -503,6 +523,8 @@ def time_optimal(
         deflection=(plant.deflection_C, plant.deflection_D),
         deflection_bound=deflection_bound,
         fuel_bound=fuel_bound,
+        backend=backend,
+        backend_options=dict(backend_options or {}),
     )
     n_min = max(model.basis.shape[1], 2)
     if n_max < n_min:

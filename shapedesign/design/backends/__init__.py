@@ -74,10 +74,12 @@ def available() -> list[str]:
 
 
 def _register_builtin():
-    from . import clarabel_direct, cvxpy_backend
+    from . import clarabel_direct, cvxpy_backend, highs
 
     register("clarabel", clarabel_direct.solve)
     register("cvxpy", cvxpy_backend.solve)
+    # Linear programs only (no cones, no quadratic term); vertex solutions.
+    register("highs", highs.solve)
 
 
 _register_builtin()
