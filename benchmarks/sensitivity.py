@@ -8,6 +8,11 @@ Target (issue 2): "well under a second" for ``sd.residual_vibration`` on the ful
 beside a baseline measured in the same run: the same numbers from a plain Python loop over the
 impulses with NumPy arrays per impulse (what a straightforward implementation of Eq. 9.1-9.3
 does), and the scalar triple loop on a 100 x 100 sub-grid, scaled up.
+
+Second table (issue 3, item 5): the verifier's dense grid for a damping range (1,420 frequencies
+x 220 damping ratios) with 3- and 5-impulse shapers. ``sd.residual_vibration`` now sums one
+kernel column per impulse in real arithmetic; "before" is the complex kernel matrix times the
+amplitudes, which is what it computed until then (the same kernel helper, evaluated whole).
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ import time
 import numpy as np
 
 from shapedesign import library
-from shapedesign.sensitivity import residual_vibration
+from shapedesign.sensitivity import _complex_kernel, residual_vibration
 
 N = 1000
 REPEATS = 5
@@ -63,6 +68,28 @@ def median_time(fn, repeats=REPEATS):
     return statistics.median(times), result
 
 
+def kernel_matrix(shaper, f, z):
+    """The previous evaluation: the (points x impulses) complex kernel times the amplitudes."""
+    ff, zz = np.broadcast_arrays(f, z)
+    t = shaper.times
+    kernel = _complex_kernel(t, ff.ravel(), zz.ravel(), float(t.max()))
+    return np.abs(kernel @ shaper.amplitudes).reshape(ff.shape)
+
+
+def dense_verification_table():
+    f = np.linspace(0.8, 1.2, 1420)[None, :]
+    z = np.linspace(0.0, 0.1, 220)[:, None]
+    print(f"dense verification grid {f.size} x {z.size} (median of {REPEATS})")
+    for shaper in (library.ei(1.0), library.ei2(1.0)):
+        t_new, v = median_time(lambda s=shaper: residual_vibration(s, f, z))
+        t_old, v_old = median_time(lambda s=shaper: kernel_matrix(s, f, z))
+        assert np.allclose(v, v_old, atol=1e-13)
+        print(
+            f"  {shaper.n_impulses}-impulse {shaper.name:4s} sd.residual_vibration "
+            f"{t_new * 1e3:7.1f} ms   before (kernel matrix) {t_old * 1e3:7.1f} ms"
+        )
+
+
 def main():
     shaper = library.zvd(1.0)
     f = np.linspace(0.2, 3.0, N)[None, :]
@@ -76,6 +103,7 @@ def main():
     print(f"  sd.residual_vibration     {t_lib * 1e3:8.1f} ms   (target: well under 1000 ms)")
     print(f"  per-impulse NumPy loop    {t_loop * 1e3:8.1f} ms   (baseline)")
     print(f"  scalar Python loop        {t_scalar * 100 * 1e3:8.1f} ms   (100 x 100, scaled x100)")
+    dense_verification_table()
 
 
 if __name__ == "__main__":

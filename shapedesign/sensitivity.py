@@ -42,6 +42,11 @@ __all__ = [
 # Largest number of (grid point x impulse) kernel entries built at once; larger evaluations
 # are chunked so memory stays bounded (about 40 MB of float64 per kernel array).
 _CHUNK = 5_000_000
+# At least this many grid points and at most this many impulses: vibration_vector sums over the
+# impulses one kernel column at a time instead of building the kernel matrix (faster and
+# smaller for dense verification grids).
+_LOOP_POINTS = 2048
+_LOOP_IMPULSES = 64
 
 
 def check_frequency(frequency, name: str = "frequency") -> np.ndarray:
@@ -79,12 +84,29 @@ def check_damping_ratio(damping_ratio, name: str = "damping_ratio") -> np.ndarra
     return z
 
 
+def _rates(f, z):
+    """Decay rate ``zeta omega`` and damped frequency ``omega_d`` (rad/s) of checked inputs."""
+    omega = 2.0 * np.pi * f
+    return z * omega, omega * np.sqrt(1.0 - z * z)
+
+
+def _kernel_parts(times, rate, omega_d, t_end):
+    """The kernel's real and imaginary parts, shape ``rate.shape + (n,)``.
+
+    ``c = exp(-rate (t_end - t_j)) cos(omega_d t_j)``, ``s = ... sin(omega_d t_j)``: the single
+    definition of the residual-vibration kernel (seed Eq. 9.1-9.3), evaluated in real
+    arithmetic (an exponential of the real decay, a cosine and a sine of the phase).
+    """
+    rate = rate[..., None]
+    phase = omega_d[..., None] * times
+    decay = np.exp(rate * (times - t_end))
+    return decay * np.cos(phase), decay * np.sin(phase)
+
+
 def _complex_kernel(times, f, z, t_end):
     """``exp(-zeta omega (t_end - t_j) + j omega_d t_j)``, shape f.shape + (n,); inputs checked."""
-    omega = 2.0 * np.pi * f[..., None]
-    zeta = z[..., None]
-    exponent = (zeta * omega) * (times - t_end) + 1j * (omega * np.sqrt(1.0 - zeta**2)) * times
-    return np.exp(exponent)
+    c, s = _kernel_parts(times, *_rates(f, z), t_end)
+    return c + 1j * s
 
 
 def _grid(frequency, damping_ratio):
@@ -123,8 +145,7 @@ def vibration_kernels(times, frequency, damping_ratio=0.0, end_time=None):
     t = np.asarray(times, dtype=float)
     f, z = _grid(frequency, damping_ratio)
     t_end = float(t.max()) if end_time is None else float(end_time)
-    kernel = _complex_kernel(t, f, z, t_end)
-    return kernel.real, kernel.imag
+    return _kernel_parts(t, *_rates(f, z), t_end)
 
 
 def _impulses(shaper_or_amplitudes, times=None):
@@ -160,19 +181,52 @@ def vibration_vector(shaper: Shaper, frequency, damping_ratio=0.0, derivative: b
     t_end = float(times.max())
     shape = f.shape
     f_flat, z_flat = f.ravel(), z_.ravel()
+    rate, omega_d = _rates(f_flat, z_flat)
+    if f_flat.size >= _LOOP_POINTS and times.size <= _LOOP_IMPULSES:
+        vec, dvec = _accumulate(amplitudes, times, rate, omega_d, z_flat, t_end, derivative)
+        return vec.reshape(shape), (dvec.reshape(shape) if derivative else None)
     vec = np.empty(f_flat.shape, dtype=complex)
     dvec = np.empty(f_flat.shape, dtype=complex) if derivative else None
     step = max(1, _CHUNK // max(1, times.size))
     for lo in range(0, f_flat.size, step):
         sl = slice(lo, lo + step)
-        kernel = _complex_kernel(times, f_flat[sl], z_flat[sl], t_end)
-        vec[sl] = kernel @ amplitudes
+        c, s = _kernel_parts(times, rate[sl], omega_d[sl], t_end)
+        vec[sl] = (c @ amplitudes) + 1j * (s @ amplitudes)
         if derivative:
             # d/domega of the exponent; the 2 pi turns d/domega into d/df.
             zeta = z_flat[sl, None]
-            factor = zeta * (times - t_end) + 1j * np.sqrt(1.0 - zeta**2) * times
-            dvec[sl] = 2.0 * np.pi * ((kernel * factor) @ amplitudes)
+            p, q = zeta * (times - t_end), np.sqrt(1.0 - zeta**2) * times
+            dvec[sl] = (
+                2.0 * np.pi * (((c * p - s * q) @ amplitudes) + 1j * ((c * q + s * p) @ amplitudes))
+            )
     return vec.reshape(shape), (dvec.reshape(shape) if derivative else None)
+
+
+def _accumulate(amplitudes, times, rate, omega_d, zeta, t_end, derivative):
+    """``vibration_vector`` summed one impulse at a time (many grid points, few impulses).
+
+    Each step evaluates one kernel column through :func:`_kernel_parts`, so no
+    ``points x impulses`` array is built and the work is a few real passes over the grid per
+    impulse instead of a complex exponential of the whole kernel matrix.
+    """
+    re = np.zeros(rate.shape)
+    im = np.zeros(rate.shape)
+    d_re = d_im = None
+    if derivative:
+        d_re, d_im = np.zeros(rate.shape), np.zeros(rate.shape)
+        root = np.sqrt(1.0 - zeta * zeta)
+    for a, t in zip(amplitudes, times, strict=True):
+        c, s = _kernel_parts(np.array([t]), rate, omega_d, t_end)
+        c, s = a * c[:, 0], a * s[:, 0]
+        re += c
+        im += s
+        if derivative:
+            p, q = zeta * (t - t_end), root * t
+            d_re += c * p - s * q
+            d_im += c * q + s * p
+    vec = re + 1j * im
+    dvec = 2.0 * np.pi * (d_re + 1j * d_im) if derivative else None
+    return vec, dvec
 
 
 def residual_vibration(shaper: Shaper, frequency, damping_ratio=0.0):

@@ -240,3 +240,27 @@ def test_constraint_generation_matches_the_full_program():
         Shaper(generated.amplitudes, generated.times), req.frequency, req.damping_ratio
     )
     assert np.max(v / req.scale) <= generated.level * (1 + 1e-7)
+
+
+# -- the verifier's dense evaluation ---------------------------------------------------------------
+def test_impulse_sum_path_matches_the_kernel_matrix():
+    # Dense grids sum one kernel column per impulse; small ones take the kernel matrix. Both
+    # must give the numbers the cone constraints are built from (vibration_kernels).
+    from shapedesign.sensitivity import vibration_kernels, vibration_vector
+
+    shaper = sd.library.ei2(1.3, 0.05)
+    f = np.linspace(0.5, 2.0, 300)[None, :]
+    z = np.linspace(0.0, 0.3, 40)[:, None]
+    vec, dvec = vibration_vector(shaper, f, z)  # 12,000 points: the per-impulse sum
+    ff, zz = np.broadcast_arrays(f, z)
+    c, s = vibration_kernels(shaper.times, ff, zz)
+    np.testing.assert_allclose(vec.real, c @ shaper.amplitudes, atol=1e-13)
+    np.testing.assert_allclose(vec.imag, s @ shaper.amplitudes, atol=1e-13)
+    # The derivative against central differences, and against the small-grid path.
+    h = 1e-6
+    up, _ = vibration_vector(shaper, f + h, z, derivative=False)
+    down, _ = vibration_vector(shaper, f - h, z, derivative=False)
+    np.testing.assert_allclose(dvec, (up - down) / (2 * h), atol=1e-6)
+    small_vec, small_d = vibration_vector(shaper, ff[5, :40], zz[5, :40])
+    np.testing.assert_allclose(small_vec, vec[5, :40], atol=1e-14)
+    np.testing.assert_allclose(small_d, dvec[5, :40], atol=1e-12)
