@@ -17,7 +17,7 @@ import numpy as np
 
 from . import Solution
 
-__all__ = ["solve", "METHODS"]
+__all__ = ["solve", "linear_program", "METHODS"]
 
 #: scipy's HiGHS methods: dual simplex (vertices, the default), interior point, automatic.
 METHODS = ("highs-ds", "highs-ipm", "highs")
@@ -25,6 +25,68 @@ METHODS = ("highs-ds", "highs-ipm", "highs")
 # linprog's status codes (scipy.optimize.OptimizeResult.status).
 _INFEASIBLE = 2
 _UNBOUNDED = 3
+
+
+def linear_program(
+    q,
+    A_eq=None,
+    b_eq=None,
+    A_ub=None,
+    b_ub=None,
+    lower=0.0,
+    upper=np.inf,
+    times=None,
+    index=None,
+    kind="lp",
+):
+    """A :class:`~shapedesign.design.formulation.ConeProgram` without cones: the LP
+    ``min q @ x  s.t.  A_eq x = b_eq, A_ub x <= b_ub, lower <= x <= upper``.
+
+    Parameters
+    ----------
+    q : array_like, shape (n,)
+    A_eq, A_ub : array_like, shape (m, n), optional
+        Missing or ``None``: no rows.
+    b_eq, b_ub : array_like, shape (m,), optional
+    lower, upper : float or array_like, shape (n,)
+        Bounds, possibly infinite; default ``x >= 0``.
+    times : array_like, optional
+        Sample times of the leading variables (``program.amplitudes``); default ``0..n-1``.
+    index : dict, optional
+        Positions of variable groups.
+    kind : str
+
+    Returns
+    -------
+    ConeProgram
+    """
+    from ..formulation import ConeProgram
+
+    q = np.asarray(q, dtype=float)
+    n = q.size
+
+    def rows(a, b):
+        if a is None:
+            return np.zeros((0, n)), np.zeros(0)
+        return np.atleast_2d(np.asarray(a, dtype=float)), np.asarray(b, dtype=float).ravel()
+
+    A_eq, b_eq = rows(A_eq, b_eq)
+    A_ub, b_ub = rows(A_ub, b_ub)
+    return ConeProgram(
+        q=q,
+        A_eq=A_eq,
+        b_eq=b_eq,
+        A_ub=A_ub,
+        b_ub=b_ub,
+        lower=np.broadcast_to(np.asarray(lower, dtype=float), (n,)).copy(),
+        upper=np.broadcast_to(np.asarray(upper, dtype=float), (n,)).copy(),
+        head=np.zeros((0, n)),
+        offset=np.zeros(0),
+        body=np.zeros((0, 2, n)),
+        times=np.arange(n, dtype=float) if times is None else np.asarray(times, dtype=float),
+        index=dict(index or {}),
+        kind=kind,
+    )
 
 
 def _not_linear(program) -> str:
