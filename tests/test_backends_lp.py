@@ -234,3 +234,20 @@ def test_unknown_backend_is_an_error_naming_backend():
         time_optimal(PLANT, distance=1.0, u_max=1.0, backend_options=["method"])
     with pytest.raises(ValueError, match="backend"):
         solve_program(grid_program(GridProblem(lift(PLANT, 1.0, 0, DT), DT, 1.0), 57), "nope")
+
+
+def test_clarabel_backend_on_deflection_limits(nominal):
+    """Grid commands (no refinement under a deflection bound): the same shortest grid, and an
+    unreachable bound is a status in both."""
+    bound = 0.6 * nominal.verification.peak_deflection
+    runs = {
+        b: time_optimal(PLANT, 1.0, 1.0, deflection_bound=bound, backend=b)
+        for b in ("highs", "clarabel")
+    }
+    assert all(r.success and not r.refined for r in runs.values())
+    assert runs["clarabel"].final_time == pytest.approx(runs["highs"].final_time, abs=1e-12)
+    assert runs["clarabel"].verification.peak_deflection <= bound * (1 + 1e-6)
+    never = time_optimal(
+        PLANT, 1.0, 1.0, deflection_bound=1e-4, max_final_time=15.0, backend="clarabel"
+    )
+    assert never.status == "infeasible" and "no command" in never.message
