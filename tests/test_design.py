@@ -14,8 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import shapedesign as sd
-from shapedesign.design import DesignResult, DesignStatus, design
+from shapedesign.design import DesignResult, DesignStatus, backends, design
 from shapedesign.sensitivity import residual_vibration
+from shapedesign.shaper import Shaper
 from shapedesign.spec import ShaperSpec
 
 
@@ -343,9 +344,20 @@ def test_negative_impulses_shorten_the_band_shaper():
     positive = design(_band(0.8, 1.2))
     signed = design(_band(0.8, 1.2, amplitudes={"min": -0.5, "max": 1.0}))
     _assert_verified(signed)
-    assert signed.shaper.amplitudes.min() < -0.1
-    assert signed.shaper.amplitudes.min() >= -0.5 - 1e-9
-    assert signed.shaper.duration < 0.8 * positive.shaper.duration
+    # Bounds per impulse (design/runs.py): a few alternating impulses, the negative ones at
+    # the bound, not runs of saturated grid slots.
+    s = signed.shaper
+    assert signed.statistics["per_impulse"] and s.n_impulses <= 9
+    assert np.all(s.amplitudes >= -0.5 - 1e-9) and np.all(s.amplitudes <= 1.0 + 1e-9)
+    np.testing.assert_array_equal(np.sign(s.amplitudes), (-1.0) ** np.arange(s.n_impulses))
+    assert s.amplitudes.min() == pytest.approx(-0.5, abs=1e-6)
+    # Symmetric in time and amplitude, like the EI family.
+    np.testing.assert_allclose(s.amplitudes, s.amplitudes[::-1], atol=1e-5)
+    np.testing.assert_allclose(s.times + s.times[::-1], s.duration, atol=1e-5)
+    # Negative impulses buy time, though far less than per-slot bounds on a grid suggest.
+    assert s.duration < 0.95 * positive.shaper.duration
+    per_slot = design(_band(0.8, 1.2, amplitudes={"min": -0.5, "max": 1.0}), polish=False)
+    assert per_slot.shaper.n_impulses > 50 and per_slot.shaper.duration < s.duration
 
 
 def test_weighted_vibration_with_a_hard_band():
@@ -366,7 +378,8 @@ def test_weighted_vibration_with_a_hard_band():
 
 def test_convolved_signed_shapers_can_fail_verification():
     # Each factor keeps |A| <= 1, but convolving two signed shapers sums coincident products:
-    # the result breaks the amplitude bounds, and design() says so instead of hiding it.
+    # the result breaks the amplitude bounds, and design() says so instead of hiding it. On a
+    # fixed grid (bounds per slot, runs of saturated slots) products coincide at many times.
     spec = ShaperSpec(
         modes=[
             {"frequency": {"min": 0.8, "max": 1.2}, "tolerance": 0.05},
@@ -375,7 +388,7 @@ def test_convolved_signed_shapers_can_fail_verification():
         amplitudes={"min": -1.0, "max": 1.0},
         multimode="convolved",
     )
-    result = design(spec)
+    result = design(spec, polish=False)
     assert result.status is DesignStatus.VERIFICATION_FAILED
     assert not result.success and result.shaper is not None
     failed = {c.name for c in result.verification.failed}
@@ -383,3 +396,99 @@ def test_convolved_signed_shapers_can_fail_verification():
     assert "amplitudes" in result.message
     # The vibration requirements themselves hold: only the bounds fail.
     assert not any(name.startswith("mode") for name in failed)
+    # Polished, each factor is a few alternating impulses within the bounds (UM-ZV at 3 Hz)
+    # and here no products coincide: the convolution verifies.
+    polished = design(spec)
+    _assert_verified(polished)
+    assert polished.shaper.n_impulses <= 21
+
+
+# -- bounds per impulse: negative shapers (Singhose, Singer & Seering 1997) -----------------------
+@pytest.mark.parametrize("negative", [0.25, 0.5, 1.0])
+def test_negative_zero_vibration_is_the_sna_shaper(negative):
+    # Zero vibration, amplitudes in [-P, 1], partial sums free: the shortest shaper whose
+    # impulses each obey the bounds is SNA (P = 1: the undamped UM-ZV), not a run of saturated
+    # grid slots (which would be less than half as long and over 30 "impulses").
+    spec = ShaperSpec(
+        modes=[{"frequency": 1.0, "zero_vibration": True}],
+        amplitudes={"min": -negative, "max": 1.0},
+    )
+    result = design(spec)
+    _assert_verified(result)
+    ref = sd.library.sna(1.0, 0.0, negative)
+    assert result.shaper.duration == pytest.approx(ref.duration, rel=1e-6)
+    np.testing.assert_allclose(result.shaper.amplitudes, ref.amplitudes, atol=1e-6)
+    np.testing.assert_allclose(result.shaper.times, ref.times, atol=1e-6)
+    assert result.statistics["per_impulse"]
+    per_slot = design(spec, polish=False)
+    assert per_slot.success and per_slot.shaper.duration < 0.5 * ref.duration
+
+
+# -- clean impulse lists -------------------------------------------------------------------------
+WEIGHTED = ShaperSpec(
+    objective="min-weighted-vibration",
+    max_duration=1.0,
+    spectrum={"frequencies": [0.8, 0.9, 1.0, 1.1, 1.2], "weights": [1.0, 2.0, 4.0, 2.0, 1.0]},
+)
+
+
+def test_weighted_vibration_has_a_clean_support_and_no_worse_objective():
+    from shapedesign.design.finish import PRUNE_TOLERANCE
+    from shapedesign.design.formulation import base_time_step, requirements
+    from shapedesign.design.search import GridSolver
+
+    # The full design-grid optimum, every slot free: the value clean-up must keep.
+    req = requirements(WEIGHTED)
+    dt = base_time_step(WEIGHTED)
+    grid = GridSolver(req, backends.get("clarabel")).solve(
+        int(1.0 / dt + 1e-9), dt, kind="weighted"
+    )
+    full = float(
+        req.weights
+        @ residual_vibration(Shaper(grid.amplitudes, grid.times), req.weights_frequency) ** 2
+    )
+    assert np.sum(np.abs(grid.amplitudes) > 1e-9) > 10  # the raw optimum is spread out
+    for polish in (True, False):
+        result = design(WEIGHTED, polish=polish)
+        _assert_verified(result)
+        assert np.all(np.abs(result.shaper.amplitudes) > 1e-6)
+        assert result.shaper.n_impulses <= 6
+        assert result.objective_value <= full * (1 + PRUNE_TOLERANCE)
+    # Polished, the pairs of adjacent grid impulses become single impulses: a symmetric
+    # four-impulse shaper, as good as the grid optimum or better.
+    assert result.shaper.n_impulses <= 6
+    polished = design(WEIGHTED)
+    assert polished.statistics["polished"] and polished.shaper.n_impulses == 4
+    np.testing.assert_allclose(
+        polished.shaper.amplitudes, polished.shaper.amplitudes[::-1], atol=1e-6
+    )
+    assert polished.objective_value <= full * (1 + 1e-9)
+
+
+def test_convolved_applies_to_min_duration_only():
+    for objective, extra in (
+        ("min-vibration", {}),
+        ("min-weighted-vibration", {"spectrum": {"frequencies": [1.0], "weights": [1.0]}}),
+    ):
+        spec = ShaperSpec(
+            modes=[
+                {"frequency": {"min": 0.8, "max": 1.2}},
+                {"frequency": 3.0, "zero_vibration": True},
+            ],
+            objective=objective,
+            max_duration=1.2,
+            multimode="convolved",
+            **extra,
+        )
+        with pytest.raises(ValueError, match="multimode"):
+            design(spec)
+        # The concurrent problem is the one to solve.
+        assert design(spec.model_copy(update={"multimode": "concurrent"})).success
+    # One mode has nothing to convolve: allowed for every objective.
+    one = ShaperSpec(
+        modes=[{"frequency": {"min": 0.8, "max": 1.2}}],
+        objective="min-vibration",
+        max_duration=1.0,
+        multimode="convolved",
+    )
+    assert design(one).success

@@ -22,8 +22,10 @@ from .finish import (
     verify_shaper,
     worst_ratio,
 )
+from .finish import _polish as polish_exchange
 from .formulation import base_time_step, requirements
 from .result import DesignResult, DesignStatus
+from .runs import polish_per_impulse, runs_break_bounds
 from .search import (
     COARSE_STEPS_PER_PERIOD,
     GridSolver,
@@ -75,12 +77,18 @@ def _min_duration(ctx, spec) -> _Outcome:
     k = _time_step_factor(spec, dt)
     n_max = max_steps(dt, spec.max_duration, cap)
     coarse = first = None
+    slotted = False  # the grid optimum saturates runs of slots (see .runs)
     if k > 1 and n_max // k >= 2:
         # With the polish to follow, the coarse length need not be exact: a step or two of
         # slack saves solves, and a slightly longer start is strictly feasible for IPOPT.
         slack = _COARSE_SLACK if ctx.polish else 0
         coarse = shortest(solver, k * dt, n_max // k, duration_lower_bound(req), slack)
-        if ctx.polish and coarse.best is not None:
+        if ctx.polish and coarse.best is not None and runs_break_bounds(coarse.best, req):
+            out = _per_impulse(ctx, solver, coarse.best, "min-duration")
+            if out is not None:
+                return out
+            slotted = True
+        elif ctx.polish and coarse.best is not None:
             # The polish frees the times, so a coarse grid that finds the impulse structure is
             # enough; the fine grid is the fallback.
             polished = polish_grid(ctx, polish_points(solver), coarse.best, "min-duration")
@@ -109,6 +117,10 @@ def _min_duration(ctx, spec) -> _Outcome:
     found = search(solver, dt, spec.max_duration, cap, k, coarse=coarse)
     if found.best is None:
         return _infeasible(ctx, spec, solver, found, dt, cap)
+    if ctx.polish and not slotted and runs_break_bounds(found.best, req):
+        out = _per_impulse(ctx, solver, found.best, "min-duration")
+        if out is not None:
+            return out
     shaper, report, stats = finish(ctx, solver, found.best, "min-duration")
     if first is not None and report.passed and first[0].duration < shaper.duration:
         shaper, report = first
@@ -120,6 +132,37 @@ def _min_duration(ctx, spec) -> _Outcome:
         else "the shaper did not pass verification: " + "; ".join(c.name for c in report.failed)
     )
     return _Outcome(status, shaper, report, message, shaper.duration, _stats(solver, stats))
+
+
+def _per_impulse(ctx, solver, grid, objective):
+    """The grid optimum's runs as single impulses within the amplitude bounds, polished.
+
+    ``None`` when no polish from the runs verifies (the caller then keeps the per-slot grid
+    shaper). See :mod:`.runs` for why the bounds hold per impulse here.
+    """
+    got = polish_per_impulse(ctx, polish_points(solver), grid, objective, polish_exchange)
+    if got is None:
+        return None
+    shaper, report = got
+    stats = _stats(
+        solver,
+        {"grid_steps": grid.n_steps, "time_step": grid.dt, "polished": True, "per_impulse": True},
+    )
+    lo, hi = solver.req.amplitude_bounds
+    text = (
+        f"{shaper.n_impulses} impulses, each within the amplitude bounds [{lo:g}, {hi:g}] "
+        "(optimal for its impulse count and sign pattern)"
+    )
+    if objective == "min-duration":
+        return _Outcome(
+            DesignStatus.OPTIMAL,
+            shaper,
+            report,
+            f"time-optimal shaper: {text}, duration {shaper.duration:.6g} s",
+            shaper.duration,
+            stats,
+        )
+    return None if objective != "min-vibration" else (shaper, report, stats, text)
 
 
 def _optimal_text(shaper):
@@ -289,7 +332,9 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
     Raises
     ------
     ValueError
-        For a spec that does not validate, an unknown backend or option.
+        For a spec that does not validate, an unknown backend or option, or
+        ``multimode: convolved`` with several modes and an objective other than
+        ``min-duration``.
 
     Examples
     --------
@@ -301,6 +346,14 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
     """
     start = time.perf_counter()
     spec = _as_spec(spec)
+    if spec.multimode == "convolved" and len(spec.modes) > 1 and spec.objective != "min-duration":
+        # A convolution multiplies per-mode shapers and adds their durations: there is no
+        # per-mode share of a fixed max_duration or of one spectrum to optimise separately.
+        raise ValueError(
+            f"multimode: 'convolved' applies to objective min-duration only (it convolves "
+            f"per-mode time-optimal shapers); objective {spec.objective} needs multimode: "
+            "'concurrent' (one problem over all modes)"
+        )
     name = backend or spec.solver.backend
     solve = backends.get(name)
     polish = bool(options.pop("polish", spec.solver.polish))

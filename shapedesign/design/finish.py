@@ -27,6 +27,9 @@ __all__ = [
     "sparsify",
     "verify_shaper",
     "worst_ratio",
+    "prune_weighted",
+    "weighted_value",
+    "PRUNE_TOLERANCE",
 ]
 
 # Exchange rounds (worst points added, re-solved) before giving up on verification.
@@ -37,6 +40,10 @@ _POLISH_BUDGET = 16
 _SPLIT_TRIES = 3
 # Exchange points a polish problem has room for before it is rebuilt larger.
 _SLOTS = 24
+# Pruning of a weighted-vibration optimum: support thresholds (relative to the largest
+# amplitude) tried in turn, and how much the weighted objective may grow for a smaller support.
+_PRUNE_LEVELS = (1e-4, 1e-3, 3e-3, 1e-2, 3e-2)
+PRUNE_TOLERANCE = 1e-3
 
 
 def verify_shaper(shaper, spec):
@@ -93,6 +100,8 @@ def _grid_exchange(ctx, solver, sol, objective):
     kind = "weighted" if objective == "min-weighted-vibration" else None
     for _ in range(_EXCHANGE_ROUNDS + 1):
         sol = sparsify(solver, sol, last_sign, kind)
+        if kind == "weighted":
+            sol = prune_weighted(solver, sol, last_sign)
         amps = sol.amplitudes
         shaper = grid_shaper(amps, sol.times)
         nz = np.flatnonzero(np.abs(amps) > 1e-7 * np.abs(amps).max())
@@ -139,6 +148,40 @@ def sparsify(solver, sol, last_sign=0, kind=None):
     return new
 
 
+def weighted_value(shaper, req) -> float:
+    """The weighted mean square vibration ``sum_k w_k V(f_k)^2`` of a shaper (undamped)."""
+    v = np.atleast_1d(residual_vibration(shaper, req.weights_frequency))
+    return float(req.weights @ v**2)
+
+
+def prune_weighted(solver, sol, last_sign=0, tolerance=PRUNE_TOLERANCE):
+    """Shrink the support of a weighted-vibration grid optimum, the objective nearly kept.
+
+    A quadratic objective has no vertex optimum: the grid solution spreads small amplitudes
+    (1e-6 and up) over many slots. The support is cut at growing thresholds (relative to the
+    largest amplitude), each time re-solved with the dropped slots fixed at zero, while the
+    weighted objective stays within ``(1 + tolerance)`` of the full grid optimum (the hard band
+    points remain constraints of every re-solve).
+    """
+    req = solver.req
+    base = weighted_value(grid_shaper(sol.amplitudes, sol.times), req)
+    best = sol
+    for level in _PRUNE_LEVELS:
+        mask = ~support(best.amplitudes, level)
+        if not mask.any():
+            continue
+        new = solver.solve(
+            sol.n_steps, sol.dt, kind="weighted", last_sign=last_sign, zero_mask=mask
+        )
+        if new.status != "optimal":
+            break
+        value = weighted_value(grid_shaper(new.amplitudes, new.times), req)
+        if value > base * (1.0 + tolerance) + 1e-15:
+            break
+        best = new
+    return best
+
+
 def _resolve(solver, sol, last_sign, time_optimal, n_max, objective):
     kind = "weighted" if objective == "min-weighted-vibration" else None
     new = solver.solve(sol.n_steps, sol.dt, kind=kind, last_sign=last_sign)
@@ -177,8 +220,12 @@ def _collapse(shaper: Shaper) -> Shaper:
     return Shaper.from_impulses(merged_a, merged_t, name=shaper.name)
 
 
-def _polish(ctx, req, start: Shaper, objective, max_duration):
-    """Polish with times free and exchange worst points; ``(shaper, report)`` or ``None``."""
+def _polish(ctx, req, start: Shaper, objective, max_duration, keep_signs=False):
+    """Polish with times free and exchange worst points; ``(shaper, report)`` or ``None``.
+
+    ``keep_signs``: every impulse keeps the sign it has in the start (per-impulse amplitude
+    bounds, :mod:`.runs`).
+    """
     from .polish import Polisher
 
     spec = ctx.spec
@@ -202,6 +249,7 @@ def _polish(ctx, req, start: Shaper, objective, max_duration):
                     max_duration,
                     reference_time=max(start.duration, 1e-9),
                     slots=slots,
+                    signs=current.amplitudes if keep_signs else None,
                 )
             except Exception:  # noqa: BLE001 - a failed model build falls back to the grid
                 return None
@@ -288,7 +336,9 @@ def polish_grid(ctx, req, grid, objective):
 def finish(ctx, solver, grid, objective):
     """From a grid solution to a verified shaper: polish (if allowed), else grid exchange."""
     stats = {"grid_steps": grid.n_steps, "time_step": grid.dt, "polished": False}
-    if ctx.polish and objective in ("min-duration", "min-vibration"):
+    if ctx.polish and objective == "min-weighted-vibration":
+        return _finish_weighted(ctx, solver, grid, stats)
+    if ctx.polish:
         polished = polish_grid(ctx, polish_points(solver), grid, objective)
         if polished is not None:
             shaper, report = polished
@@ -303,6 +353,27 @@ def finish(ctx, solver, grid, objective):
     shaper, report, final = _grid_exchange(ctx, solver, grid, objective)
     if final is not None:
         stats["grid_steps"] = final.n_steps
+    return shaper, report, stats
+
+
+def _finish_weighted(ctx, solver, grid, stats):
+    """Weighted vibration: the pruned grid optimum, then its times freed by the polish.
+
+    Pruning leaves pairs of adjacent grid amplitudes (one impulse between two grid times);
+    merged, they start the polish, which is kept when it verifies and does not raise the
+    weighted objective above the grid shaper's.
+    """
+    shaper, report, final = _grid_exchange(ctx, solver, grid, "min-weighted-vibration")
+    if final is not None:
+        stats["grid_steps"] = final.n_steps
+    if not report.passed or final is None:
+        return shaper, report, stats
+    polished = polish_grid(ctx, polish_points(solver), final, "min-weighted-vibration")
+    if polished is not None:
+        value = weighted_value(polished[0], solver.req)
+        if value <= weighted_value(shaper, solver.req) * (1 + 1e-9) + 1e-15:
+            stats["polished"] = True
+            return polished[0], polished[1], stats
     return shaper, report, stats
 
 

@@ -57,11 +57,13 @@ _CACHE: dict = {}
 _CACHE_SIZE = 64
 
 
-def _build(m: int, capacity: int, minimax: bool, orders: tuple):
+def _build(m: int, capacity: int, minimax: bool, orders: tuple, n_spectrum: int = 0):
     """The symbolic NLP for ``m`` impulses and ``capacity`` constraint points (all parameters).
 
     Parameters ``p``: ``capacity`` rows of (frequency, damping ratio, limit), then the
-    zero-vibration modes' (frequency, damping ratio), then the reference time.
+    zero-vibration modes' (frequency, damping ratio), then the reference time, then (with
+    ``n_spectrum > 0``, the weighted objective ``sum_k w_k V(f_k)^2``, undamped) the spectrum's
+    frequencies and weights.
     """
     import casadi as ca
 
@@ -92,7 +94,14 @@ def _build(m: int, capacity: int, minimax: bool, orders: tuple):
     g += [ca.sum1(a), ca.cumsum(a)[: m - 1], t_end]
     x = ca.vertcat(a, gaps, w) if minimax else ca.vertcat(a, gaps)
     p = ca.vertcat(ca.vec(pts), ca.vec(modes), t_ref)
-    return {"x": x, "f": w if minimax else t_end, "g": ca.vertcat(*g), "p": p}
+    f = w if minimax else t_end
+    if n_spectrum:
+        spectrum = ca.SX.sym("spectrum", n_spectrum, 2)
+        phase_w = ca.mtimes(2 * math.pi * spectrum[:, 0], t.T)
+        cw, sw = ca.mtimes(ca.cos(phase_w), a), ca.mtimes(ca.sin(phase_w), a)
+        f = ca.dot(spectrum[:, 1], cw * cw + sw * sw)
+        p = ca.vertcat(p, ca.vec(spectrum))
+    return {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}
 
 
 class Polisher:
@@ -103,8 +112,10 @@ class Polisher:
     req : Requirements
         Constraint points, zero-vibration modes and bounds.
     n_impulses : int
-    objective : {"min-duration", "min-vibration"}
-        Minimise the last impulse time, or the largest ratio ``V_k / scale_k`` over the points.
+    objective : {"min-duration", "min-vibration", "min-weighted-vibration"}
+        Minimise the last impulse time, the largest ratio ``V_k / scale_k`` over the points, or
+        the weighted mean square vibration over ``req.weights_frequency`` (the band points
+        then being hard limits).
     max_duration : float, optional
         Upper limit of the last impulse time, s.
     reference_time : float
@@ -112,6 +123,9 @@ class Polisher:
         variables and the zero-vibration moments are of order one at any frequency.
     slots : int
         Extra constraint points available to the exchange loop.
+    signs : array_like of shape (n_impulses,), optional
+        Sign of each impulse, kept by its bounds (``[0, a_max]`` or ``[a_min, 0]``): the sign
+        pattern of per-impulse amplitude bounds (:mod:`.runs`).
     """
 
     def __init__(
@@ -122,6 +136,7 @@ class Polisher:
         max_duration: float | None = None,
         reference_time: float = 1.0,
         slots: int = 24,
+        signs=None,
     ):
         self.req = req
         self.m = m = int(n_impulses)
@@ -139,7 +154,9 @@ class Polisher:
         capacity = -(-(n_fixed + self.slots) // 16) * 16  # rounded up: fewer distinct builds
         self._capacity = capacity
         orders = tuple(int(nd) for _, _, nd in req.zero_modes)
-        self._key = (m, capacity, minimax, orders)
+        weighted = objective == "min-weighted-vibration"
+        n_spectrum = int(req.weights.size) if weighted else 0
+        self._key = (m, capacity, minimax, orders, n_spectrum)
         self._minimax = minimax
         # Numbers: fixed points, then (unused) slots; zero modes; reference time.
         # Times in units of reference_time (frequencies in cycles per reference_time): the
@@ -152,6 +169,9 @@ class Polisher:
         self._pts = pts
         modes = np.array([[f0 * unit, z0] for f0, z0, _ in req.zero_modes], dtype=float)
         self._tail = np.concatenate([modes.reshape(-1, 2).ravel(order="F"), [1.0]])
+        if weighted:
+            spectrum = np.column_stack([req.weights_frequency * unit, req.weights])
+            self._tail = np.concatenate([self._tail, spectrum.ravel(order="F")])
         limit = (1.0 - MARGIN) ** 2
         lbg = [np.full(capacity, -np.inf)]
         ubg = [np.full(capacity, np.inf)]
@@ -169,6 +189,13 @@ class Polisher:
         a_lo, a_hi = req.amplitude_bounds
         lbx = [a_lo] * m + [0.0] * (m - 1)
         ubx = [a_hi] * m + [np.inf] * (m - 1)
+        if signs is not None:
+            # A fixed sign pattern: impulse i keeps the sign signs[i] (or vanishes).
+            for i, sign in enumerate(np.sign(np.asarray(signs, dtype=float))):
+                if sign > 0:
+                    lbx[i] = max(a_lo, 0.0)
+                elif sign < 0:
+                    ubx[i] = min(a_hi, 0.0)
         if req.positive:
             lbx[m - 1] = max(a_lo, _LAST_FLOOR * a_hi)
         if minimax:
@@ -266,5 +293,6 @@ class Polisher:
             shaper = Shaper.from_impulses(amps, times, tol=1e-9 * max(times[-1], 1e-300))
         except ValueError as exc:
             return PolishResult(None, False, iterations, math.nan, f"{status}: {exc}")
-        value = float(out["f"]) * (1.0 if self._minimax else self._time_unit)
+        unit = self._time_unit if self.objective == "min-duration" else 1.0
+        value = float(out["f"]) * unit
         return PolishResult(shaper, ok, iterations, value, status)

@@ -1,0 +1,154 @@
+"""Amplitude bounds as per-impulse bounds, when the grid optimum is runs of saturated slots.
+
+On a design grid the amplitude bounds ``[a_min, a_max]`` hold for every *slot*. Without
+partial-sum bounds that tie runs together, a signed (or ``a_max < 1``) time-optimal grid optimum
+saturates long runs of adjacent slots, e.g. ``+1, +1, +1, +0.2, -0.25, -0.25, ...``: each run
+emulates one impulse larger than the bound, and as the grid refines the run shortens while its
+sum stays, so the per-slot bound limits nothing physical (a fine grid of 0.2 ms "impulses" of
+amplitude 1 is a 4-unit impulse to any mode below a few hundred Hz).
+
+So, with continuous times (the polish), the designer reads the bounds as bounds on each
+*impulse*, an impulse being a maximal run of adjacent grid slots of one sign (what
+:func:`~shapedesign.design.extract.merge_runs` merges). The runs of the grid optimum give the
+impulse count and sign pattern; their merged amplitudes, clipped to the bounds, start the CasADi
+polish, which enforces the bounds on every impulse and frees the times. For zero vibration with
+amplitudes in ``[-P, 1]`` the grid runs are ``+, -, +`` and the polish returns the
+specified-negative-amplitude shaper of Singhose, Singer & Seering (1997), the time-optimal
+three-impulse shaper with its negative impulse at ``-P``. The result is optimal for its impulse
+count and sign pattern (a local optimum of the polish), not over every impulse count: with more
+impulses allowed, coincident ones would again add up past the bound.
+
+With a ``sample_time`` (or ``polish=False``) every impulse is a grid slot and the bounds stay
+per slot, which is what a sampled command applies.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..shaper import Shaper
+from .extract import merge_runs
+
+__all__ = [
+    "runs_break_bounds",
+    "per_impulse_starts",
+    "alternating_starts",
+    "polish_per_impulse",
+]
+
+# Relative slack on the bounds when judging merged runs (the solvers' round-off).
+_SLACK = 1e-6
+# Time stretches of the start: a grid optimum that saturates runs is shorter than the
+# per-impulse optimum, so longer starts are also tried.
+_STRETCHES = (1.0, 1.5, 2.5)
+# Impulse counts of the alternating starts, and their durations relative to the grid optimum.
+_COUNTS = (3, 5, 7, 9)
+_LONGER = (1.2, 1.4, 1.7)
+
+
+def runs_break_bounds(grid, req) -> bool:
+    """True when merging the grid optimum's runs gives impulses outside the amplitude bounds."""
+    start = merge_runs(grid.amplitudes, grid.times)
+    lo, hi = req.amplitude_bounds
+    slack = _SLACK * max(1.0, abs(lo), abs(hi))
+    return bool(np.any(start.amplitudes > hi + slack) or np.any(start.amplitudes < lo - slack))
+
+
+def _fit_bounds(amplitudes, lo, hi):
+    """Clip to ``[lo, hi]`` and restore ``sum A = 1`` on the impulses with room to move."""
+    a = np.clip(np.asarray(amplitudes, dtype=float), lo, hi)
+    for _ in range(a.size):
+        gap = 1.0 - a.sum()
+        room = (hi - a) if gap > 0 else (a - lo)
+        free = room > 1e-12
+        if abs(gap) < 1e-12 or not free.any():
+            break
+        share = np.minimum(room[free], abs(gap) / free.sum())
+        a[free] += np.sign(gap) * share
+    return a
+
+
+def per_impulse_starts(grid, req):
+    """Polish starts from the grid's runs: merged, fitted into the bounds, then stretched.
+
+    Yields shapers with one impulse per run (the run's sign pattern), amplitudes within
+    ``req.amplitude_bounds`` summing to 1, at the runs' mean times scaled by each stretch.
+    """
+    merged = merge_runs(grid.amplitudes, grid.times)
+    if merged.n_impulses < 2:
+        return
+    lo, hi = req.amplitude_bounds
+    amps = _fit_bounds(merged.amplitudes, lo, hi)
+    keep = np.abs(amps) > 1e-9
+    if keep.sum() < 2:
+        return
+    for stretch in _STRETCHES:
+        yield Shaper(amps[keep], merged.times[keep] * stretch)
+
+
+def _better(got, best, objective):
+    if best is None:
+        return True
+    if objective == "min-duration":
+        return got[0].duration < best[0].duration - 1e-12
+    return got[1].worst_vibration < best[1].worst_vibration
+
+
+def alternating_starts(duration, req, counts=_COUNTS):
+    """Impulse sequences ``+, -, +, ..., +`` of each count, negatives at half the bound.
+
+    The structure of the negative-impulse shapers of Singhose, Singer & Seering (1997): equal
+    positive impulses, evenly spread over ``duration`` (s), summing to 1.
+    """
+    lo, hi = req.amplitude_bounds
+    for m in counts:
+        n_neg = m // 2
+        neg = 0.5 * lo
+        pos = (1.0 - n_neg * neg) / (m - n_neg)
+        if lo >= 0.0 or pos > hi:
+            continue
+        amps = np.where(np.arange(m) % 2 == 0, pos, neg)
+        yield Shaper(amps, np.linspace(0.0, duration, m))
+
+
+def polish_per_impulse(ctx, req, grid, objective, polish):
+    """The best verified per-impulse polish, or ``None``.
+
+    ``polish(ctx, req, start, objective, max_duration, keep_signs)`` is the exchange-loop
+    polish of :mod:`.finish`. First the grid's own runs start it (:func:`per_impulse_starts`);
+    when none of those verifies, alternating sequences of 3, 5, 7 and 9 impulses do
+    (:func:`alternating_starts`), each first spread to a feasible point by a min-vibration
+    polish over a duration somewhat longer than the grid optimum (which, with bounds per slot,
+    is a lower bound), then shortened. The shortest (``min-duration``) or least-vibration
+    result that passes verification, per-impulse amplitude bounds included, wins.
+    """
+    best = None
+    limit = ctx.spec.max_duration
+    for start in per_impulse_starts(grid, req):
+        got = polish(ctx, req, start, objective, limit, True)
+        if got is not None and got[1].passed and _better(got, best, objective):
+            best = got
+    if best is not None or req.positive:
+        return best
+    lengths = [grid.duration * f for f in _LONGER]
+    if limit is not None:
+        lengths = sorted({min(t, limit) for t in lengths})
+    for count in _COUNTS:
+        found = None
+        for length in lengths:
+            for start in alternating_starts(length, req, (count,)):
+                spread = polish(ctx, req, start, "min-vibration", length, True)
+                if spread is None and objective == "min-duration":
+                    continue
+                if objective == "min-duration":
+                    found = polish(ctx, req, spread[0], objective, limit, True)
+                else:
+                    found = spread
+            if found is not None and found[1].passed:
+                break
+        if found is None or not found[1].passed:
+            continue
+        if not _better(found, best, objective):
+            break  # one more pair of impulses no longer helps
+        best = found
+    return best
