@@ -274,13 +274,7 @@ class ConeProgram:
 
 
 def build_program(
-    req: Requirements,
-    n_steps: int,
-    dt: float,
-    kind: str,
-    last_sign: int = 0,
-    zero_mask=None,
-    windows=(),
+    req: Requirements, n_steps: int, dt: float, kind: str, last_sign: int = 0, zero_mask=None
 ):
     """Build the cone program for the grid ``t_j = j dt``, ``j = 0..n_steps``.
 
@@ -303,10 +297,6 @@ def build_program(
         the shaper's last impulse (the damped-normalisation pitfall of design.md §2).
     zero_mask : array_like of bool, shape (N + 1,), optional
         Grid amplitudes fixed to zero (a re-solve on the support of an earlier solution).
-    windows : sequence of (int, int)
-        Half-open slot ranges ``[j0, j1)`` whose amplitude *sum* must also lie within the
-        amplitude bounds: runs of adjacent slots that act as one impulse (:mod:`.runs`).
-        Ranges past the grid's end are cut at it.
 
     Returns
     -------
@@ -349,14 +339,6 @@ def build_program(
         p_lo, p_hi = req.partial_sum_bounds
         ub_rows += [tri, -tri]
         ub_rhs += [np.full(n_a - 1, p_hi), np.full(n_a - 1, -p_lo)]
-    for j0, j1 in windows:
-        j0, j1 = max(0, int(j0)), min(n_a, int(j1))
-        if j1 - j0 < 2:
-            continue
-        row = np.zeros((1, n_a))
-        row[0, j0:j1] = 1.0
-        ub_rows += [row, -row]
-        ub_rhs += [[req.amplitude_bounds[1]], [-req.amplitude_bounds[0]]]
     if zero_mask is not None:
         mask = np.asarray(zero_mask, dtype=bool)
         lower[:n_a][mask] = 0.0

@@ -104,13 +104,9 @@ class GridSolver:
     solver_time: float = 0.0
     errors: list = field(default_factory=list)
     active: np.ndarray | None = None
-    #: Slot ranges whose amplitude sums obey the amplitude bounds (see :func:`build_program`).
-    windows: list = field(default_factory=list)
 
     def _once(self, req, n_steps, dt, kind, last_sign, zero_mask):
-        program = build_program(
-            req, n_steps, dt, kind, last_sign=last_sign, zero_mask=zero_mask, windows=self.windows
-        )
+        program = build_program(req, n_steps, dt, kind, last_sign=last_sign, zero_mask=zero_mask)
         sol = self.backend(program, **self.options)
         self.solves += 1
         self.iterations += sol.iterations
