@@ -251,3 +251,23 @@ def test_clarabel_backend_on_deflection_limits(nominal):
         PLANT, 1.0, 1.0, deflection_bound=1e-4, max_final_time=15.0, backend="clarabel"
     )
     assert never.status == "infeasible" and "no command" in never.message
+
+
+@settings(max_examples=4, deadline=None)
+@given(
+    m1=st.floats(0.3, 3.0),
+    m2=st.floats(0.3, 3.0),
+    k=st.floats(0.3, 3.0),
+    robust_derivatives=st.integers(0, 1),
+)
+def test_backends_agree_on_random_floating_oscillators(m1, m2, k, robust_derivatives):
+    plant = TwoMass(m1, m2, k)
+    runs = [
+        time_optimal(
+            plant, 1.0, 1.0, robust_derivatives=robust_derivatives, backend=b, verify=False
+        )
+        for b in ("highs", "clarabel")
+    ]
+    assert all(r.refined for r in runs), [r.message for r in runs]
+    assert runs[1].n_switches == runs[0].n_switches == 3 + 2 * robust_derivatives
+    assert runs[1].final_time == pytest.approx(runs[0].final_time, abs=1e-8)
