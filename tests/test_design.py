@@ -492,3 +492,38 @@ def test_convolved_applies_to_min_duration_only():
         multimode="convolved",
     )
     assert design(one).success
+
+
+# -- best efforts of infeasible specs are clean shapers too ----------------------------------------
+def _reachable(result):
+    return float(result.message.split("reachable is ")[1].split()[0])
+
+
+@pytest.mark.parametrize(
+    "spec",
+    [
+        ShaperSpec(modes=TWO_MODES, max_duration=0.7),
+        ShaperSpec(
+            modes=[{"frequency": {"min": 0.5, "max": 1.5}, "tolerance": 0.01}],
+            objective="min-vibration",
+            max_duration=1.0,
+        ),
+        _band(0.8, 1.2, amplitudes={"min": -0.5, "max": 1.0}, max_duration=0.6),
+    ],
+    ids=["two modes", "min-vibration", "signed"],
+)
+def test_infeasible_best_effort_is_a_few_clean_impulses(spec):
+    result = design(spec)
+    assert result.status is DesignStatus.INFEASIBLE
+    s = result.shaper
+    assert s is not None and s.duration <= spec.max_duration * (1 + 1e-9)
+    assert s.n_impulses <= 9 and np.all(np.abs(s.amplitudes) > 1e-6)
+    lo, hi = spec.amplitudes.min, spec.amplitudes.max
+    assert np.all(s.amplitudes >= lo - 1e-9) and np.all(s.amplitudes <= hi + 1e-9)
+    # Re-verified: the report is the attached shaper's, and the message quotes it.
+    report = result.verification
+    assert report.shaper is s and not report.passed
+    assert set(c.name for c in report.failed) <= {"mode[0].vibration", "mode[1].vibration"}
+    tol = spec.modes[0].tolerance
+    assert report.worst_vibration == pytest.approx(_reachable(result), rel=1e-3)
+    assert report.worst_vibration > tol

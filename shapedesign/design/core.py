@@ -19,13 +19,14 @@ from .finish import (
     polish_grid,
     polish_points,
     sparsify,
+    tidy,
     verify_shaper,
     worst_ratio,
 )
 from .finish import _polish as polish_exchange
 from .formulation import base_time_step, requirements
 from .result import DesignResult, DesignStatus
-from .runs import polish_per_impulse, runs_break_bounds
+from .runs import best_effort, polish_per_impulse, runs_break_bounds
 from .search import (
     COARSE_STEPS_PER_PERIOD,
     GridSolver,
@@ -178,14 +179,37 @@ def _infeasible(ctx, spec, solver, found, dt, cap):
     limit = spec.max_duration if spec.max_duration is not None else cap
     parts = [f"no shaper meets the spec within {limit:.6g} s"]
     shaper = report = None
+    per_impulse = False
     if last is not None and last.status == "optimal" and solver.req.has_band:
-        parts.append(_tolerance_text(solver.req, last.level))
+        per_impulse = ctx.polish and runs_break_bounds(last, solver.req)
         last = sparsify(solver, last)
         shaper = grid_shaper(last.amplitudes, last.times)
         report = verify_shaper(shaper, spec)
+        level = last.level
+        polished = None
+        if ctx.polish:
+            polished = best_effort(ctx, polish_points(solver), last, per_impulse)
+        if polished is not None and (
+            per_impulse or polished[1].worst_vibration <= report.worst_vibration * (1 + 1e-3)
+        ):
+            # Merged and polished: a few impulses, each within the bounds, nearly as good as
+            # (or, per impulse, the honest version of) the grid optimum.
+            shaper, report = polished
+            level = worst_ratio(shaper, solver.req)
+        if per_impulse and polished is None:
+            parts.append("amplitude bounds held per grid slot only (no per-impulse shaper found)")
+        parts.append(_tolerance_text(solver.req, level))
     elif last is not None and last.status == "infeasible":
         parts.append("the equality and bound constraints cannot be met there")
-    if spec.max_duration is not None:
+    if spec.max_duration is not None and per_impulse:
+        # How long would it have to be, with the bounds per impulse? The design without limit.
+        sub = spec.model_copy(update={"max_duration": None})
+        sub_ctx = Context(sub, ctx.backend, ctx.backend_options, ctx.polish)
+        longer = _min_duration(sub_ctx, sub)
+        ctx.polish_rounds += sub_ctx.polish_rounds
+        if longer.shaper is not None and longer.status is DesignStatus.OPTIMAL:
+            parts.append(f"a duration of about {longer.shaper.duration:.4g} s would be needed")
+    elif spec.max_duration is not None:
         # How long would it have to be? A coarse search without the limit answers cheaply.
         k = _time_step_factor(spec, dt)
         probe = GridSolver(solver.req, ctx.backend, ctx.backend_options)
@@ -372,6 +396,9 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
             out = _min_duration(ctx, spec)
     else:
         out = _fixed_duration(ctx, spec, spec.objective)
+    shaper, report = out.shaper, out.report
+    if shaper is not None:
+        shaper, report = tidy(shaper, report, spec)
     stats = dict(out.stats)
     stats.update(
         polish_rounds=ctx.polish_rounds,
@@ -381,8 +408,8 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
     stats.setdefault("polished", False)
     return DesignResult(
         status=out.status,
-        shaper=out.shaper,
-        verification=out.report,
+        shaper=shaper,
+        verification=report,
         solve_time=time.perf_counter() - start,
         backend=name,
         message=out.message,

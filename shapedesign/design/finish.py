@@ -30,6 +30,7 @@ __all__ = [
     "prune_weighted",
     "weighted_value",
     "PRUNE_TOLERANCE",
+    "tidy",
 ]
 
 # Exchange rounds (worst points added, re-solved) before giving up on verification.
@@ -44,6 +45,9 @@ _SLOTS = 24
 # amplitude) tried in turn, and how much the weighted objective may grow for a smaller support.
 _PRUNE_LEVELS = (1e-4, 1e-3, 3e-3, 1e-2, 3e-2)
 PRUNE_TOLERANCE = 1e-3
+# Impulses below this fraction of the largest are dropped from a finished shaper when that
+# costs nothing in verification (tidy).
+TIDY_ZERO = 1e-5
 
 
 def verify_shaper(shaper, spec):
@@ -333,9 +337,37 @@ def polish_grid(ctx, req, grid, objective):
     return best
 
 
+def tidy(shaper, report, spec, zero=TIDY_ZERO):
+    """Drop impulses below ``zero`` times the largest, if the verification does not suffer.
+
+    The dropped amplitude goes to the largest impulse (``sum A`` kept). The clean shaper is
+    kept when it passes (a passing shaper must stay passing), or, for a shaper that fails
+    anyway (a best effort), when its worst vibration grows by less than ``1e-4`` relative.
+    Returns ``(shaper, report)``.
+    """
+    a = shaper.amplitudes
+    if shaper.n_impulses < 2 or not np.any(np.abs(a) < zero * np.abs(a).max()):
+        return shaper, report
+    clean = grid_shaper(a, shaper.times, name=shaper.name, zero=zero)
+    new = verify_shaper(clean, spec)
+    if new.passed:
+        return clean, new
+    if report.passed:
+        return shaper, report
+    if new.worst_vibration <= report.worst_vibration * (1 + 1e-4) + 1e-12:
+        return clean, new
+    return shaper, report
+
+
 def finish(ctx, solver, grid, objective):
     """From a grid solution to a verified shaper: polish (if allowed), else grid exchange."""
     stats = {"grid_steps": grid.n_steps, "time_step": grid.dt, "polished": False}
+    if objective == "min-vibration" and solver.req.hard.any() and grid.level > 1.0:
+        # A tolerance no shaper within max_duration reaches: neither the polish nor the
+        # exchange can make it pass, so the best effort is the grid optimum itself.
+        sol = sparsify(solver, grid)
+        shaper = grid_shaper(sol.amplitudes, sol.times)
+        return (*tidy(shaper, verify_shaper(shaper, ctx.spec), ctx.spec), stats)
     if ctx.polish and objective == "min-weighted-vibration":
         return _finish_weighted(ctx, solver, grid, stats)
     if ctx.polish:

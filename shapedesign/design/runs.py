@@ -34,6 +34,7 @@ __all__ = [
     "per_impulse_starts",
     "alternating_starts",
     "polish_per_impulse",
+    "best_effort",
 ]
 
 # Relative slack on the bounds when judging merged runs (the solvers' round-off).
@@ -151,4 +152,55 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
         if not _better(found, best, objective):
             break  # one more pair of impulses no longer helps
         best = found
+    return best
+
+
+def best_effort(ctx, req, grid, per_impulse):
+    """Least-vibration polish within ``max_duration`` for a spec no shaper meets, or ``None``.
+
+    An infeasible spec still gets its best shaper (design.md §3): from the grid optimum's
+    merged runs (per-impulse bounds: also from alternating starts), one min-vibration polish
+    without exchange; the candidate with the smallest verified worst vibration that keeps the
+    amplitude bounds wins. ``(shaper, report)``; the report fails (the spec is infeasible).
+    """
+    from .finish import verify_shaper
+    from .polish import Polisher
+
+    limit = ctx.spec.max_duration
+    if limit is None:
+        return None
+    if per_impulse:
+        starts = list(per_impulse_starts(grid, req))[:1]
+        if not req.positive:
+            starts += list(alternating_starts(0.9 * limit, req))
+    else:
+        starts = [merge_runs(grid.amplitudes, grid.times)]
+    lo, hi = req.amplitude_bounds
+    slack = _SLACK * max(1.0, abs(lo), abs(hi))
+    best = None
+    for start in starts:
+        if start.n_impulses < 2:
+            continue
+        try:
+            polisher = Polisher(
+                req,
+                start.n_impulses,
+                "min-vibration",
+                limit,
+                reference_time=limit,
+                signs=start.amplitudes if per_impulse else None,
+            )
+            got = polisher.solve(start)
+        except (RuntimeError, ValueError):
+            continue
+        ctx.polish_rounds += 1
+        ctx.polish_iterations += got.iterations
+        shaper = got.shaper
+        if shaper is None or shaper.duration > limit * (1 + 1e-9):
+            continue
+        if np.any(shaper.amplitudes > hi + slack) or np.any(shaper.amplitudes < lo - slack):
+            continue
+        report = verify_shaper(shaper, ctx.spec)
+        if best is None or report.worst_vibration < best[1].worst_vibration:
+            best = (shaper, report)
     return best
