@@ -261,6 +261,21 @@ Objective = Literal["min-duration", "min-vibration", "min-weighted-vibration"]
 class ShaperSpec(_Model):
     """A shaper-design problem (the YAML problem file, design.md §3).
 
+    ``amplitudes`` bounds every *impulse* of the shaper. With a ``sample_time`` (or the polish
+    off) impulses are design-grid slots, so the bounds hold per sample. With continuous times,
+    an impulse is a maximal run of adjacent grid slots of one sign: when the grid optimum's runs
+    add up past the bounds (signed bounds without ``partial_sums``, or ``amplitudes.max < 1``),
+    the designer returns the polished shaper with one impulse per run (or an alternating
+    ``+ - + ... +`` sequence) and every impulse within the bounds, optimal for its impulse count
+    and sign pattern; e.g. zero vibration with amplitudes in ``[-P, 1]`` gives the SNA shaper
+    (Singhose, Singer & Seering 1997). ``partial_sums`` bounds the running sums (the shaped step
+    command, i.e. the actuator range).
+
+    ``multimode: convolved`` designs each mode time-optimally on its own and convolves the
+    shapers (seed §9.2.5); it applies to ``objective: min-duration`` only, and the designer
+    rejects it for the other objectives with several modes (they need one problem over all
+    modes: ``concurrent``).
+
     Examples
     --------
     >>> spec = ShaperSpec(modes=[{"frequency": {"min": 0.8, "max": 1.2}, "tolerance": 0.05}])
@@ -461,10 +476,12 @@ def _resolve_spectrum(spec: ShaperSpec, path, node) -> ShaperSpec:
         return ProblemError(message, path=path, field="spectrum.file", line=line)
 
     try:
-        with open(csv_path, newline="") as handle:
+        with open(csv_path, newline="", encoding="utf-8") as handle:
             rows = [r for r in csv.reader(handle) if r and not r[0].lstrip().startswith("#")]
     except OSError as exc:
         raise fail(f"cannot read spectrum file {csv_path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise fail(f"cannot read spectrum file {csv_path}: not UTF-8 text ({exc.reason})") from None
     if len(rows) < 2:
         raise fail(f"spectrum file {csv_path} has no data rows")
     header = [h.strip() for h in rows[0]]
@@ -498,9 +515,12 @@ def read_problem_yaml(path):
 
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ProblemError(f"cannot read problem file: {exc.strerror or exc}", path=path) from None
+    except UnicodeDecodeError as exc:
+        reason = f"not UTF-8 text ({exc.reason})"
+        raise ProblemError(f"cannot read problem file: {reason}", path=path) from None
     try:
         return yaml.safe_load(text), yaml.compose(text)
     except yaml.YAMLError as exc:

@@ -4,7 +4,8 @@
 grid (:mod:`.formulation`), solves it with a registered backend (:mod:`.backends`: Clarabel
 directly, or cvxpy), searches the shortest feasible grid (:mod:`.search`), merges grid
 impulses (:mod:`.extract`), polishes continuous times with CasADi + IPOPT (:mod:`.polish`) and
-attaches the independent verification (:mod:`shapedesign.verify`). Importing this package
+attaches the independent verification (:mod:`shapedesign.verify`); :mod:`.runs` reads the
+amplitude bounds per impulse when a grid optimum saturates runs of slots. Importing this package
 loads no solver; each backend imports its own on first use.
 """
 

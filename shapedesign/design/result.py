@@ -53,7 +53,8 @@ class DesignResult:
         ``polish_rounds``, ``polish_iterations``, ``polished`` and ``exchange_points``; for a
         time-optimal polish from the coarse grid, ``certified_steps``: the design-grid length
         (in ``resolution.time_step`` or its default) proven infeasible, so no shaper on that
-        grid is more than a step shorter.
+        grid is more than a step shorter; ``per_impulse`` when the amplitude bounds were
+        enforced on each polished impulse instead of each grid slot (:mod:`.runs`).
     """
 
     status: DesignStatus
