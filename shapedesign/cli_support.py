@@ -164,9 +164,12 @@ def load_shaper_file(path: Path, fmt: str | None = None):
     if fmt not in FORMATS:
         raise InputError(f"--format {fmt}: expected one of {', '.join(FORMATS)}")
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise InputError(f"{path}: cannot read shaper file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        reason = f"not UTF-8 text ({exc.reason})"
+        raise InputError(f"{path}: cannot read shaper file: {reason}") from None
     if not text.strip():
         raise InputError(f"{path}: shaper file is empty")
     if fmt != "json":
