@@ -103,9 +103,9 @@ def _grid_exchange(ctx, solver, sol, objective):
     shaper = report = None
     kind = "weighted" if objective == "min-weighted-vibration" else None
     for _ in range(_EXCHANGE_ROUNDS + 1):
-        sol = sparsify(solver, sol, last_sign, kind)
-        if kind == "weighted":
-            sol = prune_weighted(solver, sol, last_sign)
+        pruned = prune_weighted(solver, sol, last_sign) if kind == "weighted" else sol
+        # A pruned solution has its support re-solved already.
+        sol = pruned if pruned is not sol else sparsify(solver, sol, last_sign, kind)
         amps = sol.amplitudes
         shaper = grid_shaper(amps, sol.times)
         nz = np.flatnonzero(np.abs(amps) > 1e-7 * np.abs(amps).max())
@@ -162,28 +162,29 @@ def prune_weighted(solver, sol, last_sign=0, tolerance=PRUNE_TOLERANCE):
     """Shrink the support of a weighted-vibration grid optimum, the objective nearly kept.
 
     A quadratic objective has no vertex optimum: the grid solution spreads small amplitudes
-    (1e-6 and up) over many slots. The support is cut at growing thresholds (relative to the
-    largest amplitude), each time re-solved with the dropped slots fixed at zero, while the
-    weighted objective stays within ``(1 + tolerance)`` of the full grid optimum (the hard band
-    points remain constraints of every re-solve).
+    (1e-6 and up) over many slots. The support is cut at the largest threshold (relative to the
+    largest amplitude) whose re-solve, with the dropped slots fixed at zero, keeps the weighted
+    objective within ``(1 + tolerance)`` of the full grid optimum (the hard band points remain
+    constraints of every re-solve); ``sol`` itself when none does.
     """
     req = solver.req
     base = weighted_value(grid_shaper(sol.amplitudes, sol.times), req)
-    best = sol
-    for level in _PRUNE_LEVELS:
-        mask = ~support(best.amplitudes, level)
-        if not mask.any():
+    tried = set()
+    # Boldest cut first: usually the first or second re-solve is accepted.
+    for level in sorted(_PRUNE_LEVELS, reverse=True):
+        mask = ~support(sol.amplitudes, level)
+        if not mask.any() or mask.tobytes() in tried:
             continue
+        tried.add(mask.tobytes())
         new = solver.solve(
             sol.n_steps, sol.dt, kind="weighted", last_sign=last_sign, zero_mask=mask
         )
         if new.status != "optimal":
-            break
+            continue
         value = weighted_value(grid_shaper(new.amplitudes, new.times), req)
-        if value > base * (1.0 + tolerance) + 1e-15:
-            break
-        best = new
-    return best
+        if value <= base * (1.0 + tolerance) + 1e-15:
+            return new
+    return sol
 
 
 def _resolve(solver, sol, last_sign, time_optimal, n_max, objective):
