@@ -17,7 +17,7 @@ import shapedesign as sd
 from shapedesign.design import DesignResult, DesignStatus, backends, design
 from shapedesign.sensitivity import residual_vibration
 from shapedesign.shaper import Shaper
-from shapedesign.spec import ShaperSpec
+from shapedesign.spec import Bounds, ShaperSpec
 
 
 def _band(lo, hi, tol=0.05, **extra):
@@ -404,18 +404,20 @@ def test_convolved_signed_shapers_can_fail_verification():
 
 
 # -- bounds per impulse: negative shapers (Singhose, Singer & Seering 1997) -----------------------
-@pytest.mark.parametrize("negative", [0.25, 0.5, 1.0])
-def test_negative_zero_vibration_is_the_sna_shaper(negative):
+@pytest.mark.parametrize(
+    ("negative", "zeta"), [(0.25, 0.0), (0.5, 0.0), (1.0, 0.0), (0.25, 0.1), (0.5, 0.1)]
+)
+def test_negative_zero_vibration_is_the_sna_shaper(negative, zeta):
     # Zero vibration, amplitudes in [-P, 1], partial sums free: the shortest shaper whose
     # impulses each obey the bounds is SNA (P = 1: the undamped UM-ZV), not a run of saturated
     # grid slots (which would be less than half as long and over 30 "impulses").
     spec = ShaperSpec(
-        modes=[{"frequency": 1.0, "zero_vibration": True}],
+        modes=[{"frequency": 1.0, "damping_ratio": zeta, "zero_vibration": True}],
         amplitudes={"min": -negative, "max": 1.0},
     )
     result = design(spec)
     _assert_verified(result)
-    ref = sd.library.sna(1.0, 0.0, negative)
+    ref = sd.library.sna(1.0, zeta, negative)  # damped: solved from optimality conditions
     assert result.shaper.duration == pytest.approx(ref.duration, rel=1e-6)
     np.testing.assert_allclose(result.shaper.amplitudes, ref.amplitudes, atol=1e-6)
     np.testing.assert_allclose(result.shaper.times, ref.times, atol=1e-6)
@@ -527,3 +529,21 @@ def test_infeasible_best_effort_is_a_few_clean_impulses(spec):
     tol = spec.modes[0].tolerance
     assert report.worst_vibration == pytest.approx(_reachable(result), rel=1e-3)
     assert report.worst_vibration > tol
+
+
+def test_signed_min_vibration_keeps_each_impulse_within_bounds():
+    spec = ShaperSpec(
+        modes=[{"frequency": {"min": 0.8, "max": 1.2}}],
+        amplitudes={"min": -0.5, "max": 1.0},
+        objective="min-vibration",
+        max_duration=0.7,
+    )
+    result = design(spec)
+    _assert_verified(result)
+    s = result.shaper
+    assert result.statistics["per_impulse"] and 3 <= s.n_impulses <= 9
+    assert np.all(s.amplitudes >= -0.5 - 1e-9) and np.all(s.amplitudes <= 1.0 + 1e-9)
+    assert s.duration <= 0.7 * (1 + 1e-9)
+    # Better than the positive optimum of the same duration, which the sign freedom contains.
+    positive = design(spec.model_copy(update={"amplitudes": Bounds(min=0.0, max=1.0)}))
+    assert result.objective_value < positive.objective_value

@@ -138,6 +138,7 @@ def _min_duration(ctx, spec) -> _Outcome:
 def _per_impulse(ctx, solver, grid, objective):
     """The grid optimum's runs as single impulses within the amplitude bounds, polished.
 
+    An :class:`_Outcome` for ``min-duration``, else ``(shaper, report, stats, text)``;
     ``None`` when no polish from the runs verifies (the caller then keeps the per-slot grid
     shaper). See :mod:`.runs` for why the bounds hold per impulse here.
     """
@@ -163,7 +164,7 @@ def _per_impulse(ctx, solver, grid, objective):
             shaper.duration,
             stats,
         )
-    return None if objective != "min-vibration" else (shaper, report, stats, text)
+    return shaper, report, stats, text
 
 
 def _optimal_text(shaper):
@@ -246,7 +247,10 @@ def _fixed_duration(ctx, spec, objective) -> _Outcome:
             f"solver failed: {grid.status} ({'; '.join(solver.errors)})",
             stats=stats,
         )
-    shaper, report, stats = finish(ctx, solver, grid, objective)
+    got = None
+    if ctx.polish and objective == "min-vibration" and runs_break_bounds(grid, req):
+        got = _per_impulse(ctx, solver, grid, objective)
+    shaper, report, stats = got[:3] if got else finish(ctx, solver, grid, objective)
     if objective == "min-weighted-vibration":
         v = np.atleast_1d(residual_vibration(shaper, req.weights_frequency))
         value = float(req.weights @ v**2)
