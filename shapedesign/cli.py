@@ -91,14 +91,15 @@ def solve(
             f"problem {problem} ({spec.name or 'unnamed'}): objective {spec.objective}",
             markup=False,
         )
+        if spec.description:
+            out.print(f"  {spec.description}", markup=False)
         line = f"status {status_text(result.status)}"
         line += f", backend {result.backend}, solve time {result.solve_time:.3f} s"
         out.print(line, markup=False)
         if result.message:
             out.print(f"  {result.message}", markup=False)
         if result.shaper is not None:
-            out.print(impulse_table(result.shaper, spec.sample_time))
-            out.print(f"duration {result.shaper.duration:.6g} s", markup=False)
+            out.print(impulse_table(result.shaper, spec.sample_time))  # title: count, duration
         if report is not None:
             print_verification(spec, report)
         # Build everything first, then write: a plot that fails leaves no JSON behind either.

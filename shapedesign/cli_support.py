@@ -248,13 +248,14 @@ def impulse_table(shaper, sample_time: float | None = None, max_rows: int = 24) 
 
 def mode_table(spec, report) -> Table:
     table = Table(title="Residual vibration per mode (dense verification grid)")
-    for col in ("mode", "frequency (Hz)", "damping ratio", "requirement", "worst V", "I(Vtol)"):
+    # Short headers and no spaces inside a range: the table fits an 80-column terminal.
+    for col in ("mode", "f (Hz)", "damping", "requirement", "worst V", "I(Vtol)"):
         table.add_column(col, justify="right" if col != "requirement" else "left")
     table.add_column("ok")
     for i, mode in enumerate(spec.modes):
         (f_lo, f_hi), (z_lo, z_hi) = mode.frequency_range, mode.damping_range
-        band = f"{f_lo:g}" if f_lo == f_hi else f"{f_lo:g} - {f_hi:g}"
-        damp = f"{z_lo:g}" if z_lo == z_hi else f"{z_lo:g} - {z_hi:g}"
+        band = f"{f_lo:g}" if f_lo == f_hi else f"{f_lo:g}-{f_hi:g}"
+        damp = f"{z_lo:g}" if z_lo == z_hi else f"{z_lo:g}-{z_hi:g}"
         names = [f"mode[{i}].vibration", f"mode[{i}].zero_vibration"]
         checks = [c for c in report.checks if c.name in names or c.name.startswith(f"mode[{i}].")]
         vib = next((c for c in checks if c.name == names[0]), None)
