@@ -8,7 +8,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..sensitivity import residual_vibration
 from ..shaper import Shaper
 from ..spec import ShaperSpec, parse_problem
 from . import backends
@@ -21,6 +20,7 @@ from .finish import (
     sparsify,
     tidy,
     verify_shaper,
+    weighted_value,
     worst_ratio,
 )
 from .finish import _polish as polish_exchange
@@ -122,6 +122,7 @@ def _min_duration(ctx, spec) -> _Outcome:
         out = _per_impulse(ctx, solver, found.best, "min-duration")
         if out is not None:
             return out
+        slotted = True
     shaper, report, stats = finish(ctx, solver, found.best, "min-duration")
     if first is not None and report.passed and first[0].duration < shaper.duration:
         shaper, report = first
@@ -132,6 +133,9 @@ def _min_duration(ctx, spec) -> _Outcome:
         if report.passed
         else "the shaper did not pass verification: " + "; ".join(c.name for c in report.failed)
     )
+    if slotted:
+        stats["per_impulse"] = False
+        message += "; " + _SLOTTED
     return _Outcome(status, shaper, report, message, shaper.duration, _stats(solver, stats))
 
 
@@ -165,6 +169,13 @@ def _per_impulse(ctx, solver, grid, objective):
             stats,
         )
     return shaper, report, stats, text
+
+
+_SLOTTED = (
+    "amplitude bounds held per grid slot only: no shaper with every impulse within them was "
+    "found, and runs of adjacent grid impulses add up past them (add partial_sums bounds, or "
+    "see shapedesign.design.runs)"
+)
 
 
 def _optimal_text(shaper):
@@ -248,16 +259,19 @@ def _fixed_duration(ctx, spec, objective) -> _Outcome:
             stats=stats,
         )
     got = None
-    if ctx.polish and objective == "min-vibration" and runs_break_bounds(grid, req):
+    slotted = ctx.polish and objective == "min-vibration" and runs_break_bounds(grid, req)
+    if slotted:
         got = _per_impulse(ctx, solver, grid, objective)
     shaper, report, stats = got[:3] if got else finish(ctx, solver, grid, objective)
     if objective == "min-weighted-vibration":
-        v = np.atleast_1d(residual_vibration(shaper, req.weights_frequency))
-        value = float(req.weights @ v**2)
+        value = weighted_value(shaper, req)
         what = f"weighted mean square vibration {value:.4g}"
     else:
         value = worst_ratio(shaper, solver.req)
         what = f"worst vibration {report.worst_vibration:.4g}"
+    if slotted and not got:
+        stats["per_impulse"] = False
+        what += "; " + _SLOTTED
     stats = _stats(solver, stats)
     if not report.passed:
         hard = [c.name for c in report.failed]
