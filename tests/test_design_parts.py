@@ -264,3 +264,31 @@ def test_impulse_sum_path_matches_the_kernel_matrix():
     small_vec, small_d = vibration_vector(shaper, ff[5, :40], zz[5, :40])
     np.testing.assert_allclose(small_vec, vec[5, :40], atol=1e-14)
     np.testing.assert_allclose(small_d, dvec[5, :40], atol=1e-12)
+
+
+def test_per_impulse_band_optimum_is_reached_from_the_positive_optimum_too():
+    # Cross-check of the signed time-optimal band shaper (bounds per impulse): start from the
+    # positive optimum (feasible for the signed spec) with small negative impulses between
+    # its impulses and polish; it lands on the shaper design() finds from its grid runs.
+    from shapedesign.design.finish import Context, _polish
+
+    spec = ShaperSpec(
+        modes=[{"frequency": {"min": 0.8, "max": 1.2}, "tolerance": 0.05}],
+        amplitudes={"min": -0.5, "max": 1.0},
+    )
+    found = sd.design(spec)
+    assert found.success and found.statistics["per_impulse"]
+    positive = sd.design(
+        ShaperSpec(modes=[{"frequency": {"min": 0.8, "max": 1.2}, "tolerance": 0.05}])
+    ).shaper
+    a, t = positive.amplitudes, positive.times
+    eps = 1e-3
+    amps = np.insert(a + eps * (a.size - 1) / a.size, np.arange(1, a.size), -eps)
+    times = np.insert(t, np.arange(1, a.size), 0.5 * (t[:-1] + t[1:]))
+    ctx = Context(spec, backends.get("clarabel"), {}, True)
+    got = _polish(ctx, requirements(spec), Shaper(amps, times), "min-duration", None, True)
+    assert got is not None and got[1].passed
+    assert got[0].duration < positive.duration
+    assert got[0].n_impulses == found.shaper.n_impulses
+    np.testing.assert_allclose(got[0].amplitudes, found.shaper.amplitudes, atol=1e-4)
+    np.testing.assert_allclose(got[0].times, found.shaper.times, atol=1e-4)
