@@ -132,7 +132,9 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
     if best is not None or req.positive:
         return best
     lengths = [grid.duration * f for f in _LONGER]
-    if limit is not None:
+    if objective != "min-duration":
+        lengths = [limit]  # least vibration: all the time there is
+    elif limit is not None:
         lengths = sorted({min(t, limit) for t in lengths})
     for count in _COUNTS:
         found = None
