@@ -547,3 +547,16 @@ def test_signed_min_vibration_keeps_each_impulse_within_bounds():
     # Better than the positive optimum of the same duration, which the sign freedom contains.
     positive = design(spec.model_copy(update={"amplitudes": Bounds(min=0.0, max=1.0)}))
     assert result.objective_value < positive.objective_value
+
+
+def test_amplitude_cap_below_one_bounds_each_polished_impulse():
+    # a_max = 0.2 forces at least five impulses; five at exactly 0.2 is then the only choice,
+    # and the shortest such shaper is longer than the 4-impulse optimum without the cap.
+    spec = _band(0.8, 1.2, amplitudes={"min": 0.0, "max": 0.2})
+    result = design(spec)
+    _assert_verified(result)
+    s = result.shaper
+    assert result.statistics["per_impulse"] and s.n_impulses == 5
+    np.testing.assert_allclose(s.amplitudes, 0.2, atol=1e-6)
+    np.testing.assert_allclose(s.times + s.times[::-1], s.duration, atol=1e-5)
+    assert s.duration > design(_band(0.8, 1.2)).shaper.duration

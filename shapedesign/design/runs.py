@@ -73,7 +73,8 @@ def per_impulse_starts(grid, req):
     """Polish starts from the grid's runs: merged, fitted into the bounds, then stretched.
 
     Yields shapers with one impulse per run (the run's sign pattern), amplitudes within
-    ``req.amplitude_bounds`` summing to 1, at the runs' mean times scaled by each stretch.
+    ``req.amplitude_bounds`` summing to 1, at the runs' mean times scaled by each stretch; for
+    positive bounds also the runs split into as many impulses as the bound needs.
     """
     merged = merge_runs(grid.amplitudes, grid.times)
     if merged.n_impulses < 2:
@@ -85,6 +86,15 @@ def per_impulse_starts(grid, req):
         return
     for stretch in _STRETCHES:
         yield Shaper(amps[keep], merged.times[keep] * stretch)
+    if req.positive and hi > 0:
+        # Positive with a_max < 1: clipping may leave too little amplitude to sum to 1; split
+        # each run past the bound into enough equal impulses, a grid step apart.
+        parts = np.maximum(1, np.ceil(merged.amplitudes / hi - 1e-9)).astype(int)
+        if np.any(parts > 1):
+            a = np.repeat(merged.amplitudes / parts, parts)
+            offsets = np.concatenate([np.arange(k) - 0.5 * (k - 1) for k in parts]) * grid.dt
+            t = np.repeat(merged.times, parts) + offsets
+            yield Shaper.from_impulses(a, t - t.min())
 
 
 def _better(got, best, objective):
