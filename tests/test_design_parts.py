@@ -292,3 +292,27 @@ def test_per_impulse_band_optimum_is_reached_from_the_positive_optimum_too():
     assert got[0].n_impulses == found.shaper.n_impulses
     np.testing.assert_allclose(got[0].amplitudes, found.shaper.amplitudes, atol=1e-4)
     np.testing.assert_allclose(got[0].times, found.shaper.times, atol=1e-4)
+
+
+def test_tidy_drops_negligible_impulses_only_when_verification_allows():
+    from shapedesign.design.finish import tidy
+    from shapedesign.verify import verify
+
+    spec = ShaperSpec(modes=[{"frequency": {"min": 0.85, "max": 1.15}, "tolerance": 0.05}])
+    ei = sd.library.ei(1.0)
+    # EI with a round-off impulse in the middle (taken from the first): still verifies.
+    amps = np.r_[ei.amplitudes[0] - 1e-8, 1e-8, ei.amplitudes[1:]]
+    times = np.r_[0.0, 0.25, ei.times[1:]]
+    noisy = Shaper(amps, times)
+    clean, report = tidy(noisy, verify(noisy, spec), spec)
+    assert clean.n_impulses == 3 and report.passed and report.shaper is clean
+    assert clean.amplitudes.sum() == pytest.approx(1.0, abs=1e-15)
+    # A real impulse (above the threshold) stays.
+    kept, _ = tidy(ei, verify(ei, spec), spec)
+    assert kept is ei
+    # A failing best effort is cleaned only when its worst vibration barely moves.
+    short = Shaper(np.r_[0.5 - 1e-7, 1e-7, 0.5], np.r_[0.0, 0.1, 0.4])
+    before = verify(short, spec)
+    after_shaper, after = tidy(short, before, spec)
+    assert not after.passed and after_shaper.n_impulses == 2
+    assert after.worst_vibration <= before.worst_vibration * (1 + 1e-4)

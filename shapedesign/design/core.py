@@ -338,6 +338,16 @@ def _convolved(ctx, spec) -> _Outcome:
     return _Outcome(status, shaper, report, message, shaper.duration, totals)
 
 
+def _objective(spec, shaper) -> float:
+    """The objective value of ``shaper`` under ``spec`` (see ``DesignResult.objective_value``)."""
+    if spec.objective == "min-duration":
+        return shaper.duration
+    req = requirements(spec)
+    if spec.objective == "min-weighted-vibration":
+        return weighted_value(shaper, req)
+    return worst_ratio(shaper, req)
+
+
 # -- the public entry ---------------------------------------------------------------------------
 def _as_spec(spec) -> ShaperSpec:
     if isinstance(spec, ShaperSpec):
@@ -415,8 +425,11 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
     else:
         out = _fixed_duration(ctx, spec, spec.objective)
     shaper, report = out.shaper, out.report
+    objective_value = out.objective_value
     if shaper is not None:
         shaper, report = tidy(shaper, report, spec)
+        if shaper is not out.shaper and not math.isnan(objective_value):
+            objective_value = _objective(spec, shaper)
     stats = dict(out.stats)
     stats.update(
         polish_rounds=ctx.polish_rounds,
@@ -431,6 +444,6 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
         solve_time=time.perf_counter() - start,
         backend=name,
         message=out.message,
-        objective_value=out.objective_value,
+        objective_value=objective_value,
         statistics=stats,
     )
