@@ -80,3 +80,65 @@ def test_shaped_residual_is_unshaped_times_v_at_the_actual_mode(profile, shaper_
     # At the design mode a ZVD leaves (almost) nothing, an EI exactly its 5 %.
     at_design = _residual(SpringMass(2.0, 0.05), shaped) / _residual(SpringMass(2.0, 0.05), cmd)
     assert at_design < (2e-3 if shaper_name == "zvd" else 0.06)
+
+
+# -- kind: command problems with the options of issue 5, through `shapedesign solve` ---------
+def _solve_yaml(tmp_path, text):
+    import json
+
+    from typer.testing import CliRunner
+
+    from shapedesign.cli import app
+
+    path = tmp_path / "move.yaml"
+    path.write_text(text)
+    out = tmp_path / "move.json"
+    result = CliRunner().invoke(app, ["solve", str(path), "--json", str(out)])
+    return result, json.loads(out.read_text())
+
+
+def _two_mass_end_state(levels, durations):
+    """Our own ODE of the floating oscillator m1 = m2 = k = 1 (force on m1), from rest."""
+    from scipy.integrate import solve_ivp
+
+    def rhs(_t, s, u):
+        x1, x2, v1, v2 = s
+        spring = x1 - x2
+        return [v1, v2, u - spring, spring]
+
+    state = np.zeros(4)
+    for u, h in zip(levels, durations, strict=True):
+        sol = solve_ivp(rhs, (0.0, h), state, args=(u,), method="Radau", rtol=1e-11, atol=1e-13)
+        state = sol.y[:, -1]
+    return state
+
+
+FLOATING = "kind: command\nplant: {type: two_mass, m1: 1, m2: 1, k: 1}\ndistance: 1\nu_max: 1\n"
+
+
+def test_fuel_bound_from_yaml_gives_bang_off_bang_at_rest(tmp_path):
+    plain, plain_data = _solve_yaml(tmp_path, FLOATING)
+    result, data = _solve_yaml(tmp_path, FLOATING + "fuel_bound: 3.0\n")
+    assert plain.exit_code == 0 and result.exit_code == 0, result.output
+    levels, durations = np.array(data["levels"]), np.array(data["durations"])
+    assert 0.0 in levels and set(np.abs(levels)) <= {0.0, 1.0}  # coasting stretches appear
+    fuel = float(np.sum(np.abs(levels) * durations))
+    assert fuel <= 3.0 * (1 + 1e-6) and data["verification"]["fuel"] == pytest.approx(fuel)
+    assert plain_data["verification"]["fuel"] > 3.5  # bang-bang burns more than allowed here
+    assert data["final_time"] > plain_data["final_time"]  # saving fuel costs time
+    end = _two_mass_end_state(levels, durations)
+    np.testing.assert_allclose(end, [1.0, 1.0, 0.0, 0.0], atol=1e-4)
+
+
+def test_deflection_bound_from_yaml_holds_and_costs_time(tmp_path):
+    plain, plain_data = _solve_yaml(tmp_path, FLOATING)
+    result, data = _solve_yaml(tmp_path, FLOATING + "deflection_bound: 0.2\n")
+    assert result.exit_code == 0, result.output
+    assert plain_data["verification"]["peak_deflection"] > 0.3  # the bang-bang move stretches
+    assert data["verification"]["peak_deflection"] <= 0.2 * (1 + 1e-6)
+    assert data["final_time"] > plain_data["final_time"]
+    # A bound no command can meet is a status (exit 1), not a crash.
+    tight, tight_data = _solve_yaml(
+        tmp_path, FLOATING + "deflection_bound: 1.0e-4\nmax_final_time: 15\n"
+    )
+    assert tight.exit_code == 1 and tight_data["status"] == "infeasible"
