@@ -183,6 +183,8 @@ def load_shaper_file(path: Path, fmt: str | None = None):
         raise json_error(path, exc) from None
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a JSON object with amplitudes and times")
+    if data.get("kind") == "command":
+        raise InputError(f"{path}: a kind: command result holds an input signal, not a shaper")
     body, where = data, ""
     if "shaper" in data:
         body, where = data["shaper"], "shaper."

@@ -150,6 +150,16 @@ def test_input_that_is_not_text_exits_2(tmp_path):
     assert not out.exists()
 
 
+def test_verify_of_a_command_result_says_it_is_not_a_shaper(tmp_path):
+    move = tmp_path / "move.yaml"
+    move.write_text(
+        "kind: command\nplant: {type: spring_mass, frequency: 1.0}\ndistance: 0.1\nu_max: 1\n"
+    )
+    out = tmp_path / "move.json"
+    assert run("solve", move, "--json", out).exit_code == 0
+    one_error_line(run("verify", out, move), str(out), "kind: command", "not a shaper")
+
+
 BAD_TOP_LEVEL = [
     # (problem text, words of the one message)
     ("modes:\n  - frequency: 1.0\n    tolerance: 0.05\nsample_time: fast\n", [":4: sample_time"]),
