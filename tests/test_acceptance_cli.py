@@ -312,3 +312,28 @@ def test_list_names_every_problem_file_and_library_shaper():
     assert "INVALID" not in text
     for name in library.SHAPERS:
         assert f"│ {name} " in text
+
+
+# -- the installed console script: real process exit codes 0 / 1 / 2 --------------------------
+def test_console_script_exit_codes(tmp_path):
+    import shutil
+    import subprocess
+    import sys
+
+    exe = shutil.which("shapedesign")
+    cmd = [exe] if exe else [sys.executable, "-m", "shapedesign.cli"]
+    ei = tmp_path / "ei.json"
+    ei.write_text(library.ei(1.0).to_json())
+    band = write(tmp_path / "band.yaml", EI_BAND)
+    damped = PROBLEMS / "damping_range.yaml"
+    typo = write(tmp_path / "typo.yaml", "modes:\n  - frequency: 1.0\n    tolerence: 0.05\n")
+
+    def code(*args):
+        done = subprocess.run([*cmd, *map(str, args)], capture_output=True, text=True)
+        assert "Traceback" not in done.stderr, done.stderr
+        return done.returncode, done.stderr
+
+    assert code("verify", ei, band)[0] == 0
+    assert code("verify", ei, damped)[0] == 1  # EI does not hold zeta up to 0.1
+    rc, stderr = code("solve", typo)
+    assert rc == 2 and f"{typo}:3: modes.0.tolerence" in stderr
