@@ -31,6 +31,7 @@ __all__ = [
     "build_program",
     "base_time_step",
     "zero_vibration_rows",
+    "partial_sum_sides",
 ]
 
 # Design target below the tolerance, relative: the verifier accepts 1e-6 above it, so designing
@@ -201,6 +202,22 @@ def base_time_step(spec) -> float:
     return 1.0 / (200.0 * spec.highest_frequency)
 
 
+def partial_sum_sides(req: Requirements) -> tuple[bool, bool]:
+    """Whether the upper and the lower partial-sum bound can bind: ``(upper, lower)``.
+
+    With non-negative amplitudes and unity DC gain (``sum A = 1``) every partial sum lies in
+    ``[0, 1]``: an upper bound ``>= 1`` or a lower bound ``<= 0`` is implied by the other
+    constraints, and leaving its rows out changes no solution (it only removes ``N^2 / 2``
+    non-zeros from every solve).
+    """
+    if req.partial_sum_bounds is None:
+        return False, False
+    p_lo, p_hi = req.partial_sum_bounds
+    if not req.positive:
+        return True, True
+    return bool(p_hi < 1.0), bool(p_lo > 0.0)
+
+
 def zero_vibration_rows(times, frequency, damping_ratio, derivatives):
     """Coefficient rows of the zero-vibration (and derivative) conditions.
 
@@ -334,11 +351,18 @@ def build_program(
     upper = np.full(n, np.inf)
     lower[:n_a], upper[:n_a] = req.amplitude_bounds
     ub_rows, ub_rhs = [], []
-    if req.partial_sum_bounds is not None and n_a > 1:
+    upper_sums, lower_sums = partial_sum_sides(req)
+    if (upper_sums or lower_sums) and n_a > 1:
+        # Dense lower-triangular rows: (N^2 / 2) non-zeros each side, which dominate the
+        # factorisation on a fine grid -- hence only the sides that can bind.
         tri = np.tril(np.ones((n_a - 1, n_a)))
         p_lo, p_hi = req.partial_sum_bounds
-        ub_rows += [tri, -tri]
-        ub_rhs += [np.full(n_a - 1, p_hi), np.full(n_a - 1, -p_lo)]
+        if upper_sums:
+            ub_rows.append(tri)
+            ub_rhs.append(np.full(n_a - 1, p_hi))
+        if lower_sums:
+            ub_rows.append(-tri)
+            ub_rhs.append(np.full(n_a - 1, -p_lo))
     if zero_mask is not None:
         mask = np.asarray(zero_mask, dtype=bool)
         lower[:n_a][mask] = 0.0

@@ -1,0 +1,125 @@
+"""The public contract's own example (design.md §3) designed on the 1 ms sample grid.
+
+A band mode 0.45-0.55 Hz with damping 0-0.05 under Vtol = 0.05, plus a ZVD at 2 Hz,
+zeta = 0.02, positive amplitudes, partial sums in [0, 1]. It used to take minutes (dense
+partial-sum rows on a 2000-slot grid); these tests pin what the fast path must still deliver:
+a verified shaper, every impulse on the sample grid, no longer than the convolution of the
+per-mode designs on the same grid and no shorter than the continuous-time optimum less a sample.
+No timing assertions (benchmarks measure speed).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import shapedesign as sd
+from shapedesign.design.formulation import build_program, partial_sum_sides, requirements
+
+SAMPLE = 0.001
+
+EXAMPLE = {
+    "name": "crane-si",
+    "modes": [
+        {
+            "frequency": {"min": 0.45, "max": 0.55},
+            "damping_ratio": {"min": 0.0, "max": 0.05},
+            "tolerance": 0.05,
+        },
+        {"frequency": 2.0, "damping_ratio": 0.02, "zero_vibration": True, "derivatives": 1},
+    ],
+    "amplitudes": {"min": 0.0, "max": 1.0},
+    "partial_sums": {"min": 0.0, "max": 1.0},
+    "sample_time": SAMPLE,
+    "multimode": "concurrent",
+    "objective": "min-duration",
+}
+
+
+def _spec(**changes):
+    data = {k: v for k, v in EXAMPLE.items() if v is not None}
+    data.update(changes)
+    return sd.ShaperSpec(**{k: v for k, v in data.items() if v is not None})
+
+
+@pytest.fixture(scope="module")
+def sampled():
+    return sd.design(_spec())
+
+
+@pytest.fixture(scope="module")
+def continuous():
+    return sd.design(_spec(sample_time=None))
+
+
+def test_example_is_verified_on_the_sample_grid(sampled):
+    assert sampled.success, sampled.message
+    assert sampled.verification.passed
+    # The verifier's own check, again, against the spec as the user wrote it.
+    assert sd.verify(sampled.shaper, _spec()).passed
+    steps = sampled.shaper.times / SAMPLE
+    assert np.all(np.abs(steps - np.round(steps)) * SAMPLE <= 1e-12)
+    assert np.all(sampled.shaper.amplitudes >= -1e-12)
+    assert sampled.shaper.amplitudes.sum() == pytest.approx(1.0, abs=1e-9)
+    sums = np.cumsum(sampled.shaper.amplitudes)
+    assert np.all((sums >= -1e-9) & (sums <= 1 + 1e-9))
+
+
+def test_example_no_longer_than_the_convolved_design(sampled):
+    convolved = sd.design(_spec(multimode="convolved"))
+    assert convolved.success, convolved.message
+    steps = convolved.shaper.times / SAMPLE
+    assert np.allclose(steps, np.round(steps), atol=1e-9)
+    # Concurrent design optimises over a set that contains the convolution.
+    assert sampled.shaper.duration <= convolved.shaper.duration + 1e-12
+    # And is markedly shorter: EI(band) + ZVD(2 Hz) costs about half a second more.
+    assert sampled.shaper.duration < convolved.shaper.duration - 0.1
+
+
+def test_example_within_a_sample_of_the_continuous_optimum(sampled, continuous):
+    assert continuous.success, continuous.message
+    # Times free can only do better than the grid; the grid costs at most a few samples.
+    assert sampled.shaper.duration >= continuous.shaper.duration - SAMPLE - 1e-12
+    assert sampled.shaper.duration <= continuous.shaper.duration + 5 * SAMPLE
+
+
+def test_example_is_time_optimal_on_the_sample_grid(sampled):
+    # One sample shorter, nothing on the grid meets the spec (the minimax level exceeds 1).
+    from shapedesign.design.backends import get
+
+    req = requirements(_spec())
+    n = int(round(sampled.shaper.duration / SAMPLE)) - 1
+    program = build_program(req, n, SAMPLE, "minimax")
+    sol = get("clarabel")(program)
+    assert sol.ok
+    assert sol.x[program.index["v"]] > 1.0
+
+
+def test_implied_partial_sum_rows_are_left_out():
+    # Positive amplitudes with sum 1 keep every partial sum in [0, 1] by themselves.
+    assert partial_sum_sides(requirements(_spec())) == (False, False)
+    assert partial_sum_sides(requirements(_spec(partial_sums={"min": 0.3, "max": 1.0}))) == (
+        False,
+        True,
+    )
+    signed = _spec(amplitudes={"min": -1.0, "max": 1.0})
+    assert partial_sum_sides(requirements(signed)) == (True, True)
+    assert partial_sum_sides(requirements(_spec(partial_sums=None))) == (False, False)
+
+
+def test_binding_partial_sum_bound_still_holds():
+    # A floor above 0 binds (the first impulse must carry at least 0.3): kept in the program.
+    spec = _spec(
+        sample_time=0.01,
+        partial_sums={"min": 0.3, "max": 1.0},
+        modes=[{"frequency": 1.0, "zero_vibration": True, "derivatives": 1}],
+    )
+    req = requirements(spec)
+    program = build_program(req, 150, 0.01, "sparse")
+    assert program.A_ub.shape[0] == 150
+    result = sd.design(spec)
+    assert result.success, result.message
+    sums = np.cumsum(result.shaper.amplitudes)
+    assert np.all(sums >= 0.3 - 1e-6)
+    # The ZVD's first impulse (1/4) is below the floor, so the design is longer than a ZVD.
+    assert result.shaper.duration > sd.library.zvd(1.0).duration + 1e-9
