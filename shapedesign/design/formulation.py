@@ -260,6 +260,9 @@ class ConeProgram:
         ``{"u": slice(...)}`` (magnitudes of signed amplitudes).
     kind : str
         ``"minimax"``, ``"sparse"`` or ``"weighted"`` (see :func:`build_program`).
+    cumulative : bool
+        The leading variables are the partial sums ``P_j = sum_{i <= j} A_i`` rather than the
+        amplitudes (``A_j = P_j - P_{j-1}``; see :func:`build_program`).
     """
 
     q: np.ndarray
@@ -276,6 +279,7 @@ class ConeProgram:
     L: np.ndarray | None = None
     index: dict = field(default_factory=dict)
     kind: str = "minimax"
+    cumulative: bool = False
 
     @property
     def n_variables(self) -> int:
@@ -287,11 +291,18 @@ class ConeProgram:
 
     def amplitudes(self, x) -> np.ndarray:
         """The amplitude part of a solution vector."""
-        return np.asarray(x, dtype=float)[: self.n_amplitudes]
+        lead = np.asarray(x, dtype=float)[: self.n_amplitudes]
+        return np.diff(lead, prepend=0.0) if self.cumulative else lead
 
 
 def build_program(
-    req: Requirements, n_steps: int, dt: float, kind: str, last_sign: int = 0, zero_mask=None
+    req: Requirements,
+    n_steps: int,
+    dt: float,
+    kind: str,
+    last_sign: int = 0,
+    zero_mask=None,
+    cumulative: bool = False,
 ):
     """Build the cone program for the grid ``t_j = j dt``, ``j = 0..n_steps``.
 
@@ -314,6 +325,13 @@ def build_program(
         the shaper's last impulse (the damped-normalisation pitfall of design.md §2).
     zero_mask : array_like of bool, shape (N + 1,), optional
         Grid amplitudes fixed to zero (a re-solve on the support of an earlier solution).
+    cumulative : bool
+        When partial-sum bounds can bind (:func:`partial_sum_sides`), make the leading
+        variables the partial sums ``P_j`` (so ``A = D P`` with ``D`` the bidiagonal
+        difference): the partial-sum bounds become simple bounds and the amplitude bounds
+        two-non-zero rows, where in the amplitudes they are dense lower-triangular rows
+        (``N^2 / 2`` non-zeros each side, which make a fine-grid solve cost seconds to minutes).
+        Leave it off when callers address the amplitudes as ``x[:N + 1]`` (cvxpy callables).
 
     Returns
     -------
@@ -352,7 +370,8 @@ def build_program(
     lower[:n_a], upper[:n_a] = req.amplitude_bounds
     ub_rows, ub_rhs = [], []
     upper_sums, lower_sums = partial_sum_sides(req)
-    if (upper_sums or lower_sums) and n_a > 1:
+    cumulative = bool(cumulative and (upper_sums or lower_sums) and n_a > 1)
+    if (upper_sums or lower_sums) and n_a > 1 and not cumulative:
         # Dense lower-triangular rows: (N^2 / 2) non-zeros each side, which dominate the
         # factorisation on a fine grid -- hence only the sides that can bind.
         tri = np.tril(np.ones((n_a - 1, n_a)))
@@ -420,7 +439,7 @@ def build_program(
             head[:, index["v"]] = scale
         else:
             offset[:] = scale * (1.0 - MARGIN)
-    return ConeProgram(
+    program = ConeProgram(
         q=q,
         A_eq=A_eq,
         b_eq=b_eq,
@@ -435,4 +454,60 @@ def build_program(
         L=L,
         index=index,
         kind=kind,
+    )
+    return _in_partial_sums(program, req) if cumulative else program
+
+
+def _times_difference(mat, n_a):
+    """``mat`` with its first ``n_a`` columns multiplied by ``D`` (``A = D P``), in place.
+
+    ``(M D)[:, j] = M[:, j] - M[:, j + 1]`` for ``j < N`` and ``M[:, N]`` for the last.
+    """
+    if mat is not None and mat.size:
+        lead = mat[..., :n_a]
+        lead[..., :-1] -= lead[..., 1:].copy()
+    return mat
+
+
+def _in_partial_sums(program: ConeProgram, req: Requirements) -> ConeProgram:
+    """The same program over the partial sums ``P`` instead of the amplitudes ``A = D P``.
+
+    Every row acting on the amplitudes is multiplied by ``D``; the amplitude bounds (with any
+    zero mask and last-amplitude floor) become rows ``lower <= D P <= upper``, two non-zeros
+    each; the partial-sum bounds become bounds on ``P_0 .. P_{N-1}`` (``P_N = 1`` is the DC
+    gain row, which ``D`` turns into ``e_N``).
+    """
+    p = program
+    n_a, n = p.n_amplitudes, p.n_variables
+    for mat in (p.A_eq, p.A_ub, p.head, p.body, p.L):
+        _times_difference(mat, n_a)
+    q = _times_difference(p.q[None, :].copy(), n_a)[0]
+    lo, hi = p.lower[:n_a], p.upper[:n_a]
+    diff = _times_difference(np.eye(n_a, n), n_a)
+    fixed = np.isfinite(lo) & (lo == hi)
+    has_lo = np.isfinite(lo) & ~fixed
+    has_hi = np.isfinite(hi) & ~fixed
+    A_eq = np.vstack([p.A_eq, diff[fixed]])
+    b_eq = np.concatenate([p.b_eq, lo[fixed]])
+    A_ub = np.vstack([p.A_ub, -diff[has_lo], diff[has_hi]])
+    b_ub = np.concatenate([p.b_ub, -lo[has_lo], hi[has_hi]])
+    lower, upper = p.lower.copy(), p.upper.copy()
+    lower[:n_a], upper[:n_a] = -np.inf, np.inf
+    lower[: n_a - 1], upper[: n_a - 1] = req.partial_sum_bounds
+    return ConeProgram(
+        q=q,
+        A_eq=A_eq,
+        b_eq=b_eq,
+        A_ub=A_ub,
+        b_ub=b_ub,
+        lower=lower,
+        upper=upper,
+        head=p.head,
+        offset=p.offset,
+        body=p.body,
+        times=p.times,
+        L=p.L,
+        index=p.index,
+        kind=p.kind,
+        cumulative=True,
     )

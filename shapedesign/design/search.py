@@ -106,7 +106,11 @@ class GridSolver:
     active: np.ndarray | None = None
 
     def _once(self, req, n_steps, dt, kind, last_sign, zero_mask):
-        program = build_program(req, n_steps, dt, kind, last_sign=last_sign, zero_mask=zero_mask)
+        # The cvxpy callables address the amplitudes as x[:N + 1]: no change of variables then.
+        custom = self.options.get("constraints") or self.options.get("objective")
+        program = build_program(
+            req, n_steps, dt, kind, last_sign=last_sign, zero_mask=zero_mask, cumulative=not custom
+        )
         sol = self.backend(program, **self.options)
         self.solves += 1
         self.iterations += sol.iterations
