@@ -123,3 +123,58 @@ def test_binding_partial_sum_bound_still_holds():
     assert np.all(sums >= 0.3 - 1e-6)
     # The ZVD's first impulse (1/4) is below the floor, so the design is longer than a ZVD.
     assert result.shaper.duration > sd.library.zvd(1.0).duration + 1e-9
+
+
+@pytest.mark.parametrize(
+    ("kind", "amplitudes", "partial_sums"),
+    [
+        ("minimax", {"min": -1.0, "max": 1.0}, {"min": 0.0, "max": 1.0}),
+        ("minimax", {"min": 0.0, "max": 1.0}, {"min": 0.2, "max": 1.0}),
+        ("sparse", {"min": -1.0, "max": 1.0}, {"min": 0.0, "max": 1.0}),
+    ],
+)
+def test_partial_sum_variables_solve_the_same_program(kind, amplitudes, partial_sums):
+    # The change of variables A = D P must leave the optimum where it was: same level (or
+    # objective) as the program over the amplitudes, and the same constraints met.
+    from shapedesign.design.backends import get
+
+    modes = EXAMPLE["modes"] if kind == "minimax" else [EXAMPLE["modes"][1]]
+    spec = _spec(modes=modes, amplitudes=amplitudes, partial_sums=partial_sums, sample_time=0.02)
+    req = requirements(spec)
+    solve = get("clarabel")
+    n = 80
+    mask = np.zeros(n + 1, dtype=bool)
+    mask[1::7] = True  # some slots fixed at zero, as a support re-solve does
+    for zero_mask, last_sign in ((None, 0), (mask, 1)):
+        plain = build_program(req, n, 0.02, kind, last_sign, zero_mask)
+        lifted = build_program(req, n, 0.02, kind, last_sign, zero_mask, cumulative=True)
+        assert lifted.cumulative and not plain.cumulative
+        # The dense lower-triangular rows are gone: a few non-zeros per row remain.
+        assert np.count_nonzero(lifted.A_ub) < np.count_nonzero(plain.A_ub) / 5
+        a, b = solve(plain), solve(lifted)
+        assert a.ok and b.ok
+        # Loose: with the dense rows Clarabel may stop at "AlmostSolved" (1e-5 off); the
+        # partial-sum form solves to full accuracy.
+        assert b.objective == pytest.approx(a.objective, rel=1e-4, abs=1e-8)
+        amps = lifted.amplitudes(b.x)
+        lo, hi = req.amplitude_bounds
+        assert np.all((amps >= lo - 1e-7) & (amps <= hi + 1e-7))
+        sums = np.cumsum(amps)[:-1]
+        assert np.all((sums >= partial_sums["min"] - 1e-7) & (sums <= partial_sums["max"] + 1e-7))
+        assert amps.sum() == pytest.approx(1.0, abs=1e-9)
+        if zero_mask is not None:
+            assert np.all(np.abs(amps[mask]) < 1e-7)
+            assert amps[-1] * np.sign(amps[np.abs(amps) > 1e-7][-1]) > 0
+
+
+def test_signed_example_uses_partial_sum_variables_and_verifies():
+    # Unity-magnitude variant of the example on the 1 ms grid (minutes with dense rows).
+    spec = _spec(amplitudes={"min": -1.0, "max": 1.0})
+    result = sd.design(spec)
+    assert result.success, result.message
+    steps = result.shaper.times / SAMPLE
+    assert np.all(np.abs(steps - np.round(steps)) * SAMPLE <= 1e-12)
+    sums = np.cumsum(result.shaper.amplitudes)
+    assert np.all((sums >= -1e-7) & (sums <= 1 + 1e-7))
+    # Negative impulses buy a much shorter shaper than the positive one.
+    assert result.shaper.duration < 1.6

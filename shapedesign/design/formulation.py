@@ -18,7 +18,7 @@ The program is plain numpy data (:class:`ConeProgram`); the backends in
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -494,7 +494,8 @@ def _in_partial_sums(program: ConeProgram, req: Requirements) -> ConeProgram:
     lower, upper = p.lower.copy(), p.upper.copy()
     lower[:n_a], upper[:n_a] = -np.inf, np.inf
     lower[: n_a - 1], upper[: n_a - 1] = req.partial_sum_bounds
-    return ConeProgram(
+    return replace(
+        p,
         q=q,
         A_eq=A_eq,
         b_eq=b_eq,
@@ -502,12 +503,5 @@ def _in_partial_sums(program: ConeProgram, req: Requirements) -> ConeProgram:
         b_ub=b_ub,
         lower=lower,
         upper=upper,
-        head=p.head,
-        offset=p.offset,
-        body=p.body,
-        times=p.times,
-        L=p.L,
-        index=p.index,
-        kind=p.kind,
         cumulative=True,
     )
