@@ -55,6 +55,7 @@ def continuous():
 def test_example_is_verified_on_the_sample_grid(sampled):
     assert sampled.success, sampled.message
     assert sampled.verification.passed
+    assert "0.001 s sample grid (optimal there" in sampled.message
     # The verifier's own check, again, against the spec as the user wrote it.
     assert sd.verify(sampled.shaper, _spec()).passed
     steps = sampled.shaper.times / SAMPLE
@@ -178,3 +179,26 @@ def test_signed_example_uses_partial_sum_variables_and_verifies():
     assert np.all((sums >= -1e-7) & (sums <= 1 + 1e-7))
     # Negative impulses buy a much shorter shaper than the positive one.
     assert result.shaper.duration < 1.6
+
+
+def test_lengthening_for_the_last_amplitude_brackets_then_bisects():
+    # From a length well below the optimum, the damped-normalisation lengthening must land on
+    # the shortest length feasible with the last-amplitude floor, in O(log) solves.
+    from shapedesign.design import backends
+    from shapedesign.design.finish import _lengthen
+    from shapedesign.design.search import GridSolver
+
+    dt = 0.01
+    req = requirements(_spec(sample_time=dt))
+    solver = GridSolver(req, backends.get("clarabel"))
+    start = solver.solve(160, dt, last_sign=1)
+    assert not start.feasible
+    before = solver.solves
+    found = _lengthen(solver, start, 1, None)
+    assert found is not None and found.feasible
+    assert found.amplitudes[-1] > 0
+    assert solver.solves - before <= 12  # a step at a time would take 30 or more
+    shorter = solver.solve(found.n_steps - 1, dt, last_sign=1)
+    assert not shorter.feasible
+    # Within the limit only: nothing feasible in 10 steps gives None.
+    assert _lengthen(solver, start, 1, 170) is None

@@ -133,10 +133,26 @@ def _min_duration(ctx, spec) -> _Outcome:
         if report.passed
         else "the shaper did not pass verification: " + "; ".join(c.name for c in report.failed)
     )
+    if report.passed and not stats.get("polished") and spec.sample_time is not None:
+        message += _grid_text(found.best.n_steps, stats.get("grid_steps"), dt)
     if slotted:
         stats["per_impulse"] = False
         message += "; " + _SLOTTED
     return _Outcome(status, shaper, report, message, shaper.duration, _stats(solver, stats))
+
+
+def _grid_text(n_found, n_final, dt):
+    """What the sample-grid search guarantees about the finished length.
+
+    The bisection ends with ``n_found - 1`` infeasible at the design points, so no shaper on
+    the grid one sample shorter meets them; the exchange and the damped-normalisation floor may
+    have lengthened the grid since (``n_final``).
+    """
+    extra = (n_final or n_found) - n_found
+    text = f" on the {dt:g} s sample grid"
+    if extra <= 0:
+        return text + " (optimal there: no grid shaper a sample shorter meets the design points)"
+    return text + f" (within {extra} sample(s) of optimal there: lengthened to pass verification)"
 
 
 def _per_impulse(ctx, solver, grid, objective):

@@ -192,12 +192,44 @@ def _resolve(solver, sol, last_sign, time_optimal, n_max, objective):
     new = solver.solve(sol.n_steps, sol.dt, kind=kind, last_sign=last_sign)
     if not time_optimal:
         return new if new.status == "optimal" else None
-    n = sol.n_steps
-    # Lengthen one step at a time: the extra constraints rarely cost more than a step or two.
-    while not new.feasible and (n_max is None or n < n_max) and n < sol.n_steps + 50:
-        n += 1
+    if new.feasible:
+        return new
+    return _lengthen(solver, sol, last_sign, n_max)
+
+
+# Longest lengthening (grid steps) of a time-optimal grid solution by the last-amplitude floor.
+_LENGTHEN_STEPS = 50
+
+
+def _lengthen(solver, sol, last_sign, n_max):
+    """Shortest grid length above ``sol.n_steps`` feasible with the last-amplitude floor.
+
+    The floor rarely costs more than a step or two, so the first lengths are tried in turn;
+    beyond those the step doubles (``+1, +2, +3, +5, +9, ...``), and the bracket found is
+    bisected, so a long lengthening costs ``O(log)`` solves rather than one a step. Returns the
+    feasible solution, or ``None`` within ``_LENGTHEN_STEPS`` (and ``n_max``) steps.
+    """
+    base = sol.n_steps
+    limit = base + _LENGTHEN_STEPS if n_max is None else min(n_max, base + _LENGTHEN_STEPS)
+    lo, hi, hi_sol, offset = base, None, None, 1
+    while hi is None and lo < limit:
+        n = min(base + offset, limit)
         new = solver.solve(n, sol.dt, last_sign=last_sign)
-    return new if new.feasible else None
+        if new.feasible:
+            hi, hi_sol = n, new
+        else:
+            lo = n
+            offset = offset + 1 if offset < 3 else 2 * offset - 1
+    if hi is None:
+        return None
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        new = solver.solve(mid, sol.dt, last_sign=last_sign)
+        if new.feasible:
+            hi, hi_sol = mid, new
+        else:
+            lo = mid
+    return hi_sol
 
 
 # -- the polish path ----------------------------------------------------------------------------
