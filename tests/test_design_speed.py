@@ -85,15 +85,15 @@ def test_example_within_a_sample_of_the_continuous_optimum(sampled, continuous):
 
 
 def test_example_is_time_optimal_on_the_sample_grid(sampled):
-    # One sample shorter, nothing on the grid meets the spec (the minimax level exceeds 1).
+    # One sample shorter, nothing on the grid meets the spec's design points: the minimax level
+    # of the full program (generated to exactness from a subset of its 162 cones) exceeds 1.
     from shapedesign.design.backends import get
+    from shapedesign.design.search import GridSolver
 
-    req = requirements(_spec())
-    n = int(round(sampled.shaper.duration / SAMPLE)) - 1
-    program = build_program(req, n, SAMPLE, "minimax")
-    sol = get("clarabel")(program)
-    assert sol.ok
-    assert sol.x[program.index["v"]] > 1.0
+    n = int(round(sampled.shaper.duration / SAMPLE))
+    solver = GridSolver(requirements(_spec()), get("clarabel"))
+    assert solver.solve(n - 1, SAMPLE).level > 1.0
+    assert solver.solve(n, SAMPLE).level <= 1.0
 
 
 def test_implied_partial_sum_rows_are_left_out():
@@ -132,6 +132,7 @@ def test_binding_partial_sum_bound_still_holds():
         ("minimax", {"min": -1.0, "max": 1.0}, {"min": 0.0, "max": 1.0}),
         ("minimax", {"min": 0.0, "max": 1.0}, {"min": 0.2, "max": 1.0}),
         ("sparse", {"min": -1.0, "max": 1.0}, {"min": 0.0, "max": 1.0}),
+        ("weighted", {"min": -1.0, "max": 1.0}, {"min": 0.0, "max": 1.0}),
     ],
 )
 def test_partial_sum_variables_solve_the_same_program(kind, amplitudes, partial_sums):
@@ -139,8 +140,14 @@ def test_partial_sum_variables_solve_the_same_program(kind, amplitudes, partial_
     # objective) as the program over the amplitudes, and the same constraints met.
     from shapedesign.design.backends import get
 
-    modes = EXAMPLE["modes"] if kind == "minimax" else [EXAMPLE["modes"][1]]
-    spec = _spec(modes=modes, amplitudes=amplitudes, partial_sums=partial_sums, sample_time=0.02)
+    modes = [EXAMPLE["modes"][1]] if kind == "sparse" else EXAMPLE["modes"]
+    extra = {}
+    if kind == "weighted":
+        spectrum = {"frequencies": [0.3, 0.5, 0.8, 1.2], "weights": [1.0, 2.0, 1.0, 0.5]}
+        extra = {"objective": "min-weighted-vibration", "spectrum": spectrum, "max_duration": 1.6}
+    spec = _spec(
+        modes=modes, amplitudes=amplitudes, partial_sums=partial_sums, sample_time=0.02, **extra
+    )
     req = requirements(spec)
     solve = get("clarabel")
     n = 80
