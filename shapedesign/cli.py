@@ -74,8 +74,6 @@ def solve(
         check_output(json_out, "--json")
         check_output(plot, "--plot")
         spec = load_spec(problem, allow_command=True)
-        if spec.kind == "command":
-            raise typer.Exit(_solve_command(spec, problem, json_out, plot, backend))
         if backend is not None:
             from .design import backends
 
@@ -85,6 +83,8 @@ def solve(
             spec = spec.model_copy(
                 update={"solver": spec.solver.model_copy(update={"backend": backend})}
             )
+        if spec.kind == "command":
+            raise typer.Exit(_solve_command(spec, problem, json_out, plot))
         result = _design(spec, problem)
         report = result.verification  # design() attaches it whenever there is a shaper
         out.print(
@@ -118,14 +118,16 @@ def solve(
         raise typer.Exit(EXIT_OK if ok else EXIT_FAILED)
 
 
-def _solve_command(spec, problem: Path, json_out, plot, backend) -> int:
+def _solve_command(spec, problem: Path, json_out, plot) -> int:
     from .cli_support import command_figure, command_result_to_dict, print_command
     from .command_spec import solve_command
 
-    if backend is not None:
-        raise InputError("--backend: not used by kind: command problems (they solve an LP)")
     with err.status(f"solving {problem.name} ...", spinner="dots"):
-        result = solve_command(spec)
+        try:
+            result = solve_command(spec)
+        except ValueError as exc:
+            # time_optimal raises for arguments it cannot use (an unknown solver.backend).
+            raise InputError(f"{problem}: {exc}") from exc
     print_command(result, spec, problem)
     data = command_result_to_dict(result, spec, problem) if json_out is not None else None
     figure = command_figure(result, spec) if plot is not None and result.success else None

@@ -218,8 +218,19 @@ def status_text(status) -> str:
     return str(getattr(status, "value", status))
 
 
+#: Significant digits of impulse times and amplitudes in the readable tables (the JSON output
+#: keeps full precision): six show the design, not the solver's last-digit noise.
+DIGITS = 6
+
+
+def percent(value: float) -> str:
+    """A residual vibration (fraction of the unshaped one) as a percentage: ``5.00 %``."""
+    return f"{100.0 * value:.3g} %" if abs(value) < 0.01 else f"{100.0 * value:.2f} %"
+
+
 def impulse_table(shaper, sample_time: float | None = None, max_rows: int = 24) -> Table:
-    """Impulses as a table; long grid solutions show their first and last rows only."""
+    """Impulses as a table (times and amplitudes to :data:`DIGITS` significant digits); long
+    grid solutions show their first and last rows only."""
     tiny = int(np.sum(np.abs(shaper.amplitudes) < 1e-9))
     title = f"{shaper.n_impulses} impulses, duration {shaper.duration:.6g} s"
     if tiny:
@@ -240,7 +251,8 @@ def impulse_table(shaper, sample_time: float | None = None, max_rows: int = 24) 
     for i in shown:
         if i != previous + 1:
             table.add_row("...", f"({i - previous - 1} more)", "", "", *([""] if aligned else []))
-        row = [str(i), f"{shaper.times[i]:.9g}", f"{shaper.amplitudes[i]:.9g}", f"{sums[i]:.6g}"]
+        row = [str(i), f"{shaper.times[i]:.{DIGITS}g}", f"{shaper.amplitudes[i]:.{DIGITS}g}"]
+        row.append(f"{sums[i]:.{DIGITS}g}")
         if aligned:
             row.append(str(int(indices[i])))
         table.add_row(*row)
@@ -264,13 +276,13 @@ def mode_table(spec, report) -> Table:
         zero = next((c for c in checks if c.name == names[1]), None)
         needs = []
         if mode.tolerance is not None:
-            needs.append(f"V <= {mode.tolerance:g}")
+            needs.append(f"V <= {100 * mode.tolerance:g} %")
         if mode.zero_vibration:
             needs.append(f"V = 0 + {mode.derivatives} deriv." if mode.derivatives else "V = 0")
         if not needs:
             needs.append("minimised")
         shown = vib if vib is not None else zero
-        worst = "-" if shown is None else f"{shown.value:.4g}"
+        worst = "-" if shown is None else percent(shown.value)
         ins = report.insensitivity.get(i)
         ok = all(c.passed for c in checks)
         table.add_row(
@@ -292,7 +304,14 @@ def print_verification(spec, report) -> None:
         if c.name == "weighted_vibration":
             out.print(f"weighted RMS vibration over the spectrum: {c.value:.4g}", markup=False)
     verdict = "PASSED" if report.passed else "FAILED"
-    worst = f"worst vibration {report.worst_vibration:.4g} over " if spec.modes else ""
+    worst = ""
+    if spec.modes:
+        worst = f"worst vibration {percent(report.worst_vibration)}"
+        tolerances = sorted({m.tolerance for m in spec.modes if m.tolerance is not None})
+        if tolerances:
+            shown = ", ".join(f"{100 * t:g} %" for t in tolerances)
+            worst += f" (tolerance{'s' if len(tolerances) > 1 else ''} {shown})"
+        worst += " over "
     out.print(f"verification {verdict}: {worst}{len(report.checks)} checks", markup=False)
     for c in report.failed:
         limit = "-" if c.limit is None else f"{c.limit:.6g}"
@@ -393,7 +412,7 @@ def command_result_to_dict(result, spec, problem_path: Path | None = None) -> di
 def print_command(result, spec, problem: Path) -> None:
     """Readable report of a time-optimal command."""
     out.print(f"problem {problem} ({spec.name or 'unnamed'}): time-optimal command", markup=False)
-    line = f"status {result.status}, solve time {result.solve_time:.3f} s"
+    line = f"status {result.status}, backend {result.backend}, solve time {result.solve_time:.3f} s"
     out.print(line, markup=False)
     if result.message:
         out.print(f"  {result.message}", markup=False)

@@ -13,6 +13,7 @@ Example::
     distance: 1.0          # m
     u_max: 1.0             # N, |u| <= u_max
     robust_derivatives: 1  # robust to the mode frequency
+    solver: {backend: highs}  # optional; any name in shapedesign.design.backends.available()
 
 Units: SI throughout (m, kg, N/m, s); ``u_max`` in the plant input's unit (N for ``two_mass``,
 m/s^2 for a crane driven by trolley acceleration, m for ``spring_mass``'s setpoint).
@@ -30,6 +31,7 @@ __all__ = [
     "TwoMassPlant",
     "SpringMassPlant",
     "CranePlant",
+    "CommandSolver",
     "CommandSpec",
     "parse_command_problem",
     "load_command_problem",
@@ -73,6 +75,16 @@ class CranePlant(_Model):
 Plant = Annotated[TwoMassPlant | SpringMassPlant | CranePlant, Field(discriminator="type")]
 
 
+class CommandSolver(_Model):
+    """Which backend solves the grid LPs (the ``solver`` section, as in shaper problems)."""
+
+    backend: str = Field(
+        default="highs",
+        description="Backend name: 'highs' (dual simplex, default) or an interior-point one "
+        "such as 'clarabel' (its solution is moved to a vertex before the switch extraction)",
+    )
+
+
 class CommandSpec(_Model):
     """A time-optimal rest-to-rest command problem (issue 5; ``time_optimal``'s arguments)."""
 
@@ -95,6 +107,7 @@ class CommandSpec(_Model):
     verify_tolerance: Annotated[float, Field(gt=0, lt=1)] = Field(
         default=1e-6, description="Terminal error allowed, relative to max(1, |distance|)"
     )
+    solver: CommandSolver = CommandSolver()
 
 
 def parse_command_problem(data, path=None, node=None) -> CommandSpec:
@@ -143,7 +156,13 @@ def build_plant(spec: CommandSpec):
 
 
 def solve_command(spec: CommandSpec):
-    """Run :func:`shapedesign.command.time_optimal` on the spec; returns its result."""
+    """Run :func:`shapedesign.command.time_optimal` on the spec; returns its result.
+
+    Raises
+    ------
+    ValueError
+        An unknown ``solver.backend`` (the message names ``backend``).
+    """
     from .command import time_optimal
 
     options = spec.model_dump(
@@ -159,4 +178,5 @@ def solve_command(spec: CommandSpec):
             "verify_tolerance",
         }
     )
+    options["backend"] = spec.solver.backend
     return time_optimal(build_plant(spec), spec.distance, spec.u_max, **options)

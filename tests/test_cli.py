@@ -356,7 +356,8 @@ def test_command_problem_bad_input(tmp_path):
         problem = write(tmp_path / f"c{k}.yaml", text)
         assert_bad_input(run("solve", problem), str(problem), *words)
     problem = write(tmp_path / "ok.yaml", base)
-    assert_bad_input(run("solve", problem, "--backend", "cvxpy"), "--backend", "kind: command")
+    # --backend applies to kind: command too (its grid LPs); an unknown name is bad input.
+    assert_bad_input(run("solve", problem, "--backend", "gurobi"), "--backend gurobi", "highs")
     # verify and sweep take shaper problems only.
     shaper = tmp_path / "ei.json"
     shaper.write_text(export.to_json(library.ei(1.0)))

@@ -34,6 +34,7 @@ import numpy as np
 
 from ..design import backends
 from ..plants import Plant, _positive, simulate, zoh_matrices
+from ._bounds import memory_samples, search_plan
 from ._lp import DEFAULT_BACKEND, GridProblem, lift, solve_grid, terminal_conditions
 from ._switching import extract_switches, refine_switches
 
@@ -426,10 +427,18 @@ def time_optimal(
     samples_per_period : int
         See ``sample_time``. YAML ``samples_per_period``.
     max_final_time : float, optional
-        Give up (status ``"infeasible"``) if no command this short exists; default
-        ``max_samples * sample_time``. YAML ``max_final_time``.
+        Give up (status ``"infeasible"``) if no command this short exists. Default: 4 times
+        the rigid-body lower bound (the bang-bang time of the plant as a rigid body, or under
+        a fuel bound the coasting time at the fastest speed the fuel allows) plus 10 periods
+        of the slowest mode (:func:`shapedesign.command._bounds.default_cap`). When a
+        necessary lower bound on the final time already exceeds it (a deflection bound too
+        small for the spring to move the payload in time: ``t_f >= 2 sqrt(|d| / (|kappa| D))``
+        with ``y'' = kappa * deflection``), the result is ``"infeasible"`` at once, saying so.
+        YAML ``max_final_time``.
     max_samples : int
-        Largest LP grid. YAML ``max_samples``.
+        Largest LP grid. The grid is also limited so that one LP's dense constraint matrix
+        stays within 32 MiB (about 1,450 samples with a deflection bound, 1,000 with a fuel bound);
+        the message of an ``"infeasible"`` result names the cap that stopped the search.
     refine : bool
         Refine the switch times with CasADi + IPOPT. YAML ``refine``.
     verify : bool
@@ -495,9 +504,6 @@ def time_optimal(
     dt = _check_positive("sample_time", sample_time) if dt is None else dt
     if max_final_time is not None:
         max_final_time = _check_positive("max_final_time", max_final_time)
-    n_max = int(max_samples)
-    if max_final_time is not None:
-        n_max = min(n_max, int(np.floor(max_final_time / dt + 1e-9)))
 
     def done(status, message, **kw):
         return TimeOptimalResult(
@@ -527,9 +533,17 @@ def time_optimal(
         backend_options=dict(backend_options or {}),
     )
     n_min = max(model.basis.shape[1], 2)
-    if n_max < n_min:
-        return done("infeasible", f"max_final_time allows {n_max} samples; at least {n_min}")
-    best, failure = _shortest_grid(problem, n_min, n_max)
+    plan = search_plan(
+        plant, d, u_max, deflection_bound, fuel_bound, dt, n_min, max_final_time, max_samples
+    )
+    if isinstance(plan, str):
+        return done("infeasible", plan)
+    n_start, n_max, limit = plan
+    best, failure = _shortest_grid(problem, n_start, n_max)
+    if best is not None and best[0] == n_start > n_min:
+        # The search started at a lower bound (with a margin) and found it feasible at once:
+        # look below it too, so the result is the shortest grid all the same.
+        best, failure = _shortest_grid(problem, n_min, n_start)
     # The deflection bound holds at the samples; between them the deflection can overshoot it
     # slightly. Tighten the bound by the overshoot seen in a dense simulation and re-solve.
     for _ in range(4):
@@ -546,7 +560,7 @@ def time_optimal(
             return done(
                 "infeasible",
                 f"no command meets the limits within {n_max * dt:.6g} s ({n_max} samples of "
-                f"{dt:.6g} s): {failure.message}",
+                f"{dt:.6g} s; {limit}): {failure.message}",
             )
         return done("solver-error", failure.message)
     n, sol = best
@@ -560,7 +574,8 @@ def time_optimal(
     message = f"grid optimum: {n} samples of {dt:.6g} s"
     if refine and deflection_bound is None:
         refined, note = _refine_from_grid(model, grid, dt, n, u_max, fuel_bound)
-        if refined is None and n < n_max:
+        n_finer = memory_samples(model.basis.shape[1], False, fuel_bound is not None)
+        if refined is None and n < n_max and 2 * n <= n_finer:
             # A chattering grid optimum (several vertices at nearly the same final time) can
             # hide the switching structure; a finer grid usually shows it.
             finer = replace(problem, model=lift(plant, d, r, dt / 2), sample_time=dt / 2)
