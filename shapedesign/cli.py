@@ -126,8 +126,10 @@ def _solve_command(spec, problem: Path, json_out, plot) -> int:
         try:
             result = solve_command(spec)
         except ValueError as exc:
-            # time_optimal raises for arguments it cannot use (an unknown solver.backend).
-            raise InputError(f"{problem}: {exc}") from exc
+            # time_optimal raises for arguments it cannot use: an unknown solver.backend (a
+            # --backend option was checked above).
+            where = "field solver.backend: " if str(exc).startswith("backend") else ""
+            raise InputError(f"{problem}: {where}{exc}") from exc
     print_command(result, spec, problem)
     data = command_result_to_dict(result, spec, problem) if json_out is not None else None
     figure = command_figure(result, spec) if plot is not None and result.success else None

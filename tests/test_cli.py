@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 import textwrap
@@ -308,6 +309,27 @@ def test_infeasible_problem_exits_1_with_status_in_json(tmp_path):
     assert "0.5 s" in data["message"]  # says what was asked and what was reachable
     if data["verification"] is not None:
         assert data["verification"]["passed"] is False
+
+
+def test_solve_table_shows_six_digits_and_vibration_in_percent(tmp_path):
+    problem = write(tmp_path / "band.yaml", EI_BAND)
+    out = tmp_path / "band.json"
+    result = run("solve", problem, "--json", out)
+    assert result.exit_code == 0, result.output
+    shaper = json.loads(out.read_text())["shaper"]
+    rows = [ln for ln in result.stdout.splitlines() if ln.count("│") >= 4]
+    cells = [[c.strip() for c in ln.split("│")[1:-1]] for ln in rows]
+    impulses = [c for c in cells if c[0].isdigit() and len(c) == 4]
+    assert len(impulses) == len(shaper["amplitudes"])
+    for (_, t, a, _), t_full, a_full in zip(
+        impulses, shaper["times"], shaper["amplitudes"], strict=True
+    ):
+        assert t == f"{t_full:.6g}" and a == f"{a_full:.6g}"  # JSON keeps full precision
+        assert len(a.lstrip("-0.").replace(".", "")) <= 6
+    worst = re.search(r"worst vibration (\d+\.\d\d) % \(tolerance 5 %\)", result.stdout)
+    assert worst is not None, result.stdout
+    assert float(worst.group(1)) <= 5.0 + 1e-6
+    assert "V <= 5 %" in result.stdout
 
 
 def test_backend_option(tmp_path):

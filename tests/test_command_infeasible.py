@@ -32,6 +32,14 @@ from shapedesign.plants import Crane, SpringMass, TwoMass
 PLANT = TwoMass(1.0, 1.0, 1.0)
 FLOATING = Path(__file__).resolve().parent.parent / "problems" / "commands"
 FLOATING = FLOATING / "floating_oscillator.yaml"
+
+
+def _floating_text(solver: str) -> str:
+    """The shipped floating-oscillator problem with its solver section replaced."""
+    lines = FLOATING.read_text().splitlines(keepends=True)
+    return "".join(ln for ln in lines if not ln.startswith("solver:")) + solver
+
+
 runner = CliRunner()
 
 
@@ -176,21 +184,22 @@ def test_cli_unknown_backend_exits_2_naming_it(tmp_path):
     assert "Traceback" not in done.output
     # The same through the problem file's solver section.
     problem = tmp_path / "bad.yaml"
-    problem.write_text(FLOATING.read_text() + "solver: {backend: gurobi}\n")
+    problem.write_text(_floating_text("solver: {backend: gurobi}\n"))
     done = _solve(problem)
     assert done.exit_code == 2, done.output
-    assert "backend" in done.stderr and "gurobi" in done.stderr and str(problem) in done.stderr
+    assert "solver.backend" in done.stderr and "gurobi" in done.stderr
+    assert str(problem) in done.stderr
 
 
 def test_cli_solver_section_chooses_the_backend_and_rejects_unknown_keys(tmp_path):
     problem = tmp_path / "clarabel.yaml"
-    problem.write_text(FLOATING.read_text() + "solver: {backend: clarabel}\n")
+    problem.write_text(_floating_text("solver: {backend: clarabel}\n"))
     out = tmp_path / "out.json"
     done = _solve(problem, "--json", out)
     assert done.exit_code == 0, done.output
     assert json.loads(out.read_text())["backend"] == "clarabel"
     wrong = tmp_path / "wrong.yaml"
-    wrong.write_text(FLOATING.read_text() + "solver: {backend: highs, tol: 1}\n")
+    wrong.write_text(_floating_text("solver: {backend: highs, tol: 1}\n"))
     done = _solve(wrong)
     assert done.exit_code == 2 and "solver.tol" in done.stderr and "unknown key" in done.stderr
 

@@ -11,3 +11,6 @@ plant: {type: two_mass, m1: 1.0, m2: 1.0, k: 1.0}   # kg, kg, N/m
 distance: 1.0                                      # m
 u_max: 1.0                                         # N
 robust_derivatives: 0
+# Grid LPs by HiGHS dual simplex (the default); --backend clarabel or solver: {backend: clarabel}
+# gives the same final time through a vertex-cleaning step.
+solver: {backend: highs}

@@ -540,6 +540,7 @@ def time_optimal(
         return done("infeasible", plan)
     n_start, n_max, limit = plan
     best, failure = _shortest_grid(problem, n_start, n_max)
+    overshoot = ""
     if best is not None and best[0] == n_start > n_min:
         # The search started at a lower bound (with a margin) and found it feasible at once:
         # look below it too, so the result is the shortest grid all the same.
@@ -554,13 +555,18 @@ def time_optimal(
             break
         tighter = problem.deflection_bound * deflection_bound / peak * (1 - 1e-4)
         problem = replace(problem, deflection_bound=tighter)
+        overshoot = (
+            f"; the grid command of {best[0]} samples met deflection_bound at the samples but "
+            f"peaked at {peak:.4g} between them, and with the bound tightened to {tighter:.4g} "
+            "none fits (a smaller sample_time resolves the deflection better)"
+        )
         best, failure = _shortest_grid(problem, best[0], n_max)
     if best is None:
         if failure.status == "infeasible":
             return done(
                 "infeasible",
                 f"no command meets the limits within {n_max * dt:.6g} s ({n_max} samples of "
-                f"{dt:.6g} s; {limit}): {failure.message}",
+                f"{dt:.6g} s; {limit}){overshoot}: {failure.message}",
             )
         return done("solver-error", failure.message)
     n, sol = best
