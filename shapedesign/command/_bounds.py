@@ -48,10 +48,11 @@ __all__ = [
 CAP_RIGID_MULTIPLE = 4.0
 #: ... plus this many periods of the slowest mode.
 CAP_PERIODS = 10.0
-#: Largest dense constraint matrix of one grid LP, bytes (float64): about 1,450 samples with
-#: a deflection bound (a feasible LP of 1,000 such samples takes HiGHS seconds; the time grows
-#: about as N^3).
-LP_MEMORY_BYTES = 32 * 2**20
+#: Largest dense constraint matrix of one grid LP, bytes (float64): about 1,020 samples with
+#: a deflection bound, 720 with a fuel bound. The search solves a dozen or more LPs, and one
+#: deflection-bounded LP near its feasibility limit at 750 samples already takes HiGHS seconds
+#: (growing about as N^3), so the budget bounds the time as well as the memory.
+LP_MEMORY_BYTES = 16 * 2**20
 #: The search for the shortest grid starts at this fraction of the continuous lower bound.
 SEARCH_MARGIN = 0.9
 

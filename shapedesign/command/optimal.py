@@ -437,7 +437,7 @@ def time_optimal(
         YAML ``max_final_time``.
     max_samples : int
         Largest LP grid. The grid is also limited so that one LP's dense constraint matrix
-        stays within 32 MiB (about 1,450 samples with a deflection bound, 1,000 with a fuel bound);
+        stays within 16 MiB (about 1,020 samples with a deflection bound, 720 with a fuel bound);
         the message of an ``"infeasible"`` result names the cap that stopped the search.
     refine : bool
         Refine the switch times with CasADi + IPOPT. YAML ``refine``.
