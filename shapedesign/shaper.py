@@ -111,6 +111,24 @@ class Shaper:
         """Running sums ``sum_{i<=j} A_i``: the shaped unit step after each impulse."""
         return np.cumsum(self.amplitudes)
 
+    @property
+    def time_spread(self) -> float:
+        """Amplitude-weighted spread of the impulse times about their centroid, in seconds.
+
+        ``sqrt(sum A_i (t_i - tbar)^2 / sum A_i)`` with ``tbar = sum A_i t_i / sum A_i``: the
+        standard deviation of the shaper seen as a distribution of its command over time. It
+        measures how much the shaper smooths (blurs) a path, the quantity printer firmware ranks
+        shapers by besides their delay. Meant for positive shapers; for signed ones the weighted
+        variance can be negative and ``nan`` is returned.
+        """
+        a, t = self.amplitudes, self.times
+        total = a.sum()
+        if abs(total) < 1e-12:
+            return float("nan")
+        centre = float(a @ t) / total
+        variance = float(a @ (t - centre) ** 2) / total
+        return float(np.sqrt(variance)) if variance >= 0 else float("nan")
+
     def __len__(self) -> int:
         return self.n_impulses
 

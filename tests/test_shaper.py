@@ -277,3 +277,28 @@ def test_from_dict_accepts_a_result_and_rejects_bad_data():
         Shaper.from_json("{amplitudes: 1")
     with pytest.raises(ValueError, match="times must start at 0"):
         Shaper.from_json('{"amplitudes": [1.0], "times": [0.5]}')
+
+
+# -- time spread ------------------------------------------------------------------------------
+def test_time_spread_of_symmetric_shapers():
+    """ZV at 1 Hz: two halves 0.5 s apart, so the spread is 0.25 s; ZVD: sqrt(0.125) s."""
+    assert library.zv(1.0).time_spread == pytest.approx(0.25, abs=1e-12)
+    assert library.zvd(1.0).time_spread == pytest.approx(np.sqrt(0.125), abs=1e-12)
+    assert Shaper([1.0], [0.0]).time_spread == 0.0
+
+
+def test_time_spread_is_the_standard_deviation_of_the_shaped_impulse_response():
+    """Cross-check: the spread equals the std of the discretised shaped unit impulse."""
+    shaper = Shaper([0.2, 0.5, 0.3], [0.0, 0.013, 0.04])
+    dt = 0.001
+    weights = np.diff(np.concatenate([[0.0], shaper.shape(np.ones(1), dt)]))
+    k = np.arange(weights.size) * dt
+    mean = weights @ k
+    assert shaper.time_spread == pytest.approx(np.sqrt(weights @ (k - mean) ** 2), rel=1e-9)
+
+
+def test_time_spread_of_signed_shapers():
+    """UM-ZV at 1 Hz: +1, -1, +1 at 0, 1/6, 1/3 s, centroid 1/6 s, variance 2 (1/6)^2."""
+    assert library.um_zv(1.0).time_spread == pytest.approx(np.sqrt(2.0) / 6.0, abs=1e-4)
+    # A negative weighted variance has no spread.
+    assert np.isnan(Shaper([-1.0, 3.0, -1.0], [0.0, 1.0, 2.0]).time_spread)
