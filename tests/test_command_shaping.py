@@ -109,3 +109,14 @@ def test_shaped_square_corner_overshoot_is_fifty_times_smaller(name, square):
     tracking = np.linalg.norm(shaped.outputs - shaped_cmd.values, axis=1).max()
     assert tracking < 0.5 * np.linalg.norm(raw.outputs - square.values, axis=1).max()
     assert shaped.residual_vibration < 0.05 * raw.residual_vibration + 1e-9
+
+
+def test_path_deviation_allows_a_repeated_closing_vertex():
+    """A square given with its first corner repeated, closed or not, gives finite distances."""
+    from shapedesign.command import path_deviation
+
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
+    points = np.array([[0.5, -0.2], [1.3, 0.5], [0.5, 0.5], [-0.1, 0.9]])
+    expected = [0.2, 0.3, 0.5, 0.1]
+    for closed in (False, True):
+        np.testing.assert_allclose(path_deviation(points, square, closed=closed), expected)

@@ -139,7 +139,10 @@ def _segment_distances(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.n
     """Distance from each point (n, d) to each segment a_j b_j, shape (n, n_segments)."""
     ab = b - a
     rel = points[:, None, :] - a[None, :, :]
-    s = np.clip(np.einsum("nkd,kd->nk", rel, ab) / np.einsum("kd,kd->k", ab, ab), 0.0, 1.0)
+    length2 = np.einsum("kd,kd->k", ab, ab)
+    # A zero-length segment (a repeated vertex) is its end point: s = 0, not 0 / 0.
+    safe = np.where(length2 > 0, length2, 1.0)
+    s = np.clip(np.einsum("nkd,kd->nk", rel, ab) / safe, 0.0, 1.0)
     closest = a[None] + s[..., None] * ab[None]
     return np.linalg.norm(points[:, None, :] - closest, axis=2)
 
