@@ -14,11 +14,14 @@ try:  # hypothesis is a dev extra; the suite needs it, but keep conftest importa
 except ImportError:  # pragma: no cover
     pass
 else:
+    # Under CI (CI=true) the examples are derandomised: a submission's run is reproducible and
+    # equals a local `CI=true pytest`; locally every run explores new examples.
     settings.register_profile(
         "shapedesign",
         max_examples=60,
         deadline=None,
         suppress_health_check=[HealthCheck.too_slow],
+        derandomize=bool(os.environ.get("CI")),
     )
     settings.load_profile("shapedesign")
 
