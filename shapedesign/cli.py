@@ -306,13 +306,18 @@ def schema(
         else:
             raise InputError(f"--kind {kind}: expected shaper or command")
         text = json.dumps(data, indent=2) + "\n"
-        if output is None:
-            typer.echo(text, nl=False)
-        else:
-            from .atomic import write_text
+        _emit(text, output)
 
-            write_text(output, text)
-            err.print(f"wrote {output}", markup=False)
+
+def _emit(text: str, output: Path | None) -> None:
+    """Print ``text`` to standard output, or write it atomically to ``output``."""
+    if output is None:
+        typer.echo(text, nl=False)
+        return
+    from .atomic import write_text
+
+    write_text(output, text)
+    err.print(f"wrote {output}", markup=False)
 
 
 @app.command()
@@ -360,13 +365,7 @@ def export(
             )
         for warning in firmware_warnings(shaper, key):
             err.print(f"warning: {warning}", markup=False)
-        if output is None:
-            typer.echo(text, nl=False)
-        else:
-            from .atomic import write_text
-
-            write_text(output, text)
-            err.print(f"wrote {output}", markup=False)
+        _emit(text, output)
 
 
 @app.command()
