@@ -10,40 +10,16 @@ from __future__ import annotations
 
 import json
 import math
-import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from typer.testing import CliRunner
+from cli_helpers import PROBLEMS, assert_bad_input, run, write
 
 import shapedesign as sd
 from shapedesign import library
-from shapedesign.cli import app
 from shapedesign.shaper import Shaper
-
-PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
-runner = CliRunner()
-
-
-def run(*args):
-    return runner.invoke(app, [str(a) for a in args])
-
-
-def write(path: Path, text: str) -> Path:
-    path.write_text(textwrap.dedent(text))
-    return path
-
-
-def one_error_line(result, *words):
-    """Exit 2 with exactly one ``error:`` line that contains every word, and no traceback."""
-    assert result.exit_code == 2, result.output
-    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
-    for word in words:
-        assert word in lines[0], (word, lines[0])
-    assert "Traceback" not in result.output
 
 
 def dense_worst(shaper, f_lo, f_hi, zeta, n=20001):
@@ -133,11 +109,11 @@ def test_verify_hand_typed_klipper_and_json_shapers(tmp_path):
 def test_input_that_is_not_text_exits_2(tmp_path):
     problem = tmp_path / "binary.yaml"
     problem.write_bytes(b"modes:\n  - frequency: 1.0 \xff\xfe\n")
-    one_error_line(run("solve", problem), str(problem), "cannot read problem file", "UTF-8")
+    assert_bad_input(run("solve", problem), str(problem), "cannot read problem file", "UTF-8")
     shaper = tmp_path / "binary.json"
     shaper.write_bytes(b"\xff\xfe{}")
     band = write(tmp_path / "band.yaml", "modes:\n  - frequency: 1.0\n    tolerance: 0.05\n")
-    one_error_line(run("verify", shaper, band), str(shaper), "cannot read shaper file")
+    assert_bad_input(run("verify", shaper, band), str(shaper), "cannot read shaper file")
     (tmp_path / "psd.csv").write_bytes(b"\x89PNG\r\n\x1a\n\xff\x00\x01")
     spectral = write(
         tmp_path / "spectral.yaml",
@@ -146,7 +122,7 @@ def test_input_that_is_not_text_exits_2(tmp_path):
     )
     out = tmp_path / "r.json"
     result = run("solve", spectral, "--json", out)
-    one_error_line(result, f"{spectral}:3: spectrum.file", "cannot read spectrum file", "psd.csv")
+    assert_bad_input(result, f"{spectral}:3: spectrum.file", "cannot read spectrum file", "psd.csv")
     assert not out.exists()
 
 
@@ -157,7 +133,7 @@ def test_verify_of_a_command_result_says_it_is_not_a_shaper(tmp_path):
     )
     out = tmp_path / "move.json"
     assert run("solve", move, "--json", out).exit_code == 0
-    one_error_line(run("verify", out, move), str(out), "kind: command", "not a shaper")
+    assert_bad_input(run("verify", out, move), str(out), "kind: command", "not a shaper")
 
 
 BAD_TOP_LEVEL = [
@@ -196,7 +172,7 @@ def test_more_bad_problems_exit_2(tmp_path, text, words):
     (tmp_path / "negative.csv").write_text("freq,psd_x\n10,1\n20,-3\n")
     problem = write(tmp_path / "p.yaml", text)
     out, png = tmp_path / "r.json", tmp_path / "r.png"
-    one_error_line(run("solve", problem, "--json", out, "--plot", png), str(problem), *words)
+    assert_bad_input(run("solve", problem, "--json", out, "--plot", png), str(problem), *words)
     assert not out.exists() and not png.exists()
 
 

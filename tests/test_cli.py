@@ -6,20 +6,15 @@ import json
 import re
 import subprocess
 import sys
-import textwrap
-from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
+from cli_helpers import PROBLEMS, assert_bad_input, run, runner, write
 
 from shapedesign import export, library
 from shapedesign.cli import app
 from shapedesign.shaper import Shaper
 from shapedesign.spec import ProblemError
-
-PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
-runner = CliRunner()
 
 # The undamped EI band at 5 %: EI (duration 1 s at 1 Hz) is its time-optimal shaper.
 EI_BAND = """\
@@ -28,26 +23,6 @@ modes:
   - frequency: {min: 0.8003, max: 1.1997}
     tolerance: 0.05
 """
-
-
-def run(*args):
-    return runner.invoke(app, [str(a) for a in args])
-
-
-def write(path: Path, text: str) -> Path:
-    path.write_text(textwrap.dedent(text))
-    return path
-
-
-def assert_bad_input(result, *words):
-    """Exit 2, one error line naming what is wrong, no traceback."""
-    assert result.exit_code == 2, result.output
-    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("error: ")
-    for word in words:
-        assert word in lines[0], (word, lines[0])
-    assert "Traceback" not in result.output
 
 
 # -- fast commands: no solver --------------------------------------------------------------

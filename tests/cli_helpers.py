@@ -1,0 +1,34 @@
+"""Helpers shared by the command-line tests: run the app in-process, write inputs, check errors."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from shapedesign.cli import app
+
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+runner = CliRunner()
+
+
+def run(*args):
+    """Invoke ``shapedesign ARGS...`` in-process; returns the click Result."""
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def write(path: Path, text: str) -> Path:
+    """Write dedented ``text`` to ``path`` and return the path."""
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def assert_bad_input(result, *words):
+    """Exit 2 with exactly one ``error:`` line containing every word, and no traceback."""
+    assert result.exit_code == 2, result.output
+    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+    assert "Traceback" not in result.output
