@@ -22,9 +22,9 @@ import time
 
 import numpy as np
 
+from shapedesign import solvers as backends
 from shapedesign.command import time_optimal
 from shapedesign.command._lp import GridProblem, grid_program, lift, solve_program
-from shapedesign.design import backends
 from shapedesign.plants import TwoMass
 
 PLANT = TwoMass(1.0, 1.0, 1.0)

@@ -7,8 +7,8 @@ Run by hand: ``python benchmarks/realtime.py [--samples N]``. For a 3-impulse (Z
 * ``ShaperFilter.process`` on blocks of 1,000 samples;
 * ``scipy.signal.lfilter`` with the equivalent FIR (the shaper's impulses as taps on the sample
   grid), streamed block by block with its state ``zi`` — the same job as ``process``;
-* the generated C99 filter (``shapedesign.codegen``) compiled with ``-O2``, when a C compiler is
-  found (outputs checked against ``process`` first);
+* the generated C99 filter (``shapedesign.realtime.codegen``) compiled with ``-O2``, when a C
+  compiler is found (outputs checked against ``process`` first);
 * ``ScheduledShaperFilter`` ``process`` (blocks of 1,000) and ``step``, the parameter changing
   every sample.
 
@@ -31,9 +31,7 @@ import scipy
 from scipy.signal import lfilter
 
 from shapedesign import library
-from shapedesign.codegen import generate_c
-from shapedesign.realtime import ShaperFilter
-from shapedesign.realtime_schedule import ScheduledShaperFilter, ShaperSchedule
+from shapedesign.realtime import ScheduledShaperFilter, ShaperFilter, ShaperSchedule, generate_c
 
 SAMPLE_TIME = 1e-3
 BLOCK = 1000

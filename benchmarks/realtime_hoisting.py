@@ -6,7 +6,7 @@ is hoisted or lowered along a cosine profile; the command is shaped by
 
 * nothing (``unshaped``);
 * a ZVD designed at the mid cable length (``fixed mid``);
-* :class:`~shapedesign.realtime_schedule.ScheduledShaperFilter` on a 7-entry ZVD table over
+* :class:`~shapedesign.realtime.ScheduledShaperFilter` on a 7-entry ZVD table over
   2-8 m, with ``timing="time"`` and ``timing="phase"`` and each interpolation.
 
 It prints the residual sway (metres, read by :func:`shapedesign.plants.simulate` once the command
@@ -22,10 +22,10 @@ import numpy as np
 
 from shapedesign import library
 from shapedesign.plants import Crane, simulate
-from shapedesign.realtime import ShaperFilter
-from shapedesign.realtime_schedule import (
+from shapedesign.realtime import (
     SCHEDULE_INTERPOLATIONS,
     ScheduledShaperFilter,
+    ShaperFilter,
     ShaperSchedule,
 )
 from shapedesign.sensitivity import residual_vibration

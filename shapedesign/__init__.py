@@ -34,9 +34,9 @@ _LAZY = {
     "zpetc": "shapedesign.feedforward",
     "ShaperFilter": "shapedesign.realtime",
     "MultiAxisShaperFilter": "shapedesign.realtime",
-    "ShaperSchedule": "shapedesign.realtime_schedule",
-    "ScheduledShaperFilter": "shapedesign.realtime_schedule",
-    "generate_c": "shapedesign.codegen",
+    "ShaperSchedule": "shapedesign.realtime",
+    "ScheduledShaperFilter": "shapedesign.realtime",
+    "generate_c": "shapedesign.realtime",
 }
 _LAZY_MODULES = (
     "plotting",
@@ -44,8 +44,8 @@ _LAZY_MODULES = (
     "command",
     "feedforward",
     "realtime",
-    "realtime_schedule",
-    "codegen",
+    "discretize",
+    "solvers",
     "export",
     "sweep",
     "cli",

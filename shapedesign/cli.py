@@ -75,7 +75,7 @@ def solve(
         check_output(plot, "--plot")
         spec = load_spec(problem, allow_command=True)
         if backend is not None:
-            from .design import backends
+            from . import solvers as backends
 
             if backend not in backends.available():
                 names = ", ".join(backends.available())

@@ -13,7 +13,7 @@ Example::
     distance: 1.0          # m
     u_max: 1.0             # N, |u| <= u_max
     robust_derivatives: 1  # robust to the mode frequency
-    solver: {backend: highs}  # optional; any name in shapedesign.design.backends.available()
+    solver: {backend: highs}  # optional; any name in shapedesign.solvers.available()
 
 Units: SI throughout (m, kg, N/m, s); ``u_max`` in the plant input's unit (N for ``two_mass``,
 m/s^2 for a crane driven by trolley acceleration, m for ``spring_mass``'s setpoint).

@@ -34,7 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .shaper import DISCRETIZE_METHODS, Shaper
+from .discretize import DISCRETIZE_METHODS
+from .shaper import Shaper
 
 __all__ = [
     "FORMATS",

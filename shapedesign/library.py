@@ -21,7 +21,8 @@ from types import MappingProxyType
 import numpy as np
 from scipy.optimize import brentq, root
 
-from .sensitivity import check_damping_ratio, check_frequency
+from . import _checks
+from ._checks import check_damping_ratio, check_frequency
 from .shaper import Shaper
 
 __all__ = [
@@ -70,16 +71,6 @@ def _mode(frequency, damping_ratio, fitted: bool = False):
         )
     root = np.sqrt(1.0 - z * z)
     return f, z, float(np.exp(-z * np.pi / root)), 1.0 / (f * root)
-
-
-def _check_tolerance(tolerance) -> float:
-    try:
-        v = float(tolerance)
-    except (TypeError, ValueError):
-        raise ValueError(f"tolerance must be a number in (0, 1), got {tolerance!r}") from None
-    if not np.isfinite(v) or not 0.0 < v < 1.0:
-        raise ValueError(f"tolerance must be in (0, 1), got {tolerance!r}")
-    return v
 
 
 def _poly(coefficients, x):
@@ -197,7 +188,7 @@ def ei(frequency: float, damping_ratio: float = 0.0, tolerance: float = 0.05) ->
         Three positive impulses over one damped period.
     """
     _, z, _, td = _mode(frequency, damping_ratio, fitted=True)
-    v = _check_tolerance(tolerance)
+    v = _checks.tolerance(tolerance)
     if z == 0.0:
         amps = np.array([(1.0 + v) / 4.0, (1.0 - v) / 2.0, (1.0 + v) / 4.0])
         return Shaper(amps, np.array([0.0, 0.5, 1.0]) * td, name="EI")
@@ -238,7 +229,7 @@ _EI3_A = (
 
 def _multi_hump(name, exact, t_fit, a_fit, frequency, damping_ratio, tolerance):
     f, z, _, td = _mode(frequency, damping_ratio, fitted=True)
-    v = _check_tolerance(tolerance)
+    v = _checks.tolerance(tolerance)
     if z == 0.0:
         amps = exact(v)
         return Shaper(amps, 0.5 * td * np.arange(amps.size), name=name)

@@ -22,6 +22,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.optimize import brentq
 
+from ._checks import check_damping_ratio, check_frequency
+
 if TYPE_CHECKING:  # pragma: no cover
     from .shaper import Shaper
 
@@ -47,41 +49,6 @@ _CHUNK = 5_000_000
 # smaller for dense verification grids).
 _LOOP_POINTS = 2048
 _LOOP_IMPULSES = 64
-
-
-def check_frequency(frequency, name: str = "frequency") -> np.ndarray:
-    """Return ``frequency`` (Hz) as a float array, or raise naming ``name``.
-
-    Raises
-    ------
-    ValueError
-        If any value is not finite or not strictly positive.
-    """
-    f = np.asarray(frequency, dtype=float)
-    if f.size == 0:
-        raise ValueError(f"{name} must not be empty")
-    if not np.all(np.isfinite(f)) or np.any(f <= 0):
-        bad = f[~(np.isfinite(f) & (f > 0))].ravel()[0]
-        raise ValueError(f"{name} must be finite and > 0 Hz, got {float(bad)!r}")
-    return f
-
-
-def check_damping_ratio(damping_ratio, name: str = "damping_ratio") -> np.ndarray:
-    """Return ``damping_ratio`` as a float array, or raise naming ``name``.
-
-    Raises
-    ------
-    ValueError
-        If any value is not finite or outside ``[0, 1)``.
-    """
-    z = np.asarray(damping_ratio, dtype=float)
-    if z.size == 0:
-        raise ValueError(f"{name} must not be empty")
-    ok = np.isfinite(z) & (z >= 0) & (z < 1)
-    if not np.all(ok):
-        bad = z[~ok].ravel()[0]
-        raise ValueError(f"{name} must be in [0, 1), got {float(bad)!r}")
-    return z
 
 
 def _rates(f, z):

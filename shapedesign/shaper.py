@@ -1,7 +1,9 @@
 """The :class:`Shaper` value type: an impulse sequence ``(A_i, t_i)``.
 
-Pure data and the operations on it (convolution, normalisation, shaping of a sampled command,
-alignment to a sample grid, serialisation). It imports no solver and no plotting.
+Pure data and the operations on it (convolution, normalisation, alignment checks, serialisation).
+It imports nothing of ours but :mod:`._checks`; shaping sampled commands and moving impulses onto
+a sample grid live in :mod:`shapedesign.discretize` (``Shaper.shape`` and ``Shaper.discretize``
+call it).
 """
 
 from __future__ import annotations
@@ -11,33 +13,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .sensitivity import check_damping_ratio, check_frequency, vibration_kernels
+from . import _checks
 
-__all__ = ["Shaper", "DISCRETIZE_METHODS"]
-
-#: Ways of moving impulses onto a sample grid, see :meth:`Shaper.discretize`.
-DISCRETIZE_METHODS = ("round", "linear", "phase")
+__all__ = ["Shaper"]
 
 # Impulses closer than this (seconds, relative to the duration) are the same sample / time.
 _TIME_EPS = 1e-9
-
-
-def _as_vector(name: str, values) -> np.ndarray:
-    try:
-        arr = np.array(values, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a sequence of numbers, got {values!r}") from exc
-    if arr.ndim != 1:
-        raise ValueError(f"{name} must be one-dimensional, got shape {arr.shape}")
-    if arr.size == 0:
-        raise ValueError(f"{name} must not be empty")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        raise ValueError(
-            f"{name} must be finite, got {float(arr[bad][0])!r} at index {int(np.argmax(bad))}"
-        )
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,8 +53,8 @@ class Shaper:
     name: str = field(default="", compare=False)
 
     def __post_init__(self):
-        a = _as_vector("amplitudes", self.amplitudes)
-        t = _as_vector("times", self.times)
+        a = _checks.vector("amplitudes", self.amplitudes)
+        t = _checks.vector("times", self.times)
         if a.size != t.size:
             raise ValueError(
                 f"amplitudes and times must have equal lengths, got {a.size} and {t.size}"
@@ -87,6 +68,8 @@ class Shaper:
                 f"times must be strictly increasing, got times[{k}] = {float(t[k])!r} "
                 f"after times[{k - 1}] = {float(t[k - 1])!r}"
             )
+        a.setflags(write=False)
+        t.setflags(write=False)
         object.__setattr__(self, "amplitudes", a)
         object.__setattr__(self, "times", t)
 
@@ -220,7 +203,7 @@ class Shaper:
     # -- sampled commands ---------------------------------------------------------------------
     def is_aligned(self, sample_time: float, tol: float = 1e-9) -> bool:
         """True when every impulse time is a multiple of ``sample_time`` (to ``tol`` samples)."""
-        k = self.times / _check_sample_time(sample_time)
+        k = self.times / _checks.sample_time(sample_time)
         return bool(np.all(np.abs(k - np.round(k)) <= tol))
 
     def sample_indices(self, sample_time: float) -> np.ndarray:
@@ -241,62 +224,38 @@ class Shaper:
     ) -> Shaper:
         """Move every impulse onto the sample grid ``k * sample_time``.
 
+        See :func:`shapedesign.discretize.discretize`, which this calls.
+
         Parameters
         ----------
         sample_time : float
-            Controller sample period in seconds.
+            The grid's step (the controller's sample period), seconds.
         method : {"round", "linear", "phase"}
-            ``"round"``: each impulse to its nearest sample (what some firmware does; leaves
-            vibration at the design mode). ``"linear"``: each impulse split between its two
-            neighbouring samples in proportion to its distance from them (keeps ``sum A`` and the
-            amplitude-weighted mean time). ``"phase"``: the phase-preserving split of Murphy &
-            Watanabe (IEEE T-RA 8(2), 1992): each impulse is split between its two neighbouring
-            samples so that its vibration vector at the mode ``(frequency, damping_ratio)`` is
-            unchanged; then the smallest change of the grid amplitudes that keeps that vector
-            restores ``sum A`` exactly. Zero vibration at the mode stays zero.
+            Nearest sample, split between the two neighbouring samples, or the
+            phase-preserving split of Murphy & Watanabe (1992).
         frequency : float, optional
-            Mode in Hz; required for ``"phase"``.
+            Hz of the mode the ``"phase"`` split preserves (required for it).
         damping_ratio : float
-            Damping ratio of that mode.
+            That mode's damping ratio.
 
         Returns
         -------
         Shaper
-            Aligned to the grid; impulses on the same sample are merged.
+            On the grid, one impulse per occupied sample.
         """
-        dt = _check_sample_time(sample_time)
-        if method not in DISCRETIZE_METHODS:
-            raise ValueError(f"method must be one of {DISCRETIZE_METHODS}, got {method!r}")
-        pos = self.times / dt
-        below = np.floor(pos + 1e-9)
-        frac = np.clip(pos - below, 0.0, 1.0)
-        frac[frac < 1e-9] = 0.0
-        if method == "round":
-            return Shaper.from_impulses(self.amplitudes, np.round(pos) * dt, name=self.name)
-        if method == "linear":
-            lo, hi = self.amplitudes * (1.0 - frac), self.amplitudes * frac
-        else:
-            if frequency is None:
-                raise ValueError("frequency is required for method='phase'")
-            lo, hi = _phase_split(self.amplitudes, below, frac, dt, frequency, damping_ratio)
-        idx = np.concatenate([below, below + 1.0])
-        amps = np.concatenate([lo, hi])
-        # Accumulate per sample index, then drop the empty slots.
-        n = int(idx.max()) + 1
-        grid = np.bincount(idx.astype(int), weights=amps, minlength=n)
-        if method == "phase":
-            grid = _restore_dc_gain(grid, self.dc_gain, dt, frequency, damping_ratio)
-        keep = np.abs(grid) > 1e-14
-        return Shaper.from_impulses(grid[keep], np.nonzero(keep)[0] * dt, name=self.name)
+        from .discretize import discretize
+
+        return discretize(self, sample_time, method, frequency, damping_ratio)
 
     def shape(self, command, sample_time: float, method: str = "linear") -> np.ndarray:
-        """Convolve a sampled command with the shaper.
+        """Convolve a sampled command with the shaper (held at its last value afterwards).
+
+        See :func:`shapedesign.discretize.shape`, which this calls.
 
         Parameters
         ----------
         command : array_like, shape (n,) or (n, n_axes)
-            Command samples at ``sample_time`` spacing, starting at ``t = 0``. After its last
-            sample the command is held at its final value (a controller's setpoint stays put).
+            Command samples at ``sample_time`` spacing, starting at ``t = 0``.
         sample_time : float
             Seconds.
         method : str
@@ -305,20 +264,11 @@ class Shaper:
         Returns
         -------
         ndarray, shape (n + d,) or (n + d, n_axes)
-            The shaped command, ``d`` the shaper's delay in samples, so the full transition
-            (including the shaper's tail) is returned.
+            The shaped command, ``d`` the shaper's delay in samples.
         """
-        u = np.asarray(command, dtype=float)
-        if u.ndim not in (1, 2) or u.shape[0] == 0:
-            raise ValueError(f"command must be a non-empty 1-D or 2-D array, got shape {u.shape}")
-        aligned = self if self.is_aligned(sample_time) else self.discretize(sample_time, method)
-        delays = aligned.sample_indices(sample_time)
-        d = int(delays[-1])
-        held = np.concatenate([u, np.repeat(u[-1:], d, axis=0)], axis=0)
-        out = np.zeros_like(held)
-        for amp, k in zip(aligned.amplitudes, delays, strict=True):
-            out[k:] += amp * held[: held.shape[0] - k]
-        return out
+        from .discretize import shape
+
+        return shape(self, command, sample_time, method)
 
     # -- serialisation ------------------------------------------------------------------------
     def to_dict(self) -> dict:
@@ -352,53 +302,3 @@ class Shaper:
         except json.JSONDecodeError as exc:
             raise ValueError(f"shaper JSON is not valid: {exc}") from exc
         return cls.from_dict(data)
-
-
-def _check_sample_time(sample_time) -> float:
-    dt = float(sample_time)
-    if not np.isfinite(dt) or dt <= 0:
-        raise ValueError(f"sample_time must be finite and > 0 s, got {sample_time!r}")
-    return dt
-
-
-def _phase_split(amplitudes, below, frac, dt, frequency, damping_ratio):
-    """Split each impulse between samples ``below`` and ``below + 1`` keeping its mode vector.
-
-    Solves ``a e^{s t_k} + b e^{s t_{k+1}} = A e^{s t}`` (``s = zeta omega + j omega_d``) for real
-    ``a, b`` — two real equations, two unknowns (Murphy & Watanabe 1992).
-    """
-    f = float(check_frequency(frequency))
-    zeta = float(check_damping_ratio(damping_ratio))
-    omega = 2 * np.pi * f
-    omega_d = omega * np.sqrt(1 - zeta**2)
-    if omega_d * dt >= np.pi:
-        raise ValueError(
-            f"sample_time = {dt!r} s is too long for a phase-preserving split at {f} Hz "
-            "(needs fewer than half a damped period per sample)"
-        )
-    # Relative to the lower sample: a + b e^{s dt} = A e^{s delta}, delta = frac * dt.
-    sigma = zeta * omega
-    delta = frac * dt
-    rhs_mag = amplitudes * np.exp(sigma * delta)
-    b = rhs_mag * np.sin(omega_d * delta) / (np.exp(sigma * dt) * np.sin(omega_d * dt))
-    a = rhs_mag * np.cos(omega_d * delta) - b * np.exp(sigma * dt) * np.cos(omega_d * dt)
-    return a, b
-
-
-def _restore_dc_gain(grid, dc_gain, dt, frequency, damping_ratio):
-    """Smallest change of the grid amplitudes that restores ``sum A`` and keeps the mode vector.
-
-    Only slots already occupied are changed, so no impulse is added.
-    """
-    occupied = np.nonzero(np.abs(grid) > 1e-14)[0]
-    if occupied.size < 3:
-        return grid
-    t = occupied * dt
-    c, s = vibration_kernels(t, frequency, damping_ratio)
-    # Rows: DC gain, then the real and imaginary parts of the vibration vector at the mode.
-    constraints = np.vstack([np.ones(occupied.size), c, s])
-    residual = np.array([dc_gain - grid[occupied].sum(), 0.0, 0.0])
-    change, *_ = np.linalg.lstsq(constraints, residual, rcond=None)
-    out = grid.copy()
-    out[occupied] += change
-    return out

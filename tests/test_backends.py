@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shapedesign.design import DesignStatus, backends, design
+from shapedesign import solvers as backends
+from shapedesign.design import DesignStatus, design
 from shapedesign.design.formulation import build_program, requirements
 from shapedesign.sensitivity import residual_vibration
 from shapedesign.spec import ShaperSpec
@@ -35,7 +36,7 @@ def test_register_a_backend_and_use_it():
         assert result.success and result.backend == "counting-test"
         assert len(calls) == result.statistics["solves"] >= 1
     finally:
-        backends._REGISTRY.pop("counting-test", None)
+        backends.registry._REGISTRY.pop("counting-test", None)
     with pytest.raises(ValueError, match="solve"):
         backends.register("bad", 3)
 
@@ -179,7 +180,7 @@ def test_solver_errors_become_a_status():
     try:
         result = design(ShaperSpec(modes=[EI_BAND]), backend="broken-test")
     finally:
-        backends._REGISTRY.pop("broken-test", None)
+        backends.registry._REGISTRY.pop("broken-test", None)
     assert result.status is DesignStatus.SOLVER_ERROR
     assert not result.success and result.shaper is None
     assert "numerical trouble" in result.message

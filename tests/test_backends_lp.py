@@ -14,6 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from shapedesign import solvers as backends
 from shapedesign.command import time_optimal
 from shapedesign.command._lp import (
     GridProblem,
@@ -23,10 +24,10 @@ from shapedesign.command._lp import (
     solve_grid,
     solve_program,
 )
-from shapedesign.design import backends, design
-from shapedesign.design.backends.highs import linear_program
+from shapedesign.design import design
 from shapedesign.design.formulation import build_program, requirements
 from shapedesign.plants import TwoMass
+from shapedesign.solvers.highs import linear_program
 from shapedesign.spec import ShaperSpec
 
 PLANT = TwoMass(1.0, 1.0, 1.0)

@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 
 from shapedesign import library
-from shapedesign.codegen import generate_c
-from shapedesign.realtime import MultiAxisShaperFilter, ShaperFilter
+from shapedesign.realtime import MultiAxisShaperFilter, ShaperFilter, generate_c
 from shapedesign.shaper import Shaper
 
 CC = shutil.which("gcc") or shutil.which("cc") or shutil.which("clang")

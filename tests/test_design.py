@@ -14,7 +14,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import shapedesign as sd
-from shapedesign.design import DesignResult, DesignStatus, backends, design
+from shapedesign import solvers as backends
+from shapedesign.design import DesignResult, DesignStatus, design
 from shapedesign.sensitivity import residual_vibration
 from shapedesign.shaper import Shaper
 from shapedesign.spec import Bounds, ShaperSpec

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import shapedesign as sd
-from shapedesign.design import backends
+from shapedesign import solvers as backends
 from shapedesign.design.extract import grid_shaper, merge_runs
 from shapedesign.design.finish import _collapse
 from shapedesign.design.formulation import (

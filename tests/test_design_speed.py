@@ -87,8 +87,8 @@ def test_example_within_a_sample_of_the_continuous_optimum(sampled, continuous):
 def test_example_is_time_optimal_on_the_sample_grid(sampled):
     # One sample shorter, nothing on the grid meets the spec's design points: the minimax level
     # of the full program (generated to exactness from a subset of its 162 cones) exceeds 1.
-    from shapedesign.design.backends import get
     from shapedesign.design.search import GridSolver
+    from shapedesign.solvers import get
 
     n = int(round(sampled.shaper.duration / SAMPLE))
     solver = GridSolver(requirements(_spec()), get("clarabel"))
@@ -138,7 +138,7 @@ def test_binding_partial_sum_bound_still_holds():
 def test_partial_sum_variables_solve_the_same_program(kind, amplitudes, partial_sums):
     # The change of variables A = D P must leave the optimum where it was: same level (or
     # objective) as the program over the amplitudes, and the same constraints met.
-    from shapedesign.design.backends import get
+    from shapedesign.solvers import get
 
     modes = [EXAMPLE["modes"][1]] if kind == "sparse" else EXAMPLE["modes"]
     extra = {}
@@ -191,7 +191,7 @@ def test_signed_example_uses_partial_sum_variables_and_verifies():
 def test_lengthening_for_the_last_amplitude_brackets_then_bisects():
     # From a length well below the optimum, the damped-normalisation lengthening must land on
     # the shortest length feasible with the last-amplitude floor, in O(log) solves.
-    from shapedesign.design import backends
+    from shapedesign import solvers as backends
     from shapedesign.design.finish import _lengthen
     from shapedesign.design.search import GridSolver
 

@@ -9,11 +9,11 @@ from hypothesis import strategies as st
 
 from shapedesign import library
 from shapedesign.plants import Crane, simulate
-from shapedesign.realtime import ShaperFilter
-from shapedesign.realtime_schedule import (
+from shapedesign.realtime import (
     SCHEDULE_INTERPOLATIONS,
     SCHEDULE_TIMINGS,
     ScheduledShaperFilter,
+    ShaperFilter,
     ShaperSchedule,
 )
 from shapedesign.sensitivity import residual_vibration

@@ -13,7 +13,7 @@ piecewise-constant input the lifted state after ``N`` samples is linear in the s
 conditions become linear equalities, and ``|u| <= u_max``, transient deflection and fuel bounds
 linear inequalities: a linear program per final time.
 
-The LP is a :class:`~shapedesign.design.formulation.ConeProgram` with no cones
+The LP is a :class:`~shapedesign.solvers.ConeProgram` with no cones
 (:func:`grid_program`), solved through the designer's backend registry (:func:`solve_program`):
 ``"highs"`` (dual simplex, vertex solutions) by default, any other registered backend on request.
 """
@@ -24,9 +24,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..design.backends.highs import linear_program
-from ..design.formulation import ConeProgram
 from ..plants import Plant, zoh_matrices
+from ..solvers import ConeProgram
+from ..solvers.highs import linear_program
 
 __all__ = [
     "LiftedModel",
@@ -318,8 +318,8 @@ def _to_vertex(program, x, solve, options):
 
 
 def solve_program(program, backend: str = DEFAULT_BACKEND, **options) -> LPSolution:
-    """Solve a linear :class:`~shapedesign.design.formulation.ConeProgram` through the
-    designer's backend registry (:func:`shapedesign.design.backends.get`).
+    """Solve a linear :class:`~shapedesign.solvers.ConeProgram` through the
+    designer's backend registry (:func:`shapedesign.solvers.get`).
 
     The switch extraction expects a vertex (bang-bang except at a few samples). HiGHS' dual
     simplex returns one; an interior-point backend (``"clarabel"``, ``"cvxpy"``) returns the
@@ -340,7 +340,7 @@ def solve_program(program, backend: str = DEFAULT_BACKEND, **options) -> LPSolut
     LPSolution
         Failures come back as a status, never as an exception.
     """
-    from ..design import backends
+    from .. import solvers as backends
 
     solve = backends.get(backend)
     sol = solve(program, **options)
@@ -366,7 +366,7 @@ class GridProblem:
 
     ``deflection_bound`` limits ``|deflection_C x_k + deflection_D u_k|`` at every sample of the
     nominal plant; ``fuel_bound`` limits ``sum |u_k| sample_time``. ``backend`` (a name in
-    :func:`shapedesign.design.backends.available`) and ``backend_options`` choose the solver.
+    :func:`shapedesign.solvers.available`) and ``backend_options`` choose the solver.
     """
 
     model: LiftedModel

@@ -32,8 +32,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..design import backends
-from ..plants import Plant, _positive, simulate, zoh_matrices
+from .. import _checks
+from .. import solvers as backends
+from ..plants import Plant, simulate, zoh_matrices
 from ._bounds import memory_samples, search_plan
 from ._lp import DEFAULT_BACKEND, GridProblem, lift, solve_grid, terminal_conditions
 from ._switching import extract_switches, refine_switches
@@ -231,7 +232,7 @@ class TimeOptimalResult:
 
 
 def _check_positive(name, value, allow_none=False):
-    return None if value is None and allow_none else _positive(name, value)
+    return None if value is None and allow_none else _checks.positive(name, value)
 
 
 def _shortest_grid(problem: GridProblem, n_min: int, n_max: int):
@@ -449,7 +450,7 @@ def time_optimal(
         Terminal error allowed by the verification, relative to ``max(1, |distance|)``.
         YAML ``verify_tolerance``.
     backend : str
-        Backend of the grid LPs, a name in :func:`shapedesign.design.backends.available`.
+        Backend of the grid LPs, a name in :func:`shapedesign.solvers.available`.
         ``"highs"`` (dual simplex) returns vertices, which the switch extraction reads
         directly; an interior-point backend (``"clarabel"``) costs a second solve per LP that
         moves its solution to a vertex of the optimal face (it can be a different vertex,

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..plants import _finite, _positive
+from .. import _checks
 
 __all__ = [
     "Command",
@@ -60,7 +60,7 @@ class Command:
             raise ValueError("values must be finite")
         v.setflags(write=False)
         object.__setattr__(self, "values", v)
-        object.__setattr__(self, "sample_time", _positive("sample_time", self.sample_time))
+        object.__setattr__(self, "sample_time", _checks.positive("sample_time", self.sample_time))
         if self.quantity not in QUANTITIES:
             raise ValueError(f"quantity must be one of {QUANTITIES}, got {self.quantity!r}")
 
@@ -112,8 +112,8 @@ def step(
     amplitude: float = 1.0, duration: float = 1.0, sample_time: float = 0.001, name: str = "step"
 ) -> Command:
     """A step of ``amplitude`` at ``t = 0``, sampled for ``duration`` seconds."""
-    a = _finite("amplitude", amplitude)
-    t = _grid(_positive("duration", duration), _positive("sample_time", sample_time))
+    a = _checks.real("amplitude", amplitude)
+    t = _grid(_checks.positive("duration", duration), _checks.positive("sample_time", sample_time))
     return Command(np.full(t.size, a), sample_time, "position", name)
 
 
@@ -130,10 +130,10 @@ def pulse(
     The crane operator's button press: the trolley runs at ``amplitude`` m/s while the button
     is held for ``width`` seconds (``quantity="velocity"``).
     """
-    a = _finite("amplitude", amplitude)
-    w = _positive("width", width)
-    total = 2 * w if duration is None else _positive("duration", duration)
-    t = _grid(total, _positive("sample_time", sample_time))
+    a = _checks.real("amplitude", amplitude)
+    w = _checks.positive("width", width)
+    total = 2 * w if duration is None else _checks.positive("duration", duration)
+    t = _grid(total, _checks.positive("sample_time", sample_time))
     return Command(np.where(t < w - 1e-9 * sample_time, a, 0.0), sample_time, quantity, name)
 
 
@@ -178,9 +178,9 @@ def trapezoid_segments(distance: float, max_velocity: float, max_acceleration: f
     -------
     durations, accelerations : ndarray, shape (3,)
     """
-    d = _finite("distance", distance)
-    v = _positive("max_velocity", max_velocity)
-    a = _positive("max_acceleration", max_acceleration)
+    d = _checks.real("distance", distance)
+    v = _checks.positive("max_velocity", max_velocity)
+    a = _checks.positive("max_acceleration", max_acceleration)
     sign, d = np.sign(d) or 1.0, abs(d)
     ta = v / a
     if d < v * ta:  # the cruise speed is never reached
@@ -204,10 +204,10 @@ def s_curve_segments(
     -------
     durations, jerks : ndarray, shape (7,)
     """
-    d = _finite("distance", distance)
-    v = _positive("max_velocity", max_velocity)
-    a = _positive("max_acceleration", max_acceleration)
-    j = _positive("max_jerk", max_jerk)
+    d = _checks.real("distance", distance)
+    v = _checks.positive("max_velocity", max_velocity)
+    a = _checks.positive("max_acceleration", max_acceleration)
+    j = _checks.positive("max_jerk", max_jerk)
     sign, d = np.sign(d) or 1.0, abs(d)
 
     def accel_phase(speed):
@@ -263,8 +263,8 @@ def trapezoid(
         Initial position.
     """
     durations, acc = trapezoid_segments(distance, max_velocity, max_acceleration)
-    st = _positive("sample_time", sample_time)
-    return _move(durations, acc, 2, st, _finite("start", start), "trapezoid", settle)
+    st = _checks.positive("sample_time", sample_time)
+    return _move(durations, acc, 2, st, _checks.real("start", start), "trapezoid", settle)
 
 
 def s_curve(
@@ -278,8 +278,8 @@ def s_curve(
 ) -> Command:
     """Jerk-limited (S-curve) position command; see :func:`s_curve_segments`."""
     durations, jerk = s_curve_segments(distance, max_velocity, max_acceleration, max_jerk)
-    st = _positive("sample_time", sample_time)
-    return _move(durations, jerk, 3, st, _finite("start", start), "s-curve", settle)
+    st = _checks.positive("sample_time", sample_time)
+    return _move(durations, jerk, 3, st, _checks.real("start", start), "s-curve", settle)
 
 
 def polyline_path(
@@ -309,8 +309,8 @@ def polyline_path(
     pts = np.asarray(vertices, dtype=float)
     if pts.ndim != 2 or pts.shape[0] < 2 or not np.all(np.isfinite(pts)):
         raise ValueError(f"vertices must be a finite (n >= 2, n_axes) array, got {pts.shape}")
-    v = _positive("speed", speed)
-    st = _positive("sample_time", sample_time)
+    v = _checks.positive("speed", speed)
+    st = _checks.positive("sample_time", sample_time)
     edges = np.diff(pts, axis=0)
     lengths = np.linalg.norm(edges, axis=1)
     if np.any(lengths <= 0):
@@ -349,6 +349,6 @@ def square_path(
     ``side`` in any length unit (3 for the 3 in x 3 in square), ``speed`` in that unit per
     second; see :func:`polyline_path`.
     """
-    s = _positive("side", side)
+    s = _checks.positive("side", side)
     corners = [[0.0, 0.0], [s, 0.0], [s, s], [0.0, s], [0.0, 0.0]]
     return polyline_path(corners, speed, sample_time, max_acceleration, settle, name="square")

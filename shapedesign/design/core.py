@@ -8,9 +8,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import solvers as backends
 from ..shaper import Shaper
 from ..spec import ShaperSpec, parse_problem
-from . import backends
 from .extract import grid_shaper
 from .finish import (
     Context,
@@ -381,7 +381,7 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
     spec : ShaperSpec or dict
         The problem (:func:`shapedesign.load_problem` reads one from YAML).
     backend : str, optional
-        Cone-program backend (``shapedesign.design.backends.available()``); default
+        Cone-program backend (``shapedesign.solvers.available()``); default
         ``spec.solver.backend`` (``"clarabel"``).
     **options
         ``polish`` (bool, default ``spec.solver.polish``): free the impulse times with

@@ -12,21 +12,21 @@ linear or second-order-cone in the amplitudes (design.md §2):
   the verifier evaluates;
 * amplitude bounds, partial-sum bounds and unity DC gain: linear.
 
-The program is plain numpy data (:class:`ConeProgram`); the backends in
-:mod:`shapedesign.design.backends` translate it for one solver each.
+The program is plain numpy data (:class:`~shapedesign.solvers.ConeProgram`); the backends in
+:mod:`shapedesign.solvers` translate it for one solver each.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..sensitivity import mode_moments, vibration_kernels
+from ..solvers import ConeProgram
 
 __all__ = [
     "Requirements",
-    "ConeProgram",
     "requirements",
     "build_program",
     "base_time_step",
@@ -233,66 +233,6 @@ def zero_vibration_rows(times, frequency, damping_ratio, derivatives):
     t = np.asarray(times, dtype=float)
     rows = mode_moments(np.eye(t.size), t, frequency, damping_ratio, derivatives)
     return np.vstack([rows.real, rows.imag])
-
-
-@dataclass
-class ConeProgram:
-    """A convex program in solver-neutral form::
-
-        minimise    q @ x + ||L @ x||^2
-        subject to  A_eq @ x == b_eq
-                    A_ub @ x <= b_ub
-                    lower <= x <= upper
-                    ||body[k] @ x|| <= head[k] @ x + offset[k]      (3-dimensional cones)
-
-    Attributes
-    ----------
-    q : ndarray, shape (n,)
-    L : ndarray, shape (p, n) or None
-    A_eq, b_eq : ndarray, shapes (m_eq, n), (m_eq,)
-    A_ub, b_ub : ndarray, shapes (m_ub, n), (m_ub,)
-    lower, upper : ndarray, shape (n,), entries may be infinite
-    head : ndarray, shape (K, n);  offset : shape (K,);  body : shape (K, 2, n)
-    times : ndarray, shape (N + 1,)
-        Grid times of the amplitude variables ``x[:N + 1]``, seconds.
-    index : dict
-        Positions of auxiliary variables, e.g. ``{"v": N + 1}`` (the minimax level) or
-        ``{"u": slice(...)}`` (magnitudes of signed amplitudes).
-    kind : str
-        ``"minimax"``, ``"sparse"`` or ``"weighted"`` (see :func:`build_program`).
-    cumulative : bool
-        The leading variables are the partial sums ``P_j = sum_{i <= j} A_i`` rather than the
-        amplitudes (``A_j = P_j - P_{j-1}``; see :func:`build_program`).
-    """
-
-    q: np.ndarray
-    A_eq: np.ndarray
-    b_eq: np.ndarray
-    A_ub: np.ndarray
-    b_ub: np.ndarray
-    lower: np.ndarray
-    upper: np.ndarray
-    head: np.ndarray
-    offset: np.ndarray
-    body: np.ndarray
-    times: np.ndarray
-    L: np.ndarray | None = None
-    index: dict = field(default_factory=dict)
-    kind: str = "minimax"
-    cumulative: bool = False
-
-    @property
-    def n_variables(self) -> int:
-        return int(self.q.size)
-
-    @property
-    def n_amplitudes(self) -> int:
-        return int(self.times.size)
-
-    def amplitudes(self, x) -> np.ndarray:
-        """The amplitude part of a solution vector."""
-        lead = np.asarray(x, dtype=float)[: self.n_amplitudes]
-        return np.diff(lead, prepend=0.0) if self.cumulative else lead
 
 
 def build_program(

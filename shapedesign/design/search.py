@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..sensitivity import vibration_kernels
-from .formulation import MARGIN, ConeProgram, Requirements, build_program
+from ..solvers import ConeProgram, bisect
+from .formulation import MARGIN, Requirements, build_program
 
 __all__ = [
     "GridSolver",
@@ -200,35 +201,10 @@ class SearchResult:
     reason: str = ""
 
 
-def _bisect(solver, dt, lo, hi, hi_sol, lo_level=None, slack=0):
-    """Smallest feasible ``n`` in ``(lo, hi]``, ``lo`` infeasible and ``hi`` feasible.
-
-    The next length is interpolated where ``log v*`` crosses 0 (regula falsi with the Illinois
-    modification: an end kept twice has its value halved), falling back to halving when no
-    level is known. Stops when ``hi - lo <= slack + 1`` (``slack`` grid steps of tolerance).
-    """
-    a = math.log(lo_level) if lo_level is not None and 1 < lo_level < math.inf else None
-    b = math.log(hi_sol.level) if 0 < hi_sol.level < 1 else None
-    kept = 0  # +1 for each consecutive move of hi, -1 for each of lo
-    while hi - lo > 1 + slack:
-        mid = (lo + hi) // 2
-        if a is not None and b is not None:
-            root = lo + (hi - lo) * a / (a - b)
-            mid = min(max(int(math.ceil(root - 1e-9)), lo + 1), hi - 1)
-        sol = solver.solve(mid, dt, exact=False)
-        if sol.feasible:
-            hi, hi_sol = mid, sol
-            b = math.log(sol.level) if sol.level > 0 else None
-            kept = kept + 1 if kept > 0 else 1
-            if kept > 1 and a is not None:
-                a *= 0.5
-        else:
-            lo = mid
-            a = math.log(sol.level) if 1 < sol.level < math.inf else None
-            kept = kept - 1 if kept < 0 else -1
-            if kept < -1 and b is not None:
-                b *= 0.5
-    return hi, hi_sol
+def _probe(solver, dt):
+    """The minimax solve at ``n`` grid steps of ``dt``, as :func:`~shapedesign.solvers.bisect`
+    probes it."""
+    return lambda n: solver.solve(n, dt, exact=False)
 
 
 def _bracket_up(solver, dt, n_lo, n_cap, growth=1.5):
@@ -266,7 +242,7 @@ def shortest(
     if hi_sol is None:
         last = solver.solve(n_max, dt)
         return SearchResult(None, last, _why(last, n_max * dt))
-    _, best = _bisect(solver, dt, lo, hi, hi_sol, lo_level, slack)
+    _, best = bisect(_probe(solver, dt), lo, hi, hi_sol, lo_level, slack)
     return SearchResult(best)
 
 
@@ -292,7 +268,7 @@ def refine(solver: GridSolver, dt: float, coarse: GridSolution, n_max: int) -> S
     if not hi_sol.feasible:
         # Extra constraint points may have been added since the coarse solve.
         return shortest(solver, dt, n_max, lower=lo * dt)
-    _, best = _bisect(solver, dt, lo, hi, hi_sol, lo_level)
+    _, best = bisect(_probe(solver, dt), lo, hi, hi_sol, lo_level)
     return SearchResult(best)
 
 

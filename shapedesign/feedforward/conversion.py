@@ -28,8 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import lfilter, lfilter_zi
 
+from .. import _checks
 from ..shaper import Shaper
-from . import _checks
 from .zpetc import ZPETC, _polyval_zinv
 
 __all__ = [

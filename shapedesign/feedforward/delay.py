@@ -44,8 +44,8 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import ss2tf
 
+from .. import _checks
 from ..plants import zoh_matrices
-from . import _checks
 from .trajectory import Trajectory
 
 __all__ = [

@@ -14,7 +14,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 from scipy.optimize import brentq
 
-from . import _checks
+from .. import _checks
 
 __all__ = ["Trajectory"]
 

@@ -14,7 +14,7 @@ Every plant's ``A`` and ``B`` are polynomials of degree two in its mode's natura
 mode, which the robust time-optimal design uses to differentiate with respect to frequency.
 """
 
-from .base import Plant, _finite, _nonnegative, _positive, zoh_matrices
+from .base import Plant, zoh_matrices
 from .models import PLANTS, Crane, SpringMass, TwoMass, XYStage, make_plant
 from .simulation import SimulationResult, simulate
 
@@ -30,5 +30,3 @@ __all__ = [
     "simulate",
     "zoh_matrices",
 ]
-# Argument checks shared with shapedesign.command (kept private).
-_checks = (_finite, _nonnegative, _positive)

@@ -1,6 +1,6 @@
 """HiGHS (through :func:`scipy.optimize.linprog`) on cone programs that are linear programs.
 
-A :class:`~shapedesign.design.formulation.ConeProgram` with no second-order cones and no
+A :class:`~shapedesign.solvers.ConeProgram` with no second-order cones and no
 quadratic term is the LP ``min q'x  s.t.  A_eq x = b_eq, A_ub x <= b_ub, lower <= x <= upper``.
 HiGHS' dual simplex (Huangfu & Hall 2018) returns a *vertex* of the feasible set, where an
 interior-point method (Clarabel) returns a point in the relative interior of the optimal face.
@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from . import Solution
+from .program import Solution
 
 __all__ = ["solve", "linear_program", "METHODS"]
 
@@ -39,7 +39,7 @@ def linear_program(
     index=None,
     kind="lp",
 ):
-    """A :class:`~shapedesign.design.formulation.ConeProgram` without cones: the LP
+    """A :class:`~shapedesign.solvers.ConeProgram` without cones: the LP
     ``min q @ x  s.t.  A_eq x = b_eq, A_ub x <= b_ub, lower <= x <= upper``.
 
     Parameters
@@ -60,7 +60,7 @@ def linear_program(
     -------
     ConeProgram
     """
-    from ..formulation import ConeProgram
+    from .program import ConeProgram
 
     q = np.asarray(q, dtype=float)
     n = q.size
@@ -105,7 +105,7 @@ def _not_linear(program) -> str:
 
 
 def solve(program, method: str = "highs-ds", time_limit: float | None = None, **options):
-    """Solve a linear :class:`~shapedesign.design.formulation.ConeProgram` with HiGHS.
+    """Solve a linear :class:`~shapedesign.solvers.ConeProgram` with HiGHS.
 
     Parameters
     ----------

@@ -17,7 +17,7 @@ import warnings
 
 import numpy as np
 
-from . import Solution
+from .program import Solution
 
 __all__ = ["solve", "to_cvxpy"]
 

@@ -1,52 +1,17 @@
-"""Solver backends for :class:`~shapedesign.design.formulation.ConeProgram`, found by name.
+"""Solver backends for :class:`~shapedesign.solvers.ConeProgram`, found by name.
 
 Each backend is one function ``solve(program, **options) -> Solution`` in its own module; the
 registry maps names to them. Backend modules import their solver inside the function, so
-importing :mod:`shapedesign.design` loads no solver.
+importing :mod:`shapedesign.solvers` loads no solver.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
-import numpy as np
+from .program import Solution
 
-__all__ = ["Solution", "register", "get", "available"]
-
-#: Statuses a backend may report.
-STATUSES = ("optimal", "infeasible", "error")
-
-
-@dataclass(frozen=True)
-class Solution:
-    """What a backend returns.
-
-    Attributes
-    ----------
-    status : {"optimal", "infeasible", "error"}
-    x : ndarray, shape (n,) or None
-        Primal solution (``None`` unless optimal).
-    objective : float
-        Objective value (``nan`` unless optimal).
-    iterations : int
-    solve_time : float
-        Seconds spent inside the solver call (including model building for cvxpy).
-    message : str
-        The solver's own status text.
-    """
-
-    status: str
-    x: np.ndarray | None
-    objective: float
-    iterations: int
-    solve_time: float
-    message: str = ""
-
-    @property
-    def ok(self) -> bool:
-        return self.status == "optimal"
-
+__all__ = ["register", "get", "available"]
 
 _REGISTRY: dict[str, Callable[..., Solution]] = {}
 

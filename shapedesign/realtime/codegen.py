@@ -15,8 +15,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from .realtime import DEFAULT_DISCRETIZE_METHOD, ShaperFilter
-from .shaper import Shaper
+from ..shaper import Shaper
+from .filter import DEFAULT_DISCRETIZE_METHOD, ShaperFilter
 
 __all__ = ["CFilterSource", "generate_c", "C_REAL_TYPES"]
 

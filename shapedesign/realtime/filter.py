@@ -20,8 +20,8 @@ MultiAxisShaperFilter
 FilterState
     Saved state of a :class:`ShaperFilter`.
 
-The time-varying (scheduled) filter lives in :mod:`shapedesign.realtime_schedule`; C99 export
-of this filter in :mod:`shapedesign.codegen`.
+The time-varying (scheduled) filter lives in :mod:`shapedesign.realtime.scheduled`; C99 export
+of this filter in :mod:`shapedesign.realtime.codegen`.
 """
 
 from __future__ import annotations
@@ -30,7 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .shaper import DISCRETIZE_METHODS, Shaper, _check_sample_time
+from .. import _checks
+from ..discretize import DISCRETIZE_METHODS
+from ..shaper import Shaper
 
 __all__ = ["ShaperFilter", "MultiAxisShaperFilter", "FilterState", "DEFAULT_DISCRETIZE_METHOD"]
 
@@ -155,7 +157,7 @@ class ShaperFilter:
     ):
         if not isinstance(shaper, Shaper):
             raise ValueError(f"shaper must be a Shaper, got {type(shaper).__name__}")
-        dt = _check_sample_time(sample_time)
+        dt = _checks.sample_time(sample_time)
         if method not in DISCRETIZE_METHODS:
             raise ValueError(f"method must be one of {DISCRETIZE_METHODS}, got {method!r}")
         if shaper.is_aligned(dt):
@@ -296,7 +298,7 @@ class ShaperFilter:
         ndarray, shape (n,)
             Shaped samples.
         """
-        u = _as_block(block)
+        u = as_block(block)
         n, d = u.size, self.delay_samples
         acc = np.zeros(n + d)
         acc[:d] = self._pending_view()
@@ -313,19 +315,20 @@ class ShaperFilter:
         )
 
 
-def _as_block(block, name: str = "block", ndim: int = 1) -> np.ndarray:
-    try:
-        u = np.asarray(block, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be an array of numbers, got {block!r}") from exc
-    if ndim == 1 and u.ndim == 0:
-        u = u.reshape(1)
-    if u.ndim != ndim:
-        hint = "; shape several axes with MultiAxisShaperFilter" if name == "block" else ""
-        raise ValueError(f"{name} must be {ndim}-D, got shape {u.shape}{hint}")
-    if not np.all(np.isfinite(u)):
-        raise ValueError(f"{name} must be finite")
-    return u
+def as_block(block, name: str = "block", ndim: int = 1) -> np.ndarray:
+    """A block of samples as a finite float array (:func:`shapedesign._checks.block`).
+
+    Parameters
+    ----------
+    block : array_like
+        The samples.
+    name : str
+        Argument name used in the error message.
+    ndim : int
+        Required number of dimensions.
+    """
+    hint = "; shape several axes with MultiAxisShaperFilter" if name == "block" else ""
+    return _checks.block(block, name, ndim, hint)
 
 
 class MultiAxisShaperFilter:
@@ -408,14 +411,14 @@ class MultiAxisShaperFilter:
 
     def step(self, u) -> np.ndarray:
         """Shape one sample of every axis: ``u`` shape (n_axes,) -> shape (n_axes,)."""
-        x = _as_block(u, "u")
+        x = as_block(u, "u")
         if x.size != self.n_axes:
             raise ValueError(f"u must have {self.n_axes} values, got shape {x.shape}")
         return np.array([f.step(v) for f, v in zip(self.filters, x.tolist(), strict=True)])
 
     def process(self, block) -> np.ndarray:
         """Shape a block: ``block`` shape (n_samples, n_axes) -> same shape."""
-        u = _as_block(block, ndim=2)
+        u = as_block(block, ndim=2)
         if u.shape[1] != self.n_axes:
             raise ValueError(f"block must have {self.n_axes} columns, got shape {u.shape}")
         out = np.empty_like(u)

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from . import Solution
+from .program import Solution
 
 __all__ = ["solve", "to_clarabel"]
 
@@ -76,7 +76,7 @@ def to_clarabel(program):
 
 
 def solve(program, max_iter: int = 200, **options) -> Solution:
-    """Solve a :class:`~shapedesign.design.formulation.ConeProgram` with Clarabel.
+    """Solve a :class:`~shapedesign.solvers.ConeProgram` with Clarabel.
 
     Parameters
     ----------
