@@ -47,6 +47,7 @@ _LAZY_MODULES = (
     "discretize",
     "solvers",
     "export",
+    "firmware",
     "sweep",
     "cli",
 )

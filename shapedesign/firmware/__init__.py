@@ -1,0 +1,131 @@
+"""Firmware targets: every exported shaper loads on the real firmware and runs as designed.
+
+One target per firmware release (:mod:`.klipper`, :mod:`.kalico`, :mod:`.rrf35`,
+:mod:`.rrf36`, :mod:`.marlin`), each a small model of that firmware: the forms it loads (its
+named types, built by its own formulas, and a custom impulse list with its limits), a writer,
+and a reader that rebuilds the shaper the firmware executes. Facts and sources:
+``shared/reference/firmware.md`` and the module docstrings.
+
+>>> import shapedesign as sd
+>>> line = sd.firmware.emit(sd.library.zvd(40.0, 0.1), "rrf-3.6")
+>>> line.split(" ;")[0]
+'M593 P"zvd" F40 S0.1'
+>>> round(float(sd.residual_vibration(sd.firmware.named("rrf-3.6", "mzv", 40, 0.1), 40, 0.1)), 3)
+0.162
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+
+from ..shaper import Shaper
+from .base import (
+    AMPLITUDE_TOLERANCE,
+    NAMED_TOLERANCE,
+    FirmwareConfigError,
+    FirmwareLimitError,
+    NamedForm,
+    NamedType,
+    Target,
+)
+from .kalico import Kalico
+from .klipper import Klipper
+from .marlin import MarlinFT
+from .rrf35 import RRF35
+from .rrf36 import RRF36
+
+__all__ = [
+    "emit",
+    "parse",
+    "named",
+    "carriers",
+    "get_target",
+    "TARGETS",
+    "Target",
+    "NamedType",
+    "NamedForm",
+    "FirmwareLimitError",
+    "FirmwareConfigError",
+    "AMPLITUDE_TOLERANCE",
+    "NAMED_TOLERANCE",
+]
+
+#: Target name -> :class:`Target` (read-only), in the order users usually meet them.
+TARGETS: Mapping[str, Target] = MappingProxyType(
+    {t.name: t for t in (Klipper(), Kalico(), RRF35(), RRF36(), MarlinFT())}
+)
+
+
+def get_target(target: str | Target) -> Target:
+    """The target named ``target`` (or ``target`` itself), or ``ValueError`` listing the names."""
+    if isinstance(target, Target):
+        return target
+    key = str(target).strip().lower()
+    if key == "rrf":
+        raise ValueError(
+            "target 'rrf' is ambiguous: RepRapFirmware 3.5 and 3.6 read the same M593 line as "
+            "different shapers; choose rrf-3.5 or rrf-3.6"
+        )
+    if key not in TARGETS:
+        raise ValueError(f"unknown firmware target {target!r}; valid: {', '.join(TARGETS)}")
+    return TARGETS[key]
+
+
+def carriers(shaper: Shaper, exclude: str | None = None) -> list[str]:
+    """Names of the firmware targets that can load ``shaper`` (named form or custom list)."""
+    return [name for name, t in TARGETS.items() if name != exclude and t.can_load(shaper)]
+
+
+def emit(shaper: Shaper, target: str | Target, axis: str = "x") -> str:
+    """Config text that makes ``target`` execute ``shaper`` — verified before it is returned.
+
+    The firmware's named form is written when one of its named types reproduces the shaper
+    (amplitudes to :data:`NAMED_TOLERANCE`, found by a search over the type's parameters);
+    otherwise its custom impulse list when it has one and the shaper fits its limits. The text
+    is then read back by the target's own reader (its formulas, its clock) and the executed
+    shaper compared with ``shaper``: amplitudes to :data:`AMPLITUDE_TOLERANCE`, times to the
+    firmware's clock.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The intended shaper (unity DC gain).
+    target : str or Target
+        ``klipper``, ``kalico``, ``rrf-3.5``, ``rrf-3.6`` or ``marlin-ft``.
+    axis : str
+        Axis the config addresses (``x``/``y``; RRF applies one shaper to all axes).
+
+    Returns
+    -------
+    str
+        The config text (``[input_shaper]`` section, ``M593`` or ``M493`` line).
+
+    Raises
+    ------
+    FirmwareLimitError
+        The target cannot carry the shaper; the message says why and which targets can.
+    ValueError
+        Unknown target or axis.
+    """
+    t = get_target(target)
+    return t.emit(shaper, axis, carriers=lambda s: carriers(s, exclude=t.name))
+
+
+def parse(text: str, target: str | Target, axis: str | None = None) -> Shaper:
+    """The shaper ``target`` executes for config ``text`` (ΣA = 1, first impulse at t = 0).
+
+    Raises
+    ------
+    FirmwareConfigError
+        Text the firmware would reject (the message says what it objects to).
+    """
+    return get_target(target).read(text, axis)
+
+
+def named(target: str | Target, name: str, frequency: float, damping_ratio: float, **extra):
+    """What ``target`` executes for its named shaper ``name`` (``frequency`` in Hz).
+
+    ``extra`` holds further parameters of the type (Marlin's ``vtol`` for its EI types).
+    """
+    return get_target(target).named(name, frequency, damping_ratio, **extra)

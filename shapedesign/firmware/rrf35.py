@@ -1,0 +1,87 @@
+"""RepRapFirmware 3.5 (and 3.3-3.4): ``M593`` with running sums and intervals.
+
+Model of ``src/Movement/AxisShaper.cpp`` of RRF 3.5 (shared facts in :mod:`._m593`):
+
+- ``P"custom"``: ``H`` = the running sums of the amplitudes for every impulse but the last
+  (the last sum is 1), ``T`` = the intervals between consecutive impulses in seconds, kept as
+  (unrounded) step-clock counts. Without ``T`` every interval is half the damped period of F. A
+  single ``T`` value is padded to four, so one ``H`` with one ``T`` is rejected ("Too few
+  durations given"); the writer adds a zero-amplitude impulse halfway instead.
+- RRF 3.5 plans each shaped acceleration as segments accelerating at ``H_i`` times the
+  acceleration; its planner assumes ``0 <= H_i <= 1``, so running sums outside [0, 1] (shapers
+  whose partial sums leave the actuator range) are not written.
+- Named types: intervals are ``0.5``, ``0.375`` or the fitted differences times the damped
+  period, in (unrounded) step clocks.
+"""
+
+from __future__ import annotations
+
+from types import MappingProxyType
+
+import numpy as np
+
+from ..shaper import Shaper
+from . import _m593 as m
+from .base import FirmwareConfigError, number
+from .rrf36 import RRF36
+
+__all__ = ["RRF35"]
+
+
+def _build(kind):
+    def build(frequency, damping_ratio, clocked):
+        _, period = m.damped(frequency, damping_ratio)
+        delays = m.fitted_periods(kind, damping_ratio) * period
+        return m.impulses_from(m.amplitudes(kind, damping_ratio), delays)
+
+    return build
+
+
+class RRF35(RRF36):
+    """RepRapFirmware 3.5 (Duet 3): named types and custom running-sum lists of ≤ 5 impulses."""
+
+    name = "rrf-3.5"
+    release = "RepRapFirmware 3.5 (src/Movement/AxisShaper.cpp), Duet 3 step clock 750 kHz"
+    named_types = MappingProxyType(m.named_types(_build))
+
+    def check_custom(self, shaper: Shaper) -> list[str]:
+        sums = shaper.partial_sums
+        if np.any(sums < -1e-12) or np.any(sums > 1.0 + 1e-12):
+            return [
+                f"running sums leave [0, 1] (from {sums.min():.3g} to {sums.max():.3g}); "
+                "RRF 3.5 applies them as fractions of the acceleration"
+            ]
+        return []
+
+    def write_custom(self, shaper: Shaper, axis: str) -> str:
+        if shaper.n_impulses == 1:
+            return f'M593 P"none" ; {self.name}: a single impulse, no shaping\n'
+        sums, times = shaper.partial_sums, shaper.times
+        if shaper.n_impulses == 2:  # one H and one T would be padded and rejected
+            sums = np.array([sums[0], sums[0], sums[1]])
+            times = np.array([0.0, 0.5 * times[1], times[1]])
+        h = ":".join(number(x) for x in sums[:-1])
+        t = ":".join(number(x) for x in np.diff(times))
+        return (
+            f'M593 P"custom" H{h} T{t} ; {self.name}: running sums of the amplitudes, '
+            f"intervals in s ({shaper.name or 'custom'})\n"
+        )
+
+    def read_custom(self, state: dict) -> Shaper:
+        """The executed shaper of a ``P"custom"`` state (3.5: running sums and intervals)."""
+        f, z = state["F"], state["S"]
+        sums = m.float_array(state["H"], "H", pad=False)
+        if state["T"] is not None:
+            intervals = m.float_array(state["T"], "T", pad=True)
+            if intervals.size != sums.size:
+                raise FirmwareConfigError(
+                    f"Too few durations given (H has {sums.size}, T has {intervals.size} "
+                    "after padding a single value)"
+                )
+            if np.any(intervals < 0):
+                raise FirmwareConfigError("T intervals must not be negative")
+        else:
+            intervals = np.full(sums.size, 0.5 / (f * np.sqrt(1.0 - z * z)))
+        amps = np.diff(np.concatenate([[0.0], sums, [1.0]]))
+        times = np.concatenate([[0.0], np.cumsum(intervals)])
+        return Shaper.from_impulses(amps, times, name="custom")

@@ -1,0 +1,113 @@
+"""RepRapFirmware 3.6: ``M593`` with individual amplitudes and delays from the first impulse.
+
+Model of ``src/Movement/AxisShaper.cpp`` of RRF 3.6 (shared facts in :mod:`._m593`):
+
+- ``P"custom"``: ``H`` = the amplitudes of impulses 1..N-1 (the last is ``1 - sum(H)``), ``T`` =
+  each impulse's delay from the first in seconds, converted with ``lrintf(T * StepClockRate)``.
+  Without ``T`` impulse ``i`` comes ``(dampedPeriod * i) / 2`` clocks after the first. A single
+  ``T`` value is padded to all four slots, so a line with one ``H`` and one ``T`` (a two-impulse
+  shaper) is rejected ("Number of delays must be same as number of amplitudes"): the writer
+  adds a zero-amplitude impulse halfway instead, which the firmware accepts and which does
+  nothing.
+- Named types: the damped period is first rounded to whole step clocks,
+  ``dampedPeriod = lrintf(StepClockRate / f_d)``; ``zvd``-family delays are
+  ``(dampedPeriod * i) / 2`` in integer arithmetic, ``mzv`` delays ``(3 * dampedPeriod) / 8``
+  and twice that, ``ei2``/``ei3`` delays ``lrintf(fit * dampedPeriod)``.
+"""
+
+from __future__ import annotations
+
+from types import MappingProxyType
+
+import numpy as np
+
+from ..shaper import Shaper
+from . import _m593 as m
+from .base import FirmwareConfigError, NamedForm, Target, number
+
+__all__ = ["RRF36"]
+
+
+def _delays(kind: str, frequency: float, damping_ratio: float, clocked: bool) -> np.ndarray:
+    _, period = m.damped(frequency, damping_ratio)
+    if not clocked:
+        return m.fitted_periods(kind, damping_ratio) * period
+    dp = int(np.rint(period))
+    if kind == "mzv":
+        first = (3 * dp) // 8
+        return np.array([0, first, 2 * first], dtype=float)
+    if kind in ("ei2", "ei3"):
+        return np.rint(m.fitted_periods(kind, damping_ratio) * float(dp))
+    return np.array([(dp * i) // 2 for i in range(m.NAMED[kind])], dtype=float)
+
+
+def _build(kind):
+    def build(frequency, damping_ratio, clocked):
+        delays = _delays(kind, frequency, damping_ratio, clocked)
+        return m.impulses_from(m.amplitudes(kind, damping_ratio), delays)
+
+    return build
+
+
+class RRF36(Target):
+    """RepRapFirmware 3.6 (Duet 3, 750 kHz step clock): named types and custom lists of ≤ 5."""
+
+    name = "rrf-3.6"
+    release = "RepRapFirmware 3.6 (src/Movement/AxisShaper.cpp), Duet 3 step clock 750 kHz"
+    suffix = ".g"
+    axes = ("x", "y", "z", "all")
+    named_types = MappingProxyType(m.named_types(_build))
+    accepts_custom = True
+    max_impulses = m.MAX_IMPULSES
+    clock = 1.0 / m.STEP_CLOCK_RATE
+
+    def write_named(self, form: NamedForm, axis: str) -> str:
+        return (
+            f'M593 P"{form.type.name}" F{number(form.frequency)} S{number(form.damping_ratio)}'
+            f" ; {self.name}: the firmware's own {form.type.name} (one shaper for all axes)\n"
+        )
+
+    def write_custom(self, shaper: Shaper, axis: str) -> str:
+        if shaper.n_impulses == 1:
+            return f'M593 P"none" ; {self.name}: a single impulse, no shaping\n'
+        amps, times = shaper.amplitudes, shaper.times
+        if shaper.n_impulses == 2:  # one H and one T would be padded and rejected
+            amps = np.array([amps[0], 0.0, amps[1]])
+            times = np.array([0.0, 0.5 * times[1], times[1]])
+        h = ":".join(number(a) for a in amps[:-1])
+        t = ":".join(number(x) for x in times[1:])
+        return (
+            f'M593 P"custom" H{h} T{t} ; {self.name}: amplitudes of impulses 1..N-1, '
+            f"delays from the first in s ({shaper.name or 'custom'})\n"
+        )
+
+    def read(self, text: str, axis: str | None = None) -> Shaper:
+        """The shaper RRF 3.6 executes after the ``M593`` lines of ``text`` (all axes)."""
+        state = m.m593_state(text)
+        kind, f, z = state["type"], state["F"], state["S"]
+        if kind == "none":
+            return Shaper([1.0], [0.0], name="none")
+        if kind in self.named_types:
+            amps, times = self.named_types[kind].build(f, z, True)
+            return Shaper.from_impulses(amps, times, name=kind)
+        return self.read_custom(state)
+
+    def read_custom(self, state: dict) -> Shaper:
+        """The executed shaper of a ``P"custom"`` state (3.6: amplitudes and delays)."""
+        f, z = state["F"], state["S"]
+        amps = m.float_array(state["H"], "H", pad=False)
+        if state["T"] is not None:
+            raw = m.float_array(state["T"], "T", pad=True)
+            if raw.size != amps.size:
+                raise FirmwareConfigError(
+                    "Number of delays must be same as number of amplitudes "
+                    f"(H has {amps.size}, T has {raw.size} after padding a single value)"
+                )
+            if np.any(raw < 0):
+                raise FirmwareConfigError("T delays must not be negative")
+            delays = np.rint(raw * m.STEP_CLOCK_RATE)
+        else:
+            dp = int(np.rint(m.damped(f, z)[1]))
+            delays = np.array([(dp * i) // 2 for i in range(1, amps.size + 1)], dtype=float)
+        a, t = m.impulses_from(np.append(amps, 1.0 - amps.sum()), np.append(0.0, delays))
+        return Shaper.from_impulses(a, t, name="custom")

@@ -1,0 +1,141 @@
+"""emit -> parse: every shaper that leaves the library loads and runs as designed, or is refused.
+
+Cross-checks the writers against the readers (each firmware's own semantics), for library
+shapers at several frequencies and damping ratios, designed-like shapers with 2-25 impulses and
+negative ones; and pins which targets refuse what, with the reason.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from shapedesign import Shaper, firmware, library
+from shapedesign.firmware import FirmwareLimitError
+from shapedesign.firmware.base import AMPLITUDE_TOLERANCE, mismatch
+
+TARGETS = list(firmware.TARGETS)
+LIBRARY = [
+    (name, f, z)
+    for name in ("zv", "zvd", "zvdd", "mzv", "ei", "ei2", "ei3", "sna", "um_zv")
+    for f, z in ((25.0, 0.0), (40.0, 0.1), (62.5, 0.05), (48.0, 0.2))
+]
+
+
+def round_trip(shaper, target):
+    """The emitted text and the shaper the target executes for it (``None`` when refused)."""
+    try:
+        text = firmware.emit(shaper, target)
+    except FirmwareLimitError as exc:
+        assert exc.reasons and str(exc).startswith(f"{target} cannot load")
+        return None, exc
+    t = firmware.get_target(target)
+    executed = firmware.parse(text, target, axis="x")
+    assert mismatch(executed, shaper, AMPLITUDE_TOLERANCE, t.time_tolerance(shaper)) is None
+    return text, executed
+
+
+@pytest.mark.parametrize("name, f, z", LIBRARY)
+def test_library_shapers_round_trip_or_are_refused(name, f, z):
+    shaper = library.get_shaper(name, frequency=f, damping_ratio=z)
+    loaded = {t for t in TARGETS if round_trip(shaper, t)[0] is not None}
+    assert "kalico" in loaded  # all fit 25 impulses and 0.2 s
+    if shaper.n_impulses <= 5 and np.all(
+        (shaper.partial_sums > -1e-12) & (shaper.partial_sums < 1 + 1e-12)
+    ):
+        assert {"rrf-3.5", "rrf-3.6"} <= loaded
+
+
+def test_named_forms_are_written_when_a_named_type_reproduces_the_shaper():
+    assert "shaper_type_x: zvd" in firmware.emit(library.zvd(40.0, 0.1), "kalico")
+    assert 'M593 P"zvd" F40 S0.1' in firmware.emit(library.zvd(40.0, 0.1), "rrf-3.6")
+    assert "shaper_type_y: 3hump_ei" in firmware.emit(library.ei3(55.0, 0.1), "klipper", axis="y")
+    # What each firmware's own named type executes comes back as that same named line.
+    for target in TARGETS:
+        for kind in firmware.TARGETS[target].named_types:
+            shaper = firmware.named(target, kind, 45.0, 0.08)
+            text, executed = round_trip(shaper, target)
+            assert text is not None, (target, kind)
+            assert kind in text.lower() or target == "marlin-ft"
+
+
+def test_marlin_refuses_shapers_its_named_types_cannot_reproduce():
+    with pytest.raises(FirmwareLimitError, match="only its named shapers") as info:
+        firmware.emit(library.ei(40.0, 0.1), "marlin-ft")
+    assert info.value.carriers == ["klipper", "kalico", "rrf-3.5", "rrf-3.6"]
+    with pytest.raises(FirmwareLimitError):
+        firmware.emit(library.zvd(40.0, 0.0), "marlin-ft")  # M493 I takes 0.01 at least
+
+
+def test_library_damped_mzv_is_never_written_as_marlins_mzv_at_the_same_numbers():
+    # Marlin's mzv(40, 0.1) is a different shaper; the search finds Marlin parameters whose
+    # executed amplitudes are the library's MZV (its EI at vtol = 3 - 2 sqrt 2 has them),
+    # or refuses.
+    target = library.mzv(40.0, 0.1)
+    text, executed = round_trip(target, "marlin-ft")
+    assert "C8 A40 I0.1" not in (text or "")
+    if text is not None:
+        assert np.max(np.abs(executed.amplitudes - target.amplitudes)) < 1e-6
+
+
+@pytest.mark.parametrize("target", ["rrf-3.5", "rrf-3.6"])
+def test_rrf_two_impulse_shapers_use_a_line_the_parser_accepts(target):
+    zv = library.zv(40.0, 0.1)
+    text, executed = round_trip(zv, target)
+    h = text.split(" H", 1)[1].split()[0]
+    assert len(h.split(":")) == 2  # one H and one T would be rejected: a zero impulse is added
+    assert executed.n_impulses == 2
+
+
+def test_limits_are_refused_with_the_reason_and_the_carriers():
+    six = library.zvdn(4, 40.0, 0.1)
+    for target in ("rrf-3.5", "rrf-3.6"):
+        with pytest.raises(FirmwareLimitError, match="6 impulses, at most 5") as info:
+            firmware.emit(six, target)
+        assert info.value.carriers == ["kalico"]
+    long = Shaper([0.3, 0.4, 0.3], [0.0, 0.1, 0.21])  # no named type has these amplitudes
+    with pytest.raises(
+        FirmwareLimitError, match=r"lasts 0.21 s, kalico takes at most 0.2 s"
+    ) as info:
+        firmware.emit(long, "kalico")
+    assert "rrf-3.6" in info.value.carriers
+    unnormalised = Shaper([0.5, 0.6], [0.0, 0.01])
+    with pytest.raises(FirmwareLimitError, match="sum to 1.1"):
+        firmware.emit(unnormalised, "kalico")
+    outside = Shaper([1.2, -0.4, 0.2], [0.0, 0.005, 0.01])
+    with pytest.raises(FirmwareLimitError, match="running sums leave"):
+        firmware.emit(outside, "rrf-3.5")
+    assert round_trip(outside, "rrf-3.6")[0] is not None
+    assert round_trip(outside, "kalico")[0] is not None
+    with pytest.raises(ValueError, match="rrf-3.5 or rrf-3.6"):
+        firmware.emit(library.zvd(40.0), "rrf")
+    with pytest.raises(ValueError, match="axis must be one of x, y"):
+        firmware.emit(library.zvd(40.0), "kalico", axis="z")
+
+
+@st.composite
+def designed(draw):
+    """Positive (or signed) shapers like a designer's: n impulses within 0.19 s, ΣA = 1."""
+    n = draw(st.integers(2, 25))
+    signed = draw(st.booleans())
+    steps = np.array(draw(st.lists(st.floats(0.2, 1.0), min_size=n - 1, max_size=n - 1)))
+    times = np.concatenate([[0.0], np.cumsum(steps)]) * draw(st.floats(0.01, 0.19)) / steps.sum()
+    raw = np.array(draw(st.lists(st.floats(0.05, 1.0), min_size=n, max_size=n)))
+    if signed and n >= 3:
+        raw[1] = -0.5 * raw[1]
+    return Shaper(raw / raw.sum(), times)
+
+
+@settings(max_examples=25, deadline=None)
+@given(designed())
+def test_designed_shapers_round_trip_on_custom_targets(shaper):
+    text, executed = round_trip(shaper, "kalico")
+    assert text is not None and "custom" in text  # every one fits Kalico's limits
+    for target in ("rrf-3.5", "rrf-3.6"):
+        text, result = round_trip(shaper, target)
+        fits = shaper.n_impulses <= 5 and (
+            target == "rrf-3.6" or np.all((shaper.partial_sums >= 0) & (shaper.partial_sums <= 1))
+        )
+        assert (text is not None) == fits, (target, result)
+    if shaper.n_impulses > 5:  # no named type has more than five impulses
+        assert round_trip(shaper, "klipper")[0] is None
