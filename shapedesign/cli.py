@@ -24,7 +24,6 @@ from .cli_support import (
     EXIT_FAILED,
     EXIT_OK,
     InputError,
-    check_output,
     err,
     find_problems_dir,
     guard,
@@ -32,14 +31,15 @@ from .cli_support import (
     load_shaper_file,
     load_spec,
     out,
+    output_plan,
+    plot_formats,
     print_verification,
     result_to_dict,
-    save_figure,
     solution_figure,
     status_text,
     use_agg,
     verification_json,
-    write_json,
+    write_outputs,
 )
 
 __all__ = ["app", "main", "InputError", "find_problems_dir"]
@@ -56,7 +56,10 @@ app = typer.Typer(
 # -- commands --------------------------------------------------------------------------------
 Debug = Annotated[bool, typer.Option("--debug", help="Show tracebacks of errors.")]
 JsonOut = Annotated[Path | None, typer.Option("--json", help="Write the result as JSON here.")]
-PlotOut = Annotated[Path | None, typer.Option("--plot", help="Write a PNG figure here.")]
+PlotOut = Annotated[
+    Path | None,
+    typer.Option("--plot", help="Write a figure here (.png, .pdf, .svg, ...: by extension)."),
+]
 
 
 @app.command()
@@ -71,9 +74,10 @@ def solve(
 ):
     """Design the shaper a problem file asks for, verify it and report."""
     with guard(debug):
-        check_output(json_out, "--json")
-        check_output(plot, "--plot")
-        spec = load_spec(problem, allow_command=True)
+        plan, to = output_plan(
+            [problem], json=("--json", json_out), plot=("--plot", plot, plot_formats())
+        )
+        spec = load_spec(problem, allow_command=True, plan=plan)
         if backend is not None:
             from . import solvers as backends
 
@@ -84,13 +88,10 @@ def solve(
                 update={"solver": spec.solver.model_copy(update={"backend": backend})}
             )
         if spec.kind == "command":
-            raise typer.Exit(_solve_command(spec, problem, json_out, plot))
+            raise typer.Exit(_solve_command(spec, problem, plan, to))
         result = _design(spec, problem)
         report = result.verification  # design() attaches it whenever there is a shaper
-        out.print(
-            f"problem {problem} ({spec.name or 'unnamed'}): objective {spec.objective}",
-            markup=False,
-        )
+        out.print(f"problem {problem} ({spec.name or 'unnamed'}): objective {spec.objective}")
         if spec.description:
             out.print(f"  {spec.description}", markup=False)
         line = f"status {status_text(result.status)}"
@@ -102,23 +103,20 @@ def solve(
             out.print(impulse_table(result.shaper, spec.sample_time))  # title: count, duration
         if report is not None:
             print_verification(spec, report)
-        # Build everything first, then write: a plot that fails leaves no JSON behind either.
+        # Build everything first, then write all or nothing: a plot that fails leaves no JSON.
         data = figure = None
         if json_out is not None:
             data = result_to_dict(result, spec, problem)
         if plot is not None and result.shaper is not None:
             figure = solution_figure(result.shaper, spec)
-        if data is not None:
-            write_json(json_out, data)
-        if figure is not None:
-            save_figure(figure, plot)
-        elif plot is not None:
-            err.print(f"no shaper to plot; {plot} not written", markup=False)
+        write_outputs(plan, (to["json"], data), (to["plot"], figure))
+        if plot is not None and figure is None:
+            err.print(f"no shaper to plot; {plot} not written")
         ok = bool(result.success) and report is not None and report.passed
         raise typer.Exit(EXIT_OK if ok else EXIT_FAILED)
 
 
-def _solve_command(spec, problem: Path, json_out, plot) -> int:
+def _solve_command(spec, problem: Path, plan, to) -> int:
     from .cli_support import command_figure, command_result_to_dict, print_command
     from .command_spec import solve_command
 
@@ -131,12 +129,11 @@ def _solve_command(spec, problem: Path, json_out, plot) -> int:
             where = "field solver.backend: " if str(exc).startswith("backend") else ""
             raise InputError(f"{problem}: {where}{exc}") from exc
     print_command(result, spec, problem)
-    data = command_result_to_dict(result, spec, problem) if json_out is not None else None
-    figure = command_figure(result, spec) if plot is not None and result.success else None
-    if data is not None:
-        write_json(json_out, data)
-    if figure is not None:
-        save_figure(figure, plot)
+    data = command_result_to_dict(result, spec, problem) if to["json"] is not None else None
+    figure = command_figure(result, spec) if to["plot"] is not None and result.success else None
+    write_outputs(plan, (to["json"], data), (to["plot"], figure))
+    if to["plot"] is not None and figure is None:
+        err.print(f"no command to plot; {to['plot'].path} not written")
     return EXIT_OK if result.success else EXIT_FAILED
 
 
@@ -164,12 +161,14 @@ def verify(
 ):
     """Check any shaper against a problem: the same report and exit codes as solve."""
     with guard(debug):
-        check_output(json_out, "--json")
+        inputs = [shaper_file] if problem is None else [shaper_file, problem]
+        plan, to = output_plan(inputs, json=("--json", json_out))
         shaper, data = load_shaper_file(shaper_file, fmt)
         if problem is not None:
-            spec = load_spec(problem)
+            spec = load_spec(problem, plan=plan)
         else:
-            echoed = (data or {}).get("problem", {}).get("spec") if data else None
+            echoed = (data or {}).get("problem")
+            echoed = echoed.get("spec") if isinstance(echoed, dict) else None
             if not isinstance(echoed, dict):
                 raise InputError(f"{shaper_file}: no problem given and none echoed in the file")
             from .spec import parse_problem
@@ -181,10 +180,11 @@ def verify(
         out.print(f"shaper {shaper_file} against {problem or 'its echoed problem'}", markup=False)
         out.print(impulse_table(shaper, spec.sample_time))
         print_verification(spec, report)
+        data = None
         if json_out is not None:
             data = {"verification": verification_json(report), "shaper": shaper.to_dict()}
             data["duration"] = shaper.duration
-            write_json(json_out, data)
+        write_outputs(plan, (to["json"], data))
         raise typer.Exit(EXIT_OK if report.passed else EXIT_FAILED)
 
 
@@ -203,7 +203,7 @@ def library_shaper(
 ):
     """Print a closed-form library shaper (and write it with --json)."""
     with guard(debug):
-        check_output(json_out, "--json")
+        plan, to = output_plan(json=("--json", json_out))
         from .library import get_shaper
         from .sensitivity import insensitivity, residual_vibration
 
@@ -220,8 +220,7 @@ def library_shaper(
         out.print(impulse_table(s))
         out.print(
             f"{s.name or name} at {frequency:g} Hz, damping ratio {damping_ratio:g}: duration "
-            f"{s.duration:.6g} s, V(f) = {v0:.3g}, I({vtol:g}) = {ins:.4f}",
-            markup=False,
+            f"{s.duration:.6g} s, V(f) = {v0:.3g}, I({vtol:g}) = {ins:.4f}"
         )
         if ins == 0.0:
             out.print(
@@ -229,8 +228,7 @@ def library_shaper(
                 "(a published curve fit can miss its own tolerance; solve a problem file instead)",
                 markup=False,
             )
-        if json_out is not None:
-            write_json(json_out, s.to_dict())
+        write_outputs(plan, (to["json"], s.to_dict()))
 
 
 @app.command("list")
@@ -294,7 +292,7 @@ def schema(
 ):
     """Print the JSON Schema of a problem file (for editor completion)."""
     with guard(debug):
-        check_output(output, "--output")
+        plan, to = output_plan(output=("--output", output))
         if kind == "shaper":
             from .spec import problem_schema
 
@@ -306,18 +304,15 @@ def schema(
         else:
             raise InputError(f"--kind {kind}: expected shaper or command")
         text = json.dumps(data, indent=2) + "\n"
-        _emit(text, output)
+        _emit(text, plan, to["output"])
 
 
-def _emit(text: str, output: Path | None) -> None:
-    """Print ``text`` to standard output, or write it atomically to ``output``."""
-    if output is None:
+def _emit(text: str, plan, target) -> None:
+    """Print ``text`` to standard output, or write it atomically to ``target``."""
+    if target is None:
         typer.echo(text, nl=False)
         return
-    from .atomic import write_text
-
-    write_text(output, text)
-    err.print(f"wrote {output}", markup=False)
+    write_outputs(plan, (target, text))
 
 
 @app.command()
@@ -346,7 +341,7 @@ def export(
             raise InputError(f"--sample-time: not used by --format {key} (only csv and c)")
         if sample_time is not None and not (sample_time > 0 and np.isfinite(sample_time)):
             raise InputError(f"--sample-time {sample_time}: expected a number of seconds > 0")
-        check_output(output, "--output")
+        plan, to = output_plan([shaper_file], output=("--output", output))
         shaper, _ = load_shaper_file(shaper_file)
         options = {"prefix": prefix, "method": method} if key == "c" else {}
         if key == "klipper":
@@ -365,7 +360,7 @@ def export(
             )
         for warning in firmware_warnings(shaper, key):
             err.print(f"warning: {warning}", markup=False)
-        _emit(text, output)
+        _emit(text, plan, to["output"])
 
 
 @app.command()
@@ -408,9 +403,10 @@ def sweep(
             values = parse_range(text)
         except ValueError as exc:
             raise InputError(f"{option} {text}: {exc}") from None
-        check_output(json_out, "--json")
-        check_output(plot, "--plot")
-        spec = load_spec(problem)
+        plan, to = output_plan(
+            [problem], json=("--json", json_out), plot=("--plot", plot, plot_formats())
+        )
+        spec = load_spec(problem, plan=plan)
         try:
             result = run_sweep(spec, parameter, values, jobs=jobs, console=err, source=problem)
         except SweepError as exc:
@@ -418,11 +414,12 @@ def sweep(
         out.print(result.table())
         if not result.monotone():
             out.print("note: durations are not monotone in the swept parameter", markup=False)
-        if json_out is not None:
-            write_json(json_out, result.to_dict())
+        figure = None
         if plot is not None:
             use_agg()
-            save_figure(plot_sweep(result), plot)
+            figure = plot_sweep(result)
+        data = result.to_dict() if json_out is not None else None
+        write_outputs(plan, (to["json"], data), (to["plot"], figure))
         raise typer.Exit(EXIT_OK if result.all_success else EXIT_FAILED)
 
 

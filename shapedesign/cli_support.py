@@ -29,8 +29,10 @@ __all__ = [
     "err",
 ]
 
-out = Console(highlight=False, soft_wrap=True)
-err = Console(stderr=True, highlight=False, soft_wrap=True)
+# No markup and no emoji codes: problem names, file names and messages are user text, and
+# "a:b:c" must print as typed, not as an emoji (nor "[bold]" as a style).
+out = Console(highlight=False, soft_wrap=True, markup=False, emoji=False)
+err = Console(stderr=True, highlight=False, soft_wrap=True, markup=False, emoji=False)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
@@ -50,9 +52,10 @@ def guard(debug: bool):
     except Exception as exc:
         if debug:
             raise
+        from .atomic import OutputError
         from .spec import ProblemError
 
-        if isinstance(exc, (InputError, ProblemError)):
+        if isinstance(exc, (InputError, ProblemError, OutputError)):
             err.print(f"error: {exc}", markup=False)
             raise typer.Exit(EXIT_BAD_INPUT) from None
         err.print(
@@ -60,19 +63,6 @@ def guard(debug: bool):
             markup=False,
         )
         raise typer.Exit(EXIT_INTERNAL) from None
-
-
-def check_output(path: Path | None, option: str) -> None:
-    """Fail before any work when an output file cannot be written."""
-    if path is None:
-        return
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"{option} {path}: directory {parent} does not exist")
-    if path.is_dir():
-        raise InputError(f"{option} {path}: is a directory, expected a file name")
-    if not os.access(parent, os.W_OK):
-        raise InputError(f"{option} {path}: directory {parent} is not writable")
 
 
 def plain_json(value):
@@ -86,25 +76,71 @@ def plain_json(value):
     return value
 
 
-def write_json(path: Path, data: dict) -> None:
-    from .atomic import write_text
+def output_plan(inputs=(), **outputs):
+    """Check every output file before any work: ``(plan, targets)``.
 
-    write_text(path, json.dumps(plain_json(data), indent=2, allow_nan=False) + "\n")
-    err.print(f"wrote {path}", markup=False)
+    Parameters
+    ----------
+    inputs : iterable of path-like
+        The files the command reads; no output may be one of them.
+    **outputs : (option, path) or (option, path, formats)
+        One entry per output, e.g. ``json=("--json", json_out)``; ``path`` may be ``None``.
+
+    Returns
+    -------
+    plan : shapedesign.atomic.OutputPlan
+    targets : dict
+        The same keys, each an :class:`~shapedesign.atomic.OutputTarget` or ``None``.
+
+    Raises
+    ------
+    shapedesign.atomic.OutputError
+        Naming the option, the path and why it cannot be written (exit 2).
+    """
+    from .atomic import OutputPlan
+
+    plan = OutputPlan(inputs)
+    return plan, {
+        key: plan.claim(path, option, *rest) for key, (option, path, *rest) in outputs.items()
+    }
 
 
-def save_figure(fig, path: Path) -> None:
-    """Save a matplotlib figure atomically and close it."""
-    import matplotlib.pyplot as plt
+def plot_formats() -> tuple[str, ...]:
+    """Extensions ``--plot`` accepts (those matplotlib can write)."""
+    from .atomic import figure_formats
 
-    from .atomic import atomic_path
+    return figure_formats()
 
+
+def write_outputs(plan, *items) -> None:
+    """Write ``(target, payload)`` pairs all together or not at all, then say what was written.
+
+    A payload is a ``dict`` (written as JSON, NaN as ``null``), a ``str`` (written as is) or a
+    matplotlib figure (saved at 120 dpi, then closed); pairs whose target or payload is ``None``
+    are skipped.
+    """
+    staged = [(t, p) for t, p in items if t is not None and p is not None]
     try:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        with plan.transaction() as tx:
+            for target, payload in staged:
+                if isinstance(payload, dict):
+                    text = json.dumps(plain_json(payload), indent=2, allow_nan=False) + "\n"
+                    tx.write_text(target, text)
+                elif isinstance(payload, str):
+                    tx.write_text(target, payload)
+                else:
+                    tx.write_with(
+                        target, lambda tmp, f=payload: f.savefig(tmp, dpi=120, bbox_inches="tight")
+                    )
     finally:
-        plt.close(fig)
-    err.print(f"wrote {path}", markup=False)
+        figures = [p for _, p in staged if not isinstance(p, (dict, str))]
+        if figures:
+            import matplotlib.pyplot as plt
+
+            for fig in figures:
+                plt.close(fig)
+    for target, _ in staged:
+        err.print(f"wrote {target.path}")
 
 
 def use_agg() -> None:
@@ -115,8 +151,22 @@ def use_agg() -> None:
 
 
 # -- inputs ----------------------------------------------------------------------------------
-def load_spec(path: Path, allow_command: bool = False):
-    """A problem file: a shaper spec, or (``allow_command``) a ``kind: command`` spec."""
+def load_spec(path: Path, allow_command: bool = False, plan=None):
+    """A problem file: a shaper spec, or (``allow_command``) a ``kind: command`` spec.
+
+    With an :class:`~shapedesign.atomic.OutputPlan`, the files the problem reads (its spectrum
+    CSV) join the plan's inputs, so no output may replace them either.
+    """
+    from .spec import referenced_files
+
+    spec = _load_spec(path, allow_command)
+    if plan is not None:
+        for extra in referenced_files(path):
+            plan.add_input(extra)
+    return spec
+
+
+def _load_spec(path: Path, allow_command: bool):
     from .spec import ProblemError, load_problem
 
     try:

@@ -23,9 +23,9 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import Field, ValidationError
 
-from .spec import ProblemError, _field_path, _node_line, read_problem_yaml
+from .problem_file import ProblemError, ProblemModel, node_line, problem_error, read_yaml
 
 __all__ = [
     "TwoMassPlant",
@@ -42,8 +42,8 @@ __all__ = [
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class _Model(ProblemModel):
+    """Unknown keys refused, frozen, booleans never read as numbers."""
 
 
 class TwoMassPlant(_Model):
@@ -117,27 +117,18 @@ def parse_command_problem(data, path=None, node=None) -> CommandSpec:
     try:
         return CommandSpec.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = tuple(err["loc"])
-        msg = err["msg"].removeprefix("Value error, ")
-        if err["type"] == "extra_forbidden":
-            msg = "unknown key"
-        elif err["type"] == "missing":
-            msg = "required field is missing"
-        elif err["type"] == "union_tag_invalid":
-            msg = "expected plant type two_mass, spring_mass or crane"
+        if exc.errors()[0]["type"] == "union_tag_invalid":
+            message = "expected plant type two_mass, spring_mass or crane"
+            line = node_line(node, ("plant",))
+            raise ProblemError(message, path=path, field="plant", line=line) from None
         # pydantic puts the plant's tag into the location (plant.two_mass.m1); the file has not.
-        tags = ("two_mass", "spring_mass", "crane")
-        loc = tuple(
-            p for i, p in enumerate(loc) if not (i == 1 and loc[0] == "plant" and p in tags)
-        )
-        field, line = _field_path(loc), _node_line(node, loc)
-        raise ProblemError(msg, path=path, field=field or None, line=line) from None
+        tags = {"plant": ("two_mass", "spring_mass", "crane")}
+        raise problem_error(exc, path, node, drop_after=tags) from None
 
 
 def load_command_problem(path) -> CommandSpec:
     """Load a ``kind: command`` YAML file (errors as in :func:`shapedesign.spec.load_problem`)."""
-    data, node = read_problem_yaml(path)
+    data, node = read_yaml(path)
     if data is None:
         raise ProblemError("problem file is empty", path=path)
     return parse_command_problem(data, path=path, node=node)

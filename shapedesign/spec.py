@@ -14,12 +14,18 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import (
-    BaseModel,
-    ConfigDict,
     Field,
     ValidationError,
     field_validator,
     model_validator,
+)
+
+from .problem_file import (
+    ProblemError,
+    ProblemModel,
+    node_line,
+    problem_error,
+    read_yaml,
 )
 
 __all__ = [
@@ -35,11 +41,12 @@ __all__ = [
     "read_problem_yaml",
     "parse_problem",
     "problem_schema",
+    "referenced_files",
 ]
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class _Model(ProblemModel):
+    """Unknown keys refused, frozen, booleans never read as numbers."""
 
 
 class _FieldError(ValueError):
@@ -363,75 +370,6 @@ class ShaperSpec(_Model):
         return self.amplitudes.min < 0
 
 
-class ProblemError(ValueError):
-    """A problem file or spec that cannot be used; the message names the file and field.
-
-    Attributes
-    ----------
-    path : str or None
-        Problem file.
-    field : str or None
-        Dotted field path, e.g. ``modes.0.tolerance``.
-    line : int or None
-        1-based line in the file, when the YAML parser knows it.
-    """
-
-    def __init__(self, message: str, path=None, field=None, line=None):
-        self.path = None if path is None else str(path)
-        self.field = field
-        self.line = line
-        where = self.path or "problem"
-        if line is not None:
-            where += f":{line}"
-        if field:
-            where += f": {field}"
-        super().__init__(f"{where}: {message}")
-
-
-def _node_line(node, loc) -> int | None:
-    """1-based line of the YAML node at ``loc`` (a pydantic error location), if it exists."""
-    import yaml
-
-    line = node.start_mark.line + 1 if node is not None else None
-    for key in loc:
-        if isinstance(node, yaml.MappingNode):
-            match = [v for k, v in node.value if k.value == str(key)]
-            if not match:
-                return line
-            node = match[0]
-        elif isinstance(node, yaml.SequenceNode) and isinstance(key, int):
-            if key >= len(node.value):
-                return line
-            node = node.value[key]
-        else:
-            continue
-        line = node.start_mark.line + 1
-    return line
-
-
-def _field_path(loc) -> str:
-    # pydantic puts the union member it tried ('float', 'Range', ...) into the location;
-    # users know only their own keys.
-    keep = [str(p) for p in loc if not (isinstance(p, str) and (p[:1].isupper() or "[" in p))]
-    keep = [p for p in keep if p not in ("float", "int", "bool", "str", "constrained-float")]
-    return ".".join(keep)
-
-
-def _most_relevant(errors: list[dict]) -> dict:
-    """First error, preferring the union branch that matches the input's type.
-
-    A field such as ``frequency: {min: 2, max: 1}`` fails both as a number and as a range; the
-    user wrote a range, so the range's complaint is the one to show.
-    """
-    first = _field_path(errors[0]["loc"])
-    same = [e for e in errors if _field_path(e["loc"]) == first]
-    for err in same:
-        branch_is_range = any(isinstance(p, str) and "Range" in p for p in err["loc"])
-        if branch_is_range == isinstance(err.get("input"), dict) or err["type"] == "missing":
-            return err
-    return errors[0]
-
-
 def parse_problem(data, path=None, node=None) -> ShaperSpec:
     """Validate plain data (a parsed YAML mapping) into a :class:`ShaperSpec`.
 
@@ -448,16 +386,7 @@ def parse_problem(data, path=None, node=None) -> ShaperSpec:
     try:
         spec = ShaperSpec.model_validate(data)
     except ValidationError as exc:
-        err = _most_relevant(exc.errors())
-        loc = tuple(err["loc"]) + getattr(err.get("ctx", {}).get("error"), "field", ())
-        msg = err["msg"].removeprefix("Value error, ")
-        if err["type"] == "extra_forbidden":
-            msg = "unknown key"
-        elif err["type"] == "missing":
-            msg = "required field is missing"
-        raise ProblemError(
-            msg, path=path, field=_field_path(loc) or None, line=_node_line(node, loc)
-        ) from None
+        raise problem_error(exc, path, node) from None
     if spec.spectrum is not None and spec.spectrum.file is not None:
         spec = _resolve_spectrum(spec, path, node)
     return spec
@@ -470,13 +399,14 @@ def _resolve_spectrum(spec: ShaperSpec, path, node) -> ShaperSpec:
     spectrum = spec.spectrum
     base = Path(path).parent if path is not None else Path.cwd()
     csv_path = (base / spectrum.file).resolve()
-    line = _node_line(node, ("spectrum", "file"))
+    line = node_line(node, ("spectrum", "file"))
 
     def fail(message):
         return ProblemError(message, path=path, field="spectrum.file", line=line)
 
     try:
-        with open(csv_path, newline="", encoding="utf-8") as handle:
+        # utf-8-sig: a spreadsheet's byte-order mark must not become part of the first header.
+        with open(csv_path, newline="", encoding="utf-8-sig") as handle:
             rows = [r for r in csv.reader(handle) if r and not r[0].lstrip().startswith("#")]
     except OSError as exc:
         raise fail(f"cannot read spectrum file {csv_path}: {exc.strerror or exc}") from None
@@ -499,35 +429,32 @@ def _resolve_spectrum(spec: ShaperSpec, path, node) -> ShaperSpec:
     try:
         inline = Spectrum(frequencies=freqs, weights=weights)
     except ValidationError as exc:
-        raise fail(f"spectrum file {csv_path}: {exc.errors()[0]['msg']}") from None
+        error = exc.errors()[0]
+        where = ".".join(map(str, error["loc"]))
+        message = error["msg"].removeprefix("Value error, ")
+        raise fail(f"spectrum file {csv_path}: {where + ': ' if where else ''}{message}") from None
     return spec.model_copy(update={"spectrum": inline})
 
 
-def read_problem_yaml(path):
-    """Parse a YAML problem file: ``(data, node)``, the plain data and the node tree (for lines).
+#: Parse a YAML problem file: ``(data, node)`` (YAML 1.2, duplicate keys refused).
+read_problem_yaml = read_yaml
 
-    Raises
-    ------
-    ProblemError
-        For a missing or unreadable file or malformed YAML, naming the file (and the line).
+
+def referenced_files(path) -> list[Path]:
+    """Files a problem file reads besides itself (its spectrum CSV), as absolute paths.
+
+    An output may replace none of them. A file that cannot be parsed names none (loading it
+    reports the error).
     """
-    import yaml
-
-    path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ProblemError(f"cannot read problem file: {exc.strerror or exc}", path=path) from None
-    except UnicodeDecodeError as exc:
-        reason = f"not UTF-8 text ({exc.reason})"
-        raise ProblemError(f"cannot read problem file: {reason}", path=path) from None
-    try:
-        return yaml.safe_load(text), yaml.compose(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise ProblemError(f"malformed YAML: {problem}", path=path, line=line) from None
+        data, _ = read_yaml(path)
+    except ProblemError:
+        return []
+    spectrum = data.get("spectrum") if isinstance(data, dict) else None
+    name = spectrum.get("file") if isinstance(spectrum, dict) else None
+    if not isinstance(name, str):
+        return []
+    return [(Path(path).parent / name).resolve()]
 
 
 def load_problem(path) -> ShaperSpec:
