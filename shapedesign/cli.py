@@ -156,6 +156,15 @@ def verify(
         typer.Argument(help="YAML problem file (default: the spec inside a solve --json result)."),
     ] = None,
     fmt: Annotated[str | None, typer.Option("--format", help="Shaper file format.")] = None,
+    firmware: Annotated[
+        str | None,
+        typer.Option(
+            "--firmware",
+            help="Read SHAPER_FILE as this firmware's config (klipper, kalico, rrf-3.5, "
+            "rrf-3.6, marlin-ft) and verify the shaper it executes.",
+        ),
+    ] = None,
+    axis: Annotated[str | None, typer.Option(help="Axis of the firmware config.")] = None,
     json_out: JsonOut = None,
     debug: Debug = False,
 ):
@@ -163,7 +172,16 @@ def verify(
     with guard(debug):
         inputs = [shaper_file] if problem is None else [shaper_file, problem]
         plan, to = output_plan(inputs, json=("--json", json_out))
-        shaper, data = load_shaper_file(shaper_file, fmt)
+        if firmware is not None and fmt is not None:
+            raise InputError("--firmware and --format: give one of them")
+        if firmware is not None:
+            from .cli_support import shaper_format
+            from .firmware import TARGETS
+
+            fmt = shaper_format(firmware, "--firmware")
+            if fmt not in TARGETS:
+                raise InputError(f"--firmware {firmware}: expected one of {', '.join(TARGETS)}")
+        shaper, data = load_shaper_file(shaper_file, fmt, axis)
         if problem is not None:
             spec = load_spec(problem, plan=plan)
         else:
@@ -318,34 +336,46 @@ def _emit(text: str, plan, target) -> None:
 @app.command()
 def export(
     shaper_file: Annotated[Path, typer.Argument(help="Shaper: JSON, or an export format.")],
-    fmt: Annotated[str, typer.Option("--format", help="json, csv, c, rrf or klipper.")] = "json",
+    fmt: Annotated[
+        str,
+        typer.Option(
+            "--format", help="json, csv, c, klipper, kalico, rrf-3.5, rrf-3.6 or marlin-ft."
+        ),
+    ] = "json",
     sample_time: Annotated[
         float | None, typer.Option(help="Controller sample time, s (csv, c).")
     ] = None,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="Write here.")] = None,
     prefix: Annotated[str, typer.Option(help="C identifier prefix.")] = "SHAPER",
-    axis: Annotated[str, typer.Option(help="Klipper axis (x, y or z).")] = "x",
+    axis: Annotated[str, typer.Option(help="Firmware axis (x or y).")] = "x",
     method: Annotated[
         str, typer.Option(help="How the C/CSV sample form moves impulses onto the grid.")
     ] = "linear",
     debug: Debug = False,
 ):
-    """Write a shaper as JSON, CSV, a C header, RepRapFirmware M593 or Klipper config."""
-    with guard(debug):
-        from .export import FORMATS, export_shaper, firmware_warnings
+    """Write a shaper as JSON, CSV, a C header, or a firmware config line it will load.
 
-        key = fmt.lower()
-        if key not in FORMATS:
-            raise InputError(f"--format {fmt}: expected one of {', '.join(FORMATS)}")
-        if sample_time is not None and not FORMATS[key].sampled:
+    Firmware text is read back by a model of that firmware and written only when the firmware
+    executes the shaper as designed; otherwise exit 1 with the reason and nothing written.
+    """
+    with guard(debug):
+        from .cli_support import shaper_format
+        from .export import FORMATS, export_shaper
+
+        key = shaper_format(fmt)
+        if sample_time is not None and (key not in FORMATS or not FORMATS[key].sampled):
             raise InputError(f"--sample-time: not used by --format {key} (only csv and c)")
         if sample_time is not None and not (sample_time > 0 and np.isfinite(sample_time)):
             raise InputError(f"--sample-time {sample_time}: expected a number of seconds > 0")
         plan, to = output_plan([shaper_file], output=("--output", output))
         shaper, _ = load_shaper_file(shaper_file)
+        if key not in FORMATS:
+            text = _firmware_text(shaper, key, axis, shaper_file)
+            if text is None:
+                raise typer.Exit(EXIT_FAILED)
+            _emit(text, output)
+            return
         options = {"prefix": prefix, "method": method} if key == "c" else {}
-        if key == "klipper":
-            options["axis"] = axis
         if key == "csv" and sample_time is not None:
             options["method"] = method
         try:
@@ -358,9 +388,20 @@ def export(
                 "check the result with shapedesign verify",
                 markup=False,
             )
-        for warning in firmware_warnings(shaper, key):
-            err.print(f"warning: {warning}", markup=False)
         _emit(text, plan, to["output"])
+
+
+def _firmware_text(shaper, target: str, axis: str, source: Path) -> str | None:
+    """The verified config text, or ``None`` after printing why the firmware cannot carry it."""
+    from .firmware import FirmwareLimitError, emit
+
+    try:
+        return emit(shaper, target, axis=axis)
+    except FirmwareLimitError as exc:
+        err.print(f"{source}: not exported: {exc}", markup=False)
+        return None
+    except ValueError as exc:  # the axis
+        raise InputError(f"--axis {axis}: {exc}") from None
 
 
 @app.command()

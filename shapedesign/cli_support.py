@@ -193,26 +193,48 @@ def json_error(path: Path, exc: json.JSONDecodeError) -> InputError:
     return InputError(f"{path}:{exc.lineno}: malformed JSON: {exc.msg} (column {exc.colno})")
 
 
-def load_shaper_file(path: Path, fmt: str | None = None):
-    """A shaper from a file: JSON (a shaper or a ``solve --json`` result) or any export format.
+def shaper_format(fmt: str, option: str = "--format") -> str:
+    """``fmt`` checked against the file formats and firmware targets (InputError naming them)."""
+    from .export import FORMATS
+    from .firmware import TARGETS
 
-    The format comes from ``fmt`` or the suffix (``.json``, ``.csv``, ``.h``, ``.g``/``.gcode``
-    for RepRapFirmware, ``.cfg`` for Klipper). Returns ``(shaper, data)`` with ``data`` the
-    parsed JSON mapping (or ``None``).
+    key = str(fmt).strip().lower()
+    if key == "rrf":
+        raise InputError(
+            f"{option} rrf: RepRapFirmware 3.5 and 3.6 read the same M593 line as different "
+            "shapers; expected rrf-3.5 or rrf-3.6"
+        )
+    if key not in FORMATS and key not in TARGETS:
+        raise InputError(f"{option} {fmt}: expected one of {', '.join([*FORMATS, *TARGETS])}")
+    return key
+
+
+def load_shaper_file(path: Path, fmt: str | None = None, axis: str | None = None):
+    """A shaper from a file: JSON (a shaper or a ``solve --json`` result), an export format, or
+    a firmware config (the shaper that firmware executes, :func:`shapedesign.firmware.parse`).
+
+    The format comes from ``fmt`` or the suffix (``.json``, ``.csv``, ``.h``; ``.cfg`` is read
+    as a Kalico/Klipper ``[input_shaper]`` section; G-code needs ``fmt``: ``rrf-3.5``,
+    ``rrf-3.6`` or ``marlin-ft`` read it differently). ``axis`` selects the config's axis.
+    Returns ``(shaper, data)`` with ``data`` the parsed JSON mapping (or ``None``).
 
     Raises
     ------
     InputError
         Naming the file, the field and what was expected.
     """
-    from .export import FORMATS, parse_shaper
+    from .export import parse_shaper
+    from .firmware import TARGETS, FirmwareConfigError
+    from .firmware import parse as firmware_parse
     from .shaper import Shaper
 
-    by_suffix = {".json": "json", ".csv": "csv", ".h": "c", ".g": "rrf", ".gcode": "rrf"}
-    by_suffix[".cfg"] = "klipper"
-    fmt = fmt or by_suffix.get(path.suffix.lower(), "json")
-    if fmt not in FORMATS:
-        raise InputError(f"--format {fmt}: expected one of {', '.join(FORMATS)}")
+    by_suffix = {".json": "json", ".csv": "csv", ".h": "c", ".cfg": "kalico"}
+    if fmt is None and path.suffix.lower() in (".g", ".gcode", ".nc"):
+        raise InputError(
+            f"{path}: G-code needs --format (or --firmware) rrf-3.5, rrf-3.6 or marlin-ft: "
+            "they execute the same text differently"
+        )
+    fmt = shaper_format(fmt) if fmt else by_suffix.get(path.suffix.lower(), "json")
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
@@ -222,6 +244,11 @@ def load_shaper_file(path: Path, fmt: str | None = None):
         raise InputError(f"{path}: cannot read shaper file: {reason}") from None
     if not text.strip():
         raise InputError(f"{path}: shaper file is empty")
+    if fmt in TARGETS:
+        try:
+            return firmware_parse(text, fmt, axis), None
+        except (FirmwareConfigError, ValueError) as exc:
+            raise InputError(f"{path}: {fmt} would not load this config: {exc}") from None
     if fmt != "json":
         try:
             return parse_shaper(text, fmt), None

@@ -29,6 +29,7 @@ __all__ = [
     "zv",
     "zvd",
     "zvdd",
+    "zvddd",
     "zvdn",
     "mzv",
     "ei",
@@ -40,6 +41,7 @@ __all__ = [
     "get_shaper",
     "ShaperInfo",
     "SHAPERS",
+    "ALIASES",
 ]
 
 #: Tolerance the published damped fits of the multi-hump EI shapers were made for.
@@ -131,6 +133,11 @@ def zvd(frequency: float, damping_ratio: float = 0.0) -> Shaper:
 def zvdd(frequency: float, damping_ratio: float = 0.0) -> Shaper:
     """ZVDD: zero vibration and two zero derivatives (Singer & Seering 1990); exact."""
     return zvdn(2, frequency, damping_ratio)
+
+
+def zvddd(frequency: float, damping_ratio: float = 0.0) -> Shaper:
+    """ZVDDD: zero vibration and three zero derivatives (``zvdn(3, ...)``); exact."""
+    return zvdn(3, frequency, damping_ratio)
 
 
 def mzv(frequency: float, damping_ratio: float = 0.0) -> Shaper:
@@ -519,10 +526,18 @@ _ENTRIES = (
 SHAPERS: Mapping[str, ShaperInfo] = MappingProxyType({e.name: e for e in _ENTRIES})
 
 
+#: Names users type (Klipper's and RepRapFirmware's spellings) -> ``(registry name, fixed
+#: parameters)``.
+ALIASES: Mapping[str, tuple[str, Mapping[str, object]]] = MappingProxyType(
+    {"2hump_ei": ("ei2", {}), "3hump_ei": ("ei3", {}), "zvddd": ("zvdn", {"n": 3})}
+)
+
+
 def get_shaper(name: str, **params) -> Shaper:
     """Library shaper by name, e.g. ``get_shaper("ei", frequency=2.0, tolerance=0.03)``.
 
-    Names are case-insensitive and ``-`` may stand for ``_`` (``"UM-ZV"``).
+    Names are case-insensitive and ``-`` may stand for ``_`` (``"UM-ZV"``); the aliases of
+    :data:`ALIASES` (``2hump_ei``, ``3hump_ei``, ``zvddd``) name the same shapers.
 
     Raises
     ------
@@ -530,8 +545,14 @@ def get_shaper(name: str, **params) -> Shaper:
         For an unknown name (the message lists the valid names) or bad parameters.
     """
     key = str(name).strip().lower().replace("-", "_")
+    if key in ALIASES:
+        key, fixed = ALIASES[key]
+        if set(fixed) & set(params):
+            raise ValueError(f"{name!r} fixes {', '.join(fixed)}; use {key!r} to choose it")
+        params = {**params, **fixed}
     if key not in SHAPERS:
-        raise ValueError(f"unknown shaper {name!r}; valid names: {', '.join(SHAPERS)}")
+        valid = ", ".join([*SHAPERS, *ALIASES])
+        raise ValueError(f"unknown shaper {name!r}; valid names: {valid}")
     info = SHAPERS[key]
     allowed = {"frequency", "damping_ratio", *info.parameters}
     unknown = sorted(set(params) - allowed)

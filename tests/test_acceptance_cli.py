@@ -55,7 +55,8 @@ def test_verify_a_hand_typed_rrf_shaper(tmp_path):
     expected = Shaper([0.3344, 0.8222 - 0.3344, 1 - 0.8222], [0.0, 0.012563, 0.025126])
     narrow = write(tmp_path / "narrow.yaml", PRINTER.format(lo=36, hi=44))
     report = tmp_path / "narrow.json"
-    ok = run("verify", typed, narrow, "--json", report)
+    # Running sums and intervals: what RepRapFirmware 3.5 reads (3.6 reads another shaper).
+    ok = run("verify", "--firmware", "rrf-3.5", typed, narrow, "--json", report)
     assert ok.exit_code == 0, ok.output
     assert "verification PASSED" in ok.stdout
     data = json.loads(report.read_text())
@@ -66,7 +67,7 @@ def test_verify_a_hand_typed_rrf_shaper(tmp_path):
     assert data["verification"]["worst_vibration"] == pytest.approx(worst, rel=1e-4)
     # The same shaper cannot hold a +-25 % band: exit 1, and the report says where it fails.
     wide = write(tmp_path / "wide.yaml", PRINTER.format(lo=30, hi=50))
-    bad = run("verify", typed, wide, "--json", report)
+    bad = run("verify", "--firmware", "rrf-3.5", typed, wide, "--json", report)
     assert bad.exit_code == 1, bad.output
     assert "verification FAILED" in bad.stdout and "worst at f = 30 Hz" in bad.stdout
     data = json.loads(report.read_text())

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from cli_helpers import PROBLEMS, assert_bad_input, run, runner, write
 
-from shapedesign import export, library
+from shapedesign import export, firmware, library
 from shapedesign.cli import app
 from shapedesign.shaper import Shaper
 from shapedesign.spec import ProblemError
@@ -103,12 +103,23 @@ def test_verify_passes_and_fails_with_exit_codes(tmp_path):
     assert "verification FAILED" in bad.stdout and "FAIL mode[0].vibration" in bad.stdout
 
 
-@pytest.mark.parametrize("fmt", ["csv", "c", "rrf", "klipper"])
-def test_verify_reads_firmware_formats(tmp_path, fmt):
+@pytest.mark.parametrize("fmt", ["csv", "c"])
+def test_verify_reads_export_formats(tmp_path, fmt):
     suffix = export.FORMATS[fmt].suffix
     path = tmp_path / f"ei{suffix}"
     path.write_text(export.export_shaper(library.ei(1.0), fmt))
     result = run("verify", path, write(tmp_path / "band.yaml", EI_BAND))
+    assert result.exit_code == 0, result.output
+
+
+@pytest.mark.parametrize("target", ["kalico", "rrf-3.5", "rrf-3.6"])
+def test_verify_reads_firmware_configs(tmp_path, target):
+    path = tmp_path / f"ei{firmware.TARGETS[target].suffix}"
+    path.write_text(firmware.emit(library.ei(10.0), target))
+    band = write(
+        tmp_path / "band.yaml", EI_BAND.replace("0.8003", "8.003").replace("1.1997", "11.997")
+    )
+    result = run("verify", "--firmware", target, path, band)
     assert result.exit_code == 0, result.output
 
 
@@ -199,29 +210,51 @@ def test_export_command_formats_round_trip(tmp_path):
     src = tmp_path / "zv.json"
     s = library.zv(37.0, 0.1)
     src.write_text(export.to_json(s))
-    for fmt in ("json", "csv", "c", "rrf", "klipper"):
+    for fmt in ("json", "csv", "c"):
         result = run("export", src, "--format", fmt)
         assert result.exit_code == 0, result.output
         assert export.parse_shaper(result.stdout, fmt).isclose(s, atol=1e-11)
+    for target in firmware.TARGETS:  # every firmware carries a damped ZV (Klipper by name)
+        result = run("export", src, "--format", target, "--axis", "y")
+        assert result.exit_code == 0, result.output
+        executed = firmware.parse(result.stdout, target, axis="y")
+        assert np.allclose(executed.amplitudes, s.amplitudes, atol=1e-6)
+        assert np.max(np.abs(executed.times - s.times)) <= firmware.TARGETS[target].time_tolerance(
+            s
+        )
     header = tmp_path / "zv.h"
     assert run("export", src, "--format", "c", "--sample-time", 0.001, "-o", header).exit_code == 0
     taps = export.parse_c_header(header.read_text(), taps=True)
     assert taps.is_aligned(0.001) and taps.isclose(s.discretize(0.001), atol=1e-15)
-    long = tmp_path / "zvd.json"
-    long.write_text(export.to_json(library.zvd(1.0)))
-    warned = run("export", long, "--format", "klipper")
-    assert warned.exit_code == 0 and "warning: Klipper rejects" in warned.stderr
+
+
+def test_export_refuses_what_the_firmware_cannot_load(tmp_path):
+    six = tmp_path / "zvdddd.json"
+    six.write_text(export.to_json(library.zvdn(4, 40.0, 0.1)))
+    out = tmp_path / "shaper.g"
+    refused = run("export", six, "--format", "rrf-3.6", "-o", out)
+    assert refused.exit_code == 1 and refused.stdout == ""
+    assert "6 impulses, at most 5" in refused.stderr and "kalico" in refused.stderr
+    assert not out.exists()
+    ei = tmp_path / "ei.json"
+    ei.write_text(export.to_json(library.ei(40.0, 0.1)))
+    named_only = run("export", ei, "--format", "marlin-ft")
+    assert named_only.exit_code == 1 and "only its named shapers" in named_only.stderr
+    unnormalised = tmp_path / "half.json"
+    unnormalised.write_text(Shaper([0.5, 0.2], [0.0, 0.01]).to_json())
+    assert "sum to 0.7" in run("export", unnormalised, "--format", "rrf-3.6").stderr
 
 
 def test_export_bad_input(tmp_path):
     src = tmp_path / "zv.json"
-    src.write_text(export.to_json(library.zv(1.0)))
-    assert_bad_input(run("export", src, "--format", "yaml"), "--format yaml", "klipper")
-    assert_bad_input(run("export", src, "--format", "rrf", "--sample-time", 0.001), "--sample-time")
+    src.write_text(export.to_json(library.zv(40.0)))
+    assert_bad_input(run("export", src, "--format", "yaml"), "--format yaml", "rrf-3.6")
+    assert_bad_input(run("export", src, "--format", "rrf"), "--format rrf", "rrf-3.5 or rrf-3.6")
+    assert_bad_input(
+        run("export", src, "--format", "rrf-3.6", "--sample-time", 0.001), "--sample-time"
+    )
     assert_bad_input(run("export", src, "--format", "c", "--sample-time", -1), "--sample-time -1")
-    unnormalised = tmp_path / "half.json"
-    unnormalised.write_text(Shaper([0.5, 0.2], [0.0, 0.5]).to_json())
-    assert_bad_input(run("export", unnormalised, "--format", "rrf"), str(unnormalised), "sum to 1")
+    assert_bad_input(run("export", src, "--format", "kalico", "--axis", "q"), "--axis q")
     out = tmp_path / "x.g"
     assert_bad_input(
         run("export", src, "--format", "c", "--method", "cubic", "--sample-time", 0.3, "-o", out),

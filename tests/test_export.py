@@ -31,11 +31,10 @@ LIBRARY = [
 def test_round_trip_library_shapers(fmt, shaper):
     text = export.export_shaper(shaper, fmt)
     back = export.parse_shaper(text, fmt)
-    # JSON, CSV, C and Klipper write repr() floats: exact. RRF writes 12 fixed decimals.
-    atol = 1e-11 if fmt == "rrf" else 0.0
+    # JSON, CSV and C write repr() floats: exact.
     assert back.n_impulses == shaper.n_impulses
-    np.testing.assert_allclose(back.amplitudes, shaper.amplitudes, rtol=1e-15, atol=atol)
-    np.testing.assert_allclose(back.times, shaper.times, rtol=1e-15, atol=atol * 10)
+    np.testing.assert_allclose(back.amplitudes, shaper.amplitudes, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(back.times, shaper.times, rtol=1e-15, atol=0)
 
 
 @given(
@@ -51,83 +50,6 @@ def test_round_trip_random_positive_shapers(shaper, fmt):
 def test_round_trip_signed_shapers_exact_formats(shaper):
     for fmt in ("json", "csv", "c"):
         assert export.parse_shaper(export.export_shaper(shaper, fmt), fmt) == shaper
-
-
-def test_rrf_matches_reprapfirmware_zvd_coefficients():
-    # RepRapFirmware's own ZVD (AxisShaper.cpp): j = 1 + 2K + K^2, coefficients[0] = 1/j,
-    # coefficients[1] = coefficients[0] + 2K/j, both durations half a damped period.
-    f, z = 40.0, 0.1
-    k = math.exp(-z * math.pi / math.sqrt(1 - z * z))
-    j = 1 + 2 * k + k * k
-    half_period = 0.5 / (f * math.sqrt(1 - z * z))
-    line = export.to_rrf(library.zvd(f, z))
-    h = [float(x) for x in line.split(" H")[1].split()[0].split(":")]
-    t = [float(x) for x in line.split(" T")[1].split()[0].split(":")]
-    np.testing.assert_allclose(h, [1 / j, 1 / j + 2 * k / j], atol=1e-12)
-    np.testing.assert_allclose(t, [half_period, half_period], atol=1e-12)
-    assert line.startswith('M593 P"custom" H')
-
-
-def test_rrf_parses_the_documented_example():
-    # RRF documentation example: M593 P"custom" H0.4:0.7 T0.0135:0.0135
-    s = export.parse_rrf('M593 P"custom" H0.4:0.7 T0.0135:0.0135 ; comment H9')
-    np.testing.assert_allclose(s.amplitudes, [0.4, 0.3, 0.3], atol=1e-15)
-    np.testing.assert_allclose(s.times, [0.0, 0.0135, 0.027], atol=1e-15)
-
-
-def test_rrf_unity_magnitude_round_trip_and_warning():
-    s = library.um_zv(2.0)
-    back = export.parse_rrf(export.to_rrf(s))
-    assert back.isclose(s, atol=1e-11)
-    assert export.firmware_warnings(s, "rrf") == []  # running sums 1, 0, 1 stay in [0, 1]
-
-
-def test_rrf_rejects_what_it_cannot_express():
-    with pytest.raises(ValueError, match="sum to 1"):
-        export.to_rrf(Shaper([0.5, 0.6], [0.0, 0.1]))
-    assert export.parse_rrf(export.to_rrf(Shaper([1.0], [0.0]))) == Shaper([1.0], [0.0])
-    with pytest.raises(ValueError, match="no M593"):
-        export.parse_rrf("G1 X10")
-    with pytest.raises(ValueError, match="H has 2 values but T has 1"):
-        export.parse_rrf('M593 P"custom" H0.4:0.7 T0.01')
-
-
-def test_klipper_reads_klipper_style_unnormalised_lists():
-    # Klipper's shaper_defs.get_zv_shaper returns A = [1, K], T = [0, T_d / 2] and normalises
-    # by sum(A) when it runs; the parser must give the normalised library ZV.
-    f, z = 40.0, 0.1
-    k = math.exp(-z * math.pi / math.sqrt(1 - z * z))
-    t_d = 1.0 / (f * math.sqrt(1 - z * z))
-    cfg = (
-        "[input_shaper]\nshaper_type_y: custom\n"
-        f"shaper_a_y: 1, {k!r}\nshaper_t_y: 0, {0.5 * t_d!r}\n"
-    )
-    assert export.parse_klipper(cfg).isclose(library.zv(f, z), atol=1e-12)
-    gcode = f"SET_INPUT_SHAPER SHAPER_TYPE_X=custom SHAPER_A_X=1,{k!r} SHAPER_T_X=0,{0.5 * t_d!r}"
-    assert export.parse_klipper(gcode).isclose(library.zv(f, z), atol=1e-12)
-
-
-def test_klipper_axis_and_errors():
-    s = library.ei(45.0)
-    text = export.to_klipper(s, axis="y")
-    assert "shaper_type_y: custom" in text
-    assert export.parse_klipper(text, axis="y").isclose(s, atol=1e-15)
-    with pytest.raises(ValueError, match="no shaper_a_x"):
-        export.parse_klipper(text, axis="x")
-    with pytest.raises(ValueError, match="axis must be"):
-        export.to_klipper(s, axis="w")
-    with pytest.raises(ValueError, match="2 values but shaper_t has 3"):
-        export.parse_klipper("shaper_a_x: 1, 2\nshaper_t_x: 0, 1, 2\n")
-
-
-def test_firmware_warnings():
-    assert export.firmware_warnings(library.ei(45.0), "klipper") == []
-    assert export.firmware_warnings(library.ei(45.0), "rrf") == []
-    long = export.firmware_warnings(library.zvd(1.0), "klipper")
-    assert len(long) == 1 and "0.2 s" in long[0]
-    many = export.firmware_warnings(library.zvdn(5, 40.0), "rrf")
-    assert any("at most 5 impulses" in w and "has 7" in w for w in many)
-    assert export.firmware_warnings(library.zvdn(5, 40.0), "c") == []
 
 
 def test_csv_sample_index_column():
@@ -202,8 +124,8 @@ def test_export_shaper_argument_errors():
     s = library.zvd(1.0)
     with pytest.raises(ValueError, match="format must be one of"):
         export.export_shaper(s, "yaml")
-    with pytest.raises(ValueError, match="sample_time is not used by format 'rrf'"):
-        export.export_shaper(s, "rrf", sample_time=0.001)
+    with pytest.raises(ValueError, match="sample_time is not used by format 'json'"):
+        export.export_shaper(s, "json", sample_time=0.001)
     with pytest.raises(ValueError, match="shaper JSON is not valid"):
         export.parse_json("{")
 

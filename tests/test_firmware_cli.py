@@ -1,0 +1,47 @@
+"""shapedesign verify --firmware: the shaper a firmware config executes, against a problem."""
+
+import pytest
+
+from shapedesign import firmware, residual_vibration
+from tests.cli_helpers import assert_bad_input, run, write
+
+PROBLEM = """\
+name: printer-x
+modes:
+  - frequency: {f}
+    damping_ratio: 0.1
+    tolerance: 0.05
+"""
+
+
+def test_rrf_named_mzv_fails_at_its_own_frequency(tmp_path):
+    line = write(tmp_path / "config.g", 'M593 P"mzv" F40 S0.1 ; from the RRF documentation\n')
+    problem = write(tmp_path / "p.yaml", PROBLEM.format(f=40))
+    result = run("verify", "--firmware", "rrf-3.6", line, problem)
+    assert result.exit_code == 1, result.output
+    assert "verification FAILED" in result.stdout
+    assert "0.16" in result.stdout  # the worst vibration, ~16 %
+    executed = firmware.parse(line.read_text(), "rrf-3.6")
+    assert float(residual_vibration(executed, 40, 0.1)) == pytest.approx(0.1623, abs=2e-4)
+
+
+def test_klipper_section_and_marlin_line_verify(tmp_path):
+    cfg = write(tmp_path / "printer.cfg", "[input_shaper]\nshaper_type_y: zvd\nshaper_freq_y: 40\n")
+    problem = write(tmp_path / "p.yaml", PROBLEM.format(f=40))
+    ok = run("verify", "--firmware", "klipper", "--axis", "y", cfg, problem)
+    assert ok.exit_code == 0, ok.output
+    m493 = write(tmp_path / "start.gcode", "M493 S1 X C8 A40 I0.1\n")
+    strict = write(tmp_path / "s.yaml", PROBLEM.format(f=40).replace("0.05", "0.02"))
+    marlin = run("verify", "--firmware", "marlin-ft", m493, strict)
+    assert marlin.exit_code == 1 and "0.04679" in marlin.stdout  # Marlin's MZV on its 1 ms clock
+
+
+def test_verify_firmware_bad_input(tmp_path):
+    problem = write(tmp_path / "p.yaml", PROBLEM.format(f=40))
+    line = write(tmp_path / "config.g", 'M593 P"custom" H0.5 T0.0125\n')
+    assert_bad_input(run("verify", "--firmware", "rrf", line, problem), "rrf-3.5 or rrf-3.6")
+    assert_bad_input(
+        run("verify", "--firmware", "rrf-3.6", line, problem), "rrf-3.6 would not load", "delays"
+    )
+    assert_bad_input(run("verify", line, problem), "needs --format (or --firmware)")
+    assert_bad_input(run("verify", "--firmware", "json", line, problem), "--firmware json")
