@@ -373,7 +373,7 @@ def export(
             text = _firmware_text(shaper, key, axis, shaper_file)
             if text is None:
                 raise typer.Exit(EXIT_FAILED)
-            _emit(text, output)
+            _emit(text, plan, to["output"])
             return
         options = {"prefix": prefix, "method": method} if key == "c" else {}
         if key == "csv" and sample_time is not None:
