@@ -28,11 +28,13 @@ from .cli_support import (
     find_problems_dir,
     guard,
     impulse_table,
+    load_input_shapers,
     load_shaper_file,
     load_spec,
     out,
     output_plan,
     plot_formats,
+    print_shapers,
     print_verification,
     result_to_dict,
     solution_figure,
@@ -100,7 +102,7 @@ def solve(
         if result.message:
             out.print(f"  {result.message}", markup=False)
         if result.shaper is not None:
-            out.print(impulse_table(result.shaper, spec.sample_time))  # title: count, duration
+            print_shapers(result.shapers, spec.sample_time)  # titles: count, duration
         if report is not None:
             print_verification(spec, report)
         # Build everything first, then write all or nothing: a plot that fails leaves no JSON.
@@ -194,14 +196,18 @@ def verify(
             spec = parse_problem(echoed, path=f"{shaper_file} (field problem.spec)")
         from .verify import verify as run_verify
 
-        report = run_verify(shaper, spec)
+        shapers = [shaper]
+        if spec.inputs > 1:
+            shapers = load_input_shapers(shaper_file, data, spec)
+        report = run_verify(shapers if spec.inputs > 1 else shaper, spec)
         out.print(f"shaper {shaper_file} against {problem or 'its echoed problem'}", markup=False)
-        out.print(impulse_table(shaper, spec.sample_time))
+        print_shapers(shapers, spec.sample_time)
         print_verification(spec, report)
         data = None
         if json_out is not None:
             data = {"verification": verification_json(report), "shaper": shaper.to_dict()}
-            data["duration"] = shaper.duration
+            data["shapers"] = [s.to_dict() for s in shapers]
+            data["duration"] = max(s.duration for s in shapers)
         write_outputs(plan, (to["json"], data))
         raise typer.Exit(EXIT_OK if report.passed else EXIT_FAILED)
 

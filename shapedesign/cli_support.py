@@ -337,6 +337,31 @@ def impulse_table(shaper, sample_time: float | None = None, max_rows: int = 24) 
     return table
 
 
+def print_shapers(shapers, sample_time: float | None = None) -> None:
+    """One impulse table per shaper; with several (one per input) each headed by its input."""
+    shapers = list(shapers)
+    for j, shaper in enumerate(shapers):
+        if len(shapers) > 1:
+            out.print(f"input {j}:", markup=False)
+        out.print(impulse_table(shaper, sample_time))
+
+
+def load_input_shapers(path: Path, data, spec):
+    """The shapers of a multi-input result file (``"shapers"``: one per input of ``spec``)."""
+    from .shaper import Shaper
+
+    body = (data or {}).get("shapers")
+    if not isinstance(body, list) or len(body) != spec.inputs:
+        raise InputError(
+            f"{path}: field shapers: expected a list of {spec.inputs} shapers (one per input), "
+            f"as written by solve --json for a multi-input problem"
+        )
+    try:
+        return [Shaper.from_dict(s) for s in body]
+    except (TypeError, ValueError, KeyError) as exc:
+        raise InputError(f"{path}: field shapers: {exc}") from None
+
+
 def mode_table(spec, report) -> Table:
     table = Table(title="Residual vibration per mode (dense verification grid)")
     # Short headers and no spaces inside a range: the table fits an 80-column terminal.
@@ -398,6 +423,7 @@ def print_verification(spec, report) -> None:
 def verification_json(report) -> dict:
     data = report.to_dict()
     data.pop("shaper", None)  # the result's own "shaper" entry holds it
+    data.pop("shapers", None)  # ... and its "shapers" entry (multi-input)
     return data
 
 
@@ -405,7 +431,8 @@ def result_to_dict(result, spec, problem_path: Path | None = None) -> dict:
     """JSON form of a design result (design.md §3) with the spec echoed back.
 
     Keys: ``status``, ``success``, ``message``, ``backend``, ``solve_time`` (s), ``duration``
-    (s, or ``None``), ``shaper`` ({amplitudes, times} or ``None``), ``verification``
+    (s, or ``None``; the longest input's), ``shaper`` ({amplitudes, times} or ``None``),
+    ``shapers`` (one per input; ``[shaper]`` for a single input), ``verification``
     ({passed, worst_vibration, checks, ...} or ``None``), ``problem`` ({path, spec}).
     """
     shaper = getattr(result, "shaper", None)
@@ -417,8 +444,9 @@ def result_to_dict(result, spec, problem_path: Path | None = None) -> dict:
         "message": str(getattr(result, "message", "") or ""),
         "backend": str(getattr(result, "backend", "") or ""),
         "solve_time": float(result.solve_time),
-        "duration": None if shaper is None else float(shaper.duration),
+        "duration": None if shaper is None else float(result.duration),
         "shaper": None if shaper is None else shaper.to_dict(),
+        "shapers": [s.to_dict() for s in getattr(result, "shapers", ())],
         "verification": None if report is None else verification_json(report),
         "problem": {
             "path": None if problem_path is None else str(problem_path),

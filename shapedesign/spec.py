@@ -113,6 +113,11 @@ class Mode(_Model):
     nominal_frequency: PositiveFinite | None = Field(
         default=None, description="Nominal frequency in Hz for zero_vibration (default: mid-band)"
     )
+    participation: list[Annotated[float, Field(allow_inf_nan=False)]] | None = Field(
+        default=None,
+        description="Modal input gains b_1..b_N, one per input (the mode's residue for each "
+        "input; needed when inputs > 1)",
+    )
 
     @field_validator("frequency")
     @classmethod
@@ -307,9 +312,17 @@ class ShaperSpec(_Model):
     spectrum: Spectrum | None = None
     resolution: Resolution = Field(default_factory=Resolution)
     solver: SolverOptions = Field(default_factory=SolverOptions)
+    inputs: Annotated[int, Field(ge=1, le=16)] = Field(
+        default=1, description="Number of actuator inputs, each shaped by its own shaper"
+    )
+    directions: list[Annotated[float, Field(allow_inf_nan=False)]] | None = Field(
+        default=None,
+        description="Step of each input in the commanded move (default: 1 on every input)",
+    )
 
     @model_validator(mode="after")
     def _consistent(self):
+        self._check_inputs()
         if not self.modes and self.objective != "min-weighted-vibration":
             raise _FieldError(("modes",), "modes must list at least one mode")
         if self.objective == "min-duration":
@@ -342,6 +355,67 @@ class ShaperSpec(_Model):
                 ("partial_sums",), "partial_sums must contain 1 (the shaper's final sum)"
             )
         return self
+
+    def _check_inputs(self):
+        """Participation and directions match ``inputs``; multi-input limits (Pao 1999)."""
+        n = self.inputs
+        if self.directions is not None:
+            if len(self.directions) != n:
+                raise _FieldError(
+                    ("directions",),
+                    f"directions must list {n} step(s), one per input, got {len(self.directions)}",
+                )
+            if not any(self.directions):
+                raise _FieldError(("directions",), "directions must not all be zero")
+        for i, mode in enumerate(self.modes):
+            b = mode.participation
+            if b is None:
+                if n > 1:
+                    raise _FieldError(
+                        ("modes", i, "participation"),
+                        f"modes[{i}] needs participation: a list of {n} modal input gains "
+                        f"(inputs is {n})",
+                    )
+                continue
+            if len(b) != n:
+                raise _FieldError(
+                    ("modes", i, "participation"),
+                    f"participation must list {n} gain(s), one per input, got {len(b)}",
+                )
+            if not any(w != 0 for w in self.input_weights(i)):
+                raise _FieldError(
+                    ("modes", i, "participation"),
+                    f"modes[{i}] is excited by no input of the move (participation x "
+                    "directions is all zero): remove the mode or change the directions",
+                )
+        if n > 1 and self.objective == "min-weighted-vibration":
+            raise _FieldError(
+                ("objective",),
+                "objective min-weighted-vibration is single-input only; with inputs > 1 use "
+                "min-duration or min-vibration",
+            )
+        if n > 1 and self.multimode == "convolved":
+            raise _FieldError(
+                ("multimode",),
+                "multimode: convolved is single-input only; inputs > 1 designs all modes "
+                "together (concurrent)",
+            )
+
+    def input_weights(self, mode_index: int) -> tuple[float, ...]:
+        """Normalised weights ``w_j = b_j d_j / sum_j |b_j d_j|`` of one mode, one per input.
+
+        ``b`` is the mode's ``participation`` (default 1), ``d`` the ``directions`` (default 1).
+        The mode's residual vibration of the move is ``|sum_j w_j z_j|`` with ``z_j`` the
+        vibration vector of input ``j``'s shaper measured from the last impulse over all inputs
+        (Pao 1999); one input alone gives the single-input ``V``. All zero when the move does
+        not excite the mode.
+        """
+        mode = self.modes[mode_index]
+        b = mode.participation or [1.0] * self.inputs
+        d = self.directions or [1.0] * self.inputs
+        raw = [float(bj) * float(dj) for bj, dj in zip(b, d, strict=False)]
+        total = sum(abs(r) for r in raw)
+        return tuple(r / total for r in raw) if total > 0 else tuple(0.0 for _ in raw)
 
     @property
     def band_modes(self) -> list[Mode]:

@@ -484,9 +484,11 @@ def verify(shaper, spec) -> VerificationReport:
 
     Parameters
     ----------
-    shaper : Shaper or mapping
+    shaper : Shaper or mapping, or a sequence of them
         A :class:`Shaper`, or its plain-data form ``{"amplitudes", "times"}`` (also a design
-        result's JSON with a ``"shaper"`` entry).
+        result's JSON with a ``"shaper"`` entry). For a multi-input spec (``inputs > 1``) one
+        per input (or a result with ``"shapers"``), checked by
+        :func:`shapedesign.verify_multi.verify_inputs`, which also simulates the modal model.
     spec : ShaperSpec, mapping or path
         The problem; a mapping is validated with :func:`~shapedesign.spec.parse_problem`, a path
         loaded with :func:`~shapedesign.spec.load_problem`.
@@ -518,8 +520,12 @@ def verify(shaper, spec) -> VerificationReport:
     >>> sd.verify(sd.library.ei(1.0), spec).passed
     True
     """
-    shaper = _as_shaper(shaper)
     spec = _as_spec(spec)
+    if spec.inputs > 1:
+        from .verify_multi import verify_inputs
+
+        return verify_inputs(shaper, spec)
+    shaper = _as_shaper(shaper)
     checks = _structure_checks(shaper, spec)
     worst_points: list[WorstPoint] = []
     grids: dict[int, tuple[int, int]] = {}
@@ -577,4 +583,5 @@ def verify(shaper, spec) -> VerificationReport:
 
 def verify_dict(data, spec) -> VerificationReport:
     """:func:`verify` for a shaper in plain-data form (e.g. parsed from a result JSON)."""
-    return verify(_as_shaper(data), spec)
+    spec = _as_spec(spec)
+    return verify(data if spec.inputs > 1 else _as_shaper(data), spec)

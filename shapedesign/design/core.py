@@ -393,9 +393,10 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
     Returns
     -------
     DesignResult
-        Always a result: ``status`` says whether the design is optimal and verified,
-        infeasible (the message says what is achievable), failed verification or met a solver
-        error; ``verification`` is the independent report on ``shaper``.
+        For a multi-input spec (``inputs > 1``) one shaper per input in ``shapers``, designed
+        together (:mod:`.multi_input`, Pao 1999). Always a result: ``status`` says whether the
+        design is optimal and verified, infeasible (the message says what is achievable), failed
+        verification or met a solver error; ``verification`` is the independent report.
 
     Raises
     ------
@@ -432,6 +433,12 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
     if custom and name != "cvxpy":
         raise ValueError("constraints and objective callables need backend='cvxpy'")
     polish = polish and spec.sample_time is None and not custom
+    if spec.inputs > 1:
+        if custom:
+            raise ValueError("constraints and objective callables are single-input only")
+        from .multi_input import design_inputs
+
+        return design_inputs(spec, name, solve, backend_options, polish)
     ctx = Context(spec, solve, backend_options, polish)
     if spec.objective == "min-duration":
         if spec.multimode == "convolved" and len(spec.modes) > 1:

@@ -48,6 +48,10 @@ class DesignResult:
         Duration (s) for ``min-duration``; worst vibration (or its ratio to the tolerance)
         for ``min-vibration``; the weighted mean square vibration for
         ``min-weighted-vibration``.
+    shapers : tuple of Shaper
+        One shaper per input: for a multi-input spec (``inputs > 1``, Pao 1999) all of them,
+        designed together, ``shaper`` being the first; for a single input ``(shaper,)``
+        (empty without a shaper).
     statistics : dict
         ``grid_steps`` (N), ``time_step`` (s), ``solves``, ``iterations``, ``solver_time`` (s),
         ``polish_rounds``, ``polish_iterations``, ``polished`` and ``exchange_points``; for a
@@ -65,6 +69,12 @@ class DesignResult:
     message: str = ""
     objective_value: float = float("nan")
     statistics: dict = field(default_factory=dict)
+    shapers: tuple = ()
+
+    def __post_init__(self):
+        if not self.shapers and self.shaper is not None:
+            object.__setattr__(self, "shapers", (self.shaper,))
+        object.__setattr__(self, "shapers", tuple(self.shapers))
 
     @property
     def success(self) -> bool:
@@ -73,8 +83,10 @@ class DesignResult:
 
     @property
     def duration(self) -> float:
-        """Duration of the shaper in seconds (``nan`` without one)."""
-        return self.shaper.duration if self.shaper is not None else float("nan")
+        """Duration in seconds: of the shaper, or the longest input's (``nan`` without one)."""
+        if not self.shapers:
+            return float("nan")
+        return max(s.duration for s in self.shapers)
 
     def to_dict(self) -> dict:
         """Plain data for JSON: status, success, shaper, duration, verification, timings."""
@@ -84,7 +96,8 @@ class DesignResult:
             "success": self.success,
             "message": self.message,
             "shaper": None if self.shaper is None else self.shaper.to_dict(),
-            "duration": None if self.shaper is None else self.shaper.duration,
+            "shapers": [s.to_dict() for s in self.shapers],
+            "duration": None if self.shaper is None else self.duration,
             "objective_value": self.objective_value,
             "verification": None if ver is None else ver.to_dict(),
             "solve_time": self.solve_time,
