@@ -27,6 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..sensitivity import vibration_kernels
 from ..shaper import Shaper
 from ..verify_multi import verify_inputs
 from .extract import merge_runs, support
@@ -40,7 +41,14 @@ from .formulation import (
     zero_vibration_rows,
 )
 from .result import DesignResult, DesignStatus
-from .search import COARSE_STEPS_PER_PERIOD, max_steps, refine, shortest
+from .search import (
+    COARSE_STEPS_PER_PERIOD,
+    GENERATION_THRESHOLD,
+    _initial_subset,
+    max_steps,
+    refine,
+    shortest,
+)
 
 __all__ = [
     "MultiRequirements",
@@ -211,8 +219,6 @@ def build_multi_program(
     k_pts = int(sel.sum())
     head, offset, body = np.zeros((k_pts, n)), np.zeros(k_pts), np.zeros((k_pts, 2, n))
     if k_pts:
-        from ..sensitivity import vibration_kernels
-
         c, s = vibration_kernels(times, req.frequency[sel], req.damping_ratio[sel], t_end)
         w = mreq.point_weights[sel]
         for j in range(n_in):
@@ -281,13 +287,51 @@ class MultiGridSolver:
     solves: int = 0
     iterations: int = 0
     solver_time: float = 0.0
+    active: np.ndarray | None = None
 
     def solve(self, n_steps, dt, kind=None, exact=True, last=None, zero_mask=None, level=None):
-        """Solve grid length ``n_steps``; ``kind`` defaults to the time-optimal oracle."""
+        """Solve grid length ``n_steps``; ``kind`` defaults to the time-optimal oracle.
+
+        With many band points the constraints are generated as in the single-input
+        :class:`.search.GridSolver`: solve on an active subset, add the points the solution
+        violates, repeat (the answer is the full program's); ``exact=False`` stops as soon as a
+        subset proves the length infeasible.
+        """
         if kind is None:
             kind = "minimax" if self.mreq.req.has_band else "sparse"
         level = 1.0 - MARGIN if level is None else level
-        program = build_multi_program(self.mreq, n_steps, dt, kind, last, zero_mask, level)
+        req = self.mreq.req
+        if req.frequency.size <= GENERATION_THRESHOLD:
+            return self._once(self.mreq, n_steps, dt, kind, last, zero_mask, level)
+        if self.active is None or self.active.size != req.frequency.size:
+            old = self.active
+            self.active = _initial_subset(req)
+            if old is not None:  # exchange points were added: keep the old subset and them
+                self.active[: old.size] |= old
+                self.active[old.size :] = True
+        check = np.ones(req.frequency.size, bool) if kind == "minimax" else req.hard
+        times = np.arange(int(n_steps) + 1) * float(dt)
+        c, s = vibration_kernels(times, req.frequency, req.damping_ratio)
+        w = self.mreq.point_weights
+        while True:
+            sub = replace(self.mreq, req=req.subset(self.active))
+            sol = self._once(sub, n_steps, dt, kind, last, zero_mask, level)
+            if sol.status != "optimal" or (not exact and kind == "minimax" and not sol.feasible):
+                return sol
+            a = sol.amplitudes
+            re = np.einsum("kj,kj->k", w, c @ a.T)
+            im = np.einsum("kj,kj->k", w, s @ a.T)
+            ratio = np.hypot(re, im) / req.scale
+            bound = sol.level if kind == "minimax" else level
+            over = check & (ratio > bound * (1 + 1e-9) + 1e-12) & ~self.active
+            if not over.any():
+                if kind == "minimax":
+                    sol.level = max(sol.level, float(ratio[check].max()))
+                return sol
+            self.active |= over
+
+    def _once(self, mreq, n_steps, dt, kind, last, zero_mask, level):
+        program = build_multi_program(mreq, n_steps, dt, kind, last, zero_mask, level)
         sol = self.backend(program, **self.options)
         self.solves += 1
         self.iterations += sol.iterations

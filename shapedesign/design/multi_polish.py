@@ -200,6 +200,29 @@ def _input_shaper(amplitudes, times) -> Shaper:
     return Shaper(a[keep], t[keep])
 
 
+def snap_times(shapers, tolerance: float = 1e-9):
+    """Make impulse times that agree across inputs to ``tolerance x T`` exactly equal.
+
+    Polished inputs that share an impulse time (e.g. identical shapers on two drives) come out
+    of IPOPT a few 1e-12 s apart; one value (the first input's) keeps the commands in step.
+    """
+    span = max(s.duration for s in shapers)
+    if span <= 0:
+        return list(shapers)
+    known: list[float] = []
+    out = []
+    for s in shapers:
+        times = s.times.copy()
+        for i, t in enumerate(times):
+            near = [k for k in known if abs(k - t) <= tolerance * span]
+            if near:
+                times[i] = near[0]
+            else:
+                known.append(float(t))
+        out.append(Shaper(s.amplitudes, times) if np.all(np.diff(times) > 0) else s)
+    return out
+
+
 def _violations(report):
     return [
         (p.mode_index, p.frequency, p.damping_ratio)
@@ -238,6 +261,9 @@ def polish_inputs(ctx, mreq, start, rounds: int):
         ctx.polish_iterations += iterations
         if shapers is None:
             return None
+        snapped = snap_times(shapers)
+        if verify_inputs(snapped, ctx.spec, simulate=False).passed:
+            return snapped
         report = verify_inputs(shapers, ctx.spec, simulate=False)
         if report.passed:
             return shapers

@@ -1,4 +1,5 @@
-"""Plant models to simulate: spring-mass, floating oscillator, gantry crane, XY stage.
+"""Plant models to simulate: spring-mass, floating oscillator, gantry crane, XY stage, and a
+dual-drive gantry (two inputs, :class:`DualDriveGantry`).
 
 Each plant carries a linear state-space model ``dx/dt = A x + B u``, ``y = C x + D u`` (numpy
 arrays) and, where the physics is nonlinear, an ODE :meth:`Plant.ode` for simulation (the crane's
@@ -15,6 +16,7 @@ mode, which the robust time-optimal design uses to differentiate with respect to
 """
 
 from .base import Plant, zoh_matrices
+from .gantry import DualDriveGantry
 from .models import PLANTS, Crane, SpringMass, TwoMass, XYStage, make_plant
 from .simulation import SimulationResult, simulate
 
@@ -24,6 +26,7 @@ __all__ = [
     "TwoMass",
     "Crane",
     "XYStage",
+    "DualDriveGantry",
     "PLANTS",
     "make_plant",
     "SimulationResult",
