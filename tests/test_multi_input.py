@@ -45,7 +45,7 @@ def test_zvd_mode_of_one_input_gives_it_zvd_and_leaves_the_other_unshaped():
             "zero_vibration": True,
             "derivatives": 1,
             "participation": [0.0, 2.5],
-        }  # fmt: skip
+        }
     )
     result = sd.design(spec)
     assert result.success, result.message
@@ -80,8 +80,12 @@ def test_other_input_is_not_constrained_by_a_mode_it_does_not_excite():
 
 # -- equal and opposite participation, moved together: nothing to shape ------------------------
 def test_opposite_participation_moved_together_needs_no_shaping():
-    racking = {"frequency": {"min": 11.0, "max": 13.0}, "damping_ratio": {"min": 0, "max": 0.05},
-               "tolerance": 0.01, "participation": [-0.5, 0.5]}  # fmt: skip
+    racking = {
+        "frequency": {"min": 11.0, "max": 13.0},
+        "damping_ratio": {"min": 0, "max": 0.05},
+        "tolerance": 0.01,
+        "participation": [-0.5, 0.5],
+    }
     result = sd.design(_spec(racking))
     assert result.success, result.message
     assert all(s.isclose(IDENTITY) for s in result.shapers)
@@ -94,8 +98,12 @@ def test_opposite_participation_moved_together_needs_no_shaping():
 
 
 def test_opposite_participation_with_a_common_mode_shapes_the_common_mode_only():
-    common = {"frequency": 5.0, "damping_ratio": 0.02, "zero_vibration": True,
-              "participation": [0.5, 0.5]}  # fmt: skip
+    common = {
+        "frequency": 5.0,
+        "damping_ratio": 0.02,
+        "zero_vibration": True,
+        "participation": [0.5, 0.5],
+    }
     racking = {"frequency": 12.0, "zero_vibration": True, "participation": [-0.5, 0.5]}
     result = sd.design(_spec(common, racking))
     assert result.success, result.message
@@ -144,13 +152,13 @@ def test_joint_is_never_longer_than_independent(b, f, derivatives):
             "zero_vibration": True,
             "derivatives": derivatives,
             "participation": b,
-        },  # fmt: skip
+        },
         {
             "frequency": 1.6 * f,
             "damping_ratio": 0.05,
             "zero_vibration": True,
             "participation": [1.0, -1.0],
-        },  # fmt: skip
+        },
     )
     joint = sd.design(spec)
     assert joint.success, joint.message
@@ -233,7 +241,7 @@ def test_sample_grid_design_is_aligned_and_verified():
             "damping_ratio": 0.05,
             "tolerance": 0.05,
             "participation": [1.0, 0.4],
-        },  # fmt: skip
+        },
         sample_time=0.002,
     )
     result = sd.design(spec)
@@ -275,20 +283,50 @@ def test_result_json_and_verify_round_trip():
 @pytest.mark.parametrize(
     ("data", "field", "words"),
     [
-        ({"modes": [{"frequency": 1, "zero_vibration": True}]}, "modes.0.participation",
-         "needs participation"),
-        ({"modes": [{"frequency": 1, "zero_vibration": True, "participation": [1]}]},
-         "modes.0.participation", "must list 2"),
-        ({"directions": [1], "modes": [{"frequency": 1, "zero_vibration": True,
-          "participation": [1, 1]}]}, "directions", "must list 2"),
-        ({"directions": [1, 0], "modes": [{"frequency": 1, "zero_vibration": True,
-          "participation": [0, 1]}]}, "modes.0.participation", "excited by no input"),
-        ({"directions": [0, 0], "modes": [{"frequency": 1, "zero_vibration": True,
-          "participation": [1, 1]}]}, "directions", "not all be zero"),
-        ({"multimode": "convolved", "modes": [{"frequency": 1, "zero_vibration": True,
-          "participation": [1, 1]}]}, "multimode", "single-input"),
+        (
+            {"modes": [{"frequency": 1, "zero_vibration": True}]},
+            "modes.0.participation",
+            "needs participation",
+        ),
+        (
+            {"modes": [{"frequency": 1, "zero_vibration": True, "participation": [1]}]},
+            "modes.0.participation",
+            "must list 2",
+        ),
+        (
+            {
+                "directions": [1],
+                "modes": [{"frequency": 1, "zero_vibration": True, "participation": [1, 1]}],
+            },
+            "directions",
+            "must list 2",
+        ),
+        (
+            {
+                "directions": [1, 0],
+                "modes": [{"frequency": 1, "zero_vibration": True, "participation": [0, 1]}],
+            },
+            "modes.0.participation",
+            "excited by no input",
+        ),
+        (
+            {
+                "directions": [0, 0],
+                "modes": [{"frequency": 1, "zero_vibration": True, "participation": [1, 1]}],
+            },
+            "directions",
+            "not all be zero",
+        ),
+        (
+            {
+                "multimode": "convolved",
+                "modes": [{"frequency": 1, "zero_vibration": True, "participation": [1, 1]}],
+            },
+            "multimode",
+            "single-input",
+        ),
     ],
-)  # fmt: skip
+)
 def test_bad_multi_input_specs_name_the_field(data, field, words):
     with pytest.raises(ProblemError) as info:
         parse_problem({"inputs": 2, **data}, path="p.yaml")
