@@ -29,11 +29,11 @@ import numpy as np
 
 from ..sensitivity import vibration_kernels
 from ..shaper import Shaper
+from ..solvers import ConeProgram
 from ..verify_multi import verify_inputs
 from .extract import merge_runs, support
 from .formulation import (
     MARGIN,
-    ConeProgram,
     Requirements,
     base_time_step,
     partial_sum_sides,
