@@ -442,6 +442,30 @@ def _polish_path(ctx, solver, sol):
     return polish_inputs(ctx, solver.mreq, start, _EXCHANGE_ROUNDS)
 
 
+def shared_shapers(shapers, spec):
+    """Give inputs whose shapers have the same impulse times one shaper, if the spec allows.
+
+    A joint optimum is seldom unique: where the inputs' excitations cancel (the racking mode of
+    a gantry moved straight) the design is free to make the inputs' shapers differ a little.
+    Identical shapers keep the commands in step during the move too; the mean of a group's
+    amplitudes at their common times is tried, and kept when the verification still passes.
+    """
+    out = list(shapers)
+    groups: dict = {}
+    for j, s in enumerate(shapers):
+        groups.setdefault(tuple(s.times), []).append(j)
+    for times, members in groups.items():
+        if len(members) < 2:
+            continue
+        mean = np.mean([shapers[j].amplitudes for j in members], axis=0)
+        trial = list(out)
+        for j in members:
+            trial[j] = Shaper(mean, np.asarray(times))
+        if verify_inputs(trial, spec, simulate=False).passed:
+            out = trial
+    return out
+
+
 @dataclass
 class _Context:
     spec: object
@@ -563,6 +587,7 @@ def design_inputs(spec, backend_name: str, solve, options: dict, polish: bool) -
             message=text,
             statistics=stats,
         )
+    shapers = shared_shapers(shapers, spec)
     report = verify_inputs(shapers, spec)
     duration = max(s.duration for s in shapers)
     if spec.objective == "min-duration":
