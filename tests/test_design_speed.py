@@ -158,7 +158,7 @@ def test_partial_sum_variables_solve_the_same_program(kind, amplitudes, partial_
         lifted = build_program(req, n, 0.02, kind, last_sign, zero_mask, cumulative=True)
         assert lifted.cumulative and not plain.cumulative
         # The dense lower-triangular rows are gone: a few non-zeros per row remain.
-        assert np.count_nonzero(lifted.A_ub) < np.count_nonzero(plain.A_ub) / 5
+        assert lifted.A_ub.count_nonzero() < plain.A_ub.count_nonzero() / 5
         a, b = solve(plain), solve(lifted)
         assert a.ok and b.ok
         # Loose: with the dense rows Clarabel may stop at "AlmostSolved" (1e-5 off); the

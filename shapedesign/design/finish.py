@@ -115,7 +115,14 @@ def _grid_exchange(ctx, solver, sol, objective):
             if sol is None:
                 break
             continue
-        report = verify_shaper(shaper, spec)
+        # Tidy first: verifying a grid shaper costs its impulse count, and round-off slots
+        # (thousands on a fine sample grid) would make that the slowest step of the design.
+        clean = grid_shaper(amps, sol.times, zero=TIDY_ZERO)
+        report = verify_shaper(clean, spec)
+        if report.passed:
+            return clean, report, sol
+        if clean.n_impulses != shaper.n_impulses:
+            report = verify_shaper(shaper, spec)
         if report.passed:
             return shaper, report, sol
         points = _violations(report)

@@ -21,8 +21,9 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy import sparse
 
-from ..sensitivity import mode_moments, vibration_kernels
+from ..sensitivity import vibration_kernels
 from ..solvers import ConeProgram
 
 __all__ = [
@@ -222,8 +223,9 @@ def zero_vibration_rows(times, frequency, damping_ratio, derivatives):
     """Coefficient rows of the zero-vibration (and derivative) conditions.
 
     Row ``k`` holds the coefficients of ``A`` in the scaled moment ``M_k`` of
-    :func:`shapedesign.sensitivity.mode_moments`, which is linear in the amplitudes; the unit
-    amplitude vectors give the coefficients.
+    :func:`shapedesign.sensitivity.mode_moments`, which is linear in the amplitudes:
+    ``exp(-zeta omega t_N) exp(s t_j) (t_j / t_N)^k``, i.e. the vibration kernel at the mode
+    times ``(t_j / t_N)^k`` (no ``N x N`` identity is pushed through the moments).
 
     Returns
     -------
@@ -231,8 +233,11 @@ def zero_vibration_rows(times, frequency, damping_ratio, derivatives):
         Real parts, then imaginary parts.
     """
     t = np.asarray(times, dtype=float)
-    rows = mode_moments(np.eye(t.size), t, frequency, damping_ratio, derivatives)
-    return np.vstack([rows.real, rows.imag])
+    t_end = float(t.max()) if t.size else 1.0
+    scale = t_end if t_end > 0 else 1.0
+    c, s = vibration_kernels(t, float(frequency), float(damping_ratio), t_end)
+    powers = (t / scale) ** np.arange(int(derivatives) + 1)[:, None]
+    return np.vstack([c * powers, s * powers])
 
 
 def build_program(
@@ -290,18 +295,19 @@ def build_program(
     elif kind == "sparse" and signed:
         index["u"] = slice(n, n + n_a)
         n += n_a
+    if kind not in ("minimax", "sparse", "weighted"):
+        raise ValueError(f"kind must be 'minimax', 'sparse' or 'weighted', got {kind!r}")
 
     def pad(mat):
-        mat = np.atleast_2d(mat)
-        out = np.zeros((mat.shape[0], n))
-        out[:, : mat.shape[1]] = mat
-        return out
+        """A sparse block over the amplitudes (or the leading columns), widened to ``n``."""
+        mat = sparse.csr_matrix(mat)
+        return sparse.hstack([mat, sparse.csr_matrix((mat.shape[0], n - mat.shape[1]))])
 
     # Equalities: unity DC gain and zero vibration (+ derivatives) at each nominal mode.
     eq_rows = [np.ones((1, n_a))]
     for f0, z0, nd in req.zero_modes:
         eq_rows.append(zero_vibration_rows(times, f0, z0, nd))
-    A_eq = pad(np.vstack(eq_rows))
+    A_eq = pad(np.vstack(eq_rows)).tocsr()
     b_eq = np.zeros(A_eq.shape[0])
     b_eq[0] = 1.0
 
@@ -312,9 +318,10 @@ def build_program(
     upper_sums, lower_sums = partial_sum_sides(req)
     cumulative = bool(cumulative and (upper_sums or lower_sums) and n_a > 1)
     if (upper_sums or lower_sums) and n_a > 1 and not cumulative:
-        # Dense lower-triangular rows: (N^2 / 2) non-zeros each side, which dominate the
-        # factorisation on a fine grid -- hence only the sides that can bind.
-        tri = np.tril(np.ones((n_a - 1, n_a)))
+        # Lower-triangular rows over the amplitudes: (N^2 / 2) non-zeros each side, which
+        # dominate the factorisation on a fine grid -- hence only the sides that can bind, and
+        # the partial-sum variables (cumulative) wherever the caller allows them.
+        tri = _ones_lower(n_a)
         p_lo, p_hi = req.partial_sum_bounds
         if upper_sums:
             ub_rows.append(tri)
@@ -342,43 +349,24 @@ def build_program(
             u = index["u"]
             q[u] = weight
             lower[u] = 0.0
-            eye = np.eye(n_a)
+            eye = sparse.identity(n_a, format="csr")
             # u >= A and u >= -A
-            ub_rows += [np.hstack([eye, -eye]), np.hstack([-eye, -eye])]
+            ub_rows += [sparse.hstack([eye, -eye]), sparse.hstack([-eye, -eye])]
             ub_rhs += [np.zeros(n_a), np.zeros(n_a)]
         else:
             q[:n_a] = weight
-    elif kind == "weighted":
+    else:
         c, s = vibration_kernels(times, req.weights_frequency, 0.0, t_end)
         root = np.sqrt(req.weights)[:, None]
-        L = pad(np.vstack([root * c, root * s]))
-    else:
-        raise ValueError(f"kind must be 'minimax', 'sparse' or 'weighted', got {kind!r}")
+        L = np.zeros((2 * root.size, n))
+        L[:, :n_a] = np.vstack([root * c, root * s])
 
     if ub_rows:
-        A_ub = np.vstack([pad(r) for r in ub_rows])
+        A_ub = sparse.vstack([pad(r) for r in ub_rows], format="csr")
         b_ub = np.concatenate(ub_rhs)
     else:
-        A_ub, b_ub = np.zeros((0, n)), np.zeros(0)
-
-    # Cones: ||(c_k A, s_k A)|| <= v scale_k (minimax) or <= scale_k (hard limits).
-    if kind == "minimax":
-        sel = np.ones(req.frequency.size, dtype=bool)
-    else:
-        sel = req.hard
-    f, z, scale = req.frequency[sel], req.damping_ratio[sel], req.scale[sel]
-    k = f.size
-    head = np.zeros((k, n))
-    offset = np.zeros(k)
-    body = np.zeros((k, 2, n))
-    if k:
-        c, s = vibration_kernels(times, f, z, t_end)
-        body[:, 0, :n_a] = c
-        body[:, 1, :n_a] = s
-        if kind == "minimax":
-            head[:, index["v"]] = scale
-        else:
-            offset[:] = scale * (1.0 - MARGIN)
+        A_ub, b_ub = sparse.csr_matrix((0, n)), np.zeros(0)
+    head, offset, body = _cones(req, times, kind, n, index)
     program = ConeProgram(
         q=q,
         A_eq=A_eq,
@@ -398,14 +386,56 @@ def build_program(
     return _in_partial_sums(program, req) if cumulative else program
 
 
-def _times_difference(mat, n_a):
-    """``mat`` with its first ``n_a`` columns multiplied by ``D`` (``A = D P``), in place.
+def _ones_lower(n_a):
+    """Rows ``j = 0..N-1`` of the partial sums ``P_j = sum_{i <= j} A_i``, sparse."""
+    rows = np.repeat(np.arange(n_a - 1), np.arange(1, n_a))
+    cols = np.concatenate([np.arange(j + 1) for j in range(n_a - 1)])
+    return sparse.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n_a - 1, n_a))
 
-    ``(M D)[:, j] = M[:, j] - M[:, j + 1]`` for ``j < N`` and ``M[:, N]`` for the last.
+
+def _cones(req, times, kind, n, index):
+    """``(head, offset, body)``: ``||(c_k A, s_k A)|| <= v scale_k`` (minimax) or ``<= scale_k``.
+
+    The kernel block is dense by nature (every amplitude moves every point's vibration):
+    ``K x (N + 1)`` numbers each of ``c`` and ``s``, the one block that grows with both.
     """
-    if mat is not None and mat.size:
-        lead = mat[..., :n_a]
-        lead[..., :-1] -= lead[..., 1:].copy()
+    sel = np.ones(req.frequency.size, dtype=bool) if kind == "minimax" else req.hard
+    f, z, scale = req.frequency[sel], req.damping_ratio[sel], req.scale[sel]
+    k, n_a = f.size, times.size
+    head = np.zeros((k, n))
+    offset = np.zeros(k)
+    body = np.zeros((k, 2, n))
+    if k:
+        c, s = vibration_kernels(times, f, z, float(times[-1]))
+        body[:, 0, :n_a] = c
+        body[:, 1, :n_a] = s
+        if kind == "minimax":
+            head[:, index["v"]] = scale
+        else:
+            offset[:] = scale * (1.0 - MARGIN)
+    return head, offset, body
+
+
+def _difference(n_a, n):
+    """``D`` widened to ``n`` columns: ``A = D P`` on the leading ``n_a``, identity elsewhere."""
+    main = np.ones(n)
+    off = np.zeros(n - 1)
+    off[: n_a - 1] = -1.0
+    return sparse.diags([main, off], [0, -1], shape=(n, n), format="csr")
+
+
+def _times_difference(mat, n_a):
+    """``mat`` with its first ``n_a`` columns multiplied by ``D`` (``A = D P``).
+
+    ``(M D)[:, j] = M[:, j] - M[:, j + 1]`` for ``j < N`` and ``M[:, N]`` for the last; dense
+    arrays (also the ``(K, 2, n)`` cone bodies) in place, sparse matrices as a product.
+    """
+    if mat is None or not mat.shape[0]:
+        return mat
+    if sparse.issparse(mat):
+        return (mat @ _difference(n_a, mat.shape[1])).tocsr()
+    lead = mat[..., :n_a]
+    lead[..., :-1] -= lead[..., 1:].copy()
     return mat
 
 
@@ -419,17 +449,19 @@ def _in_partial_sums(program: ConeProgram, req: Requirements) -> ConeProgram:
     """
     p = program
     n_a, n = p.n_amplitudes, p.n_variables
-    for mat in (p.A_eq, p.A_ub, p.head, p.body, p.L):
+    for mat in (p.head, p.body, p.L):
         _times_difference(mat, n_a)
     q = _times_difference(p.q[None, :].copy(), n_a)[0]
     lo, hi = p.lower[:n_a], p.upper[:n_a]
-    diff = _times_difference(np.eye(n_a, n), n_a)
+    diff = _difference(n_a, n)[:n_a]
     fixed = np.isfinite(lo) & (lo == hi)
     has_lo = np.isfinite(lo) & ~fixed
     has_hi = np.isfinite(hi) & ~fixed
-    A_eq = np.vstack([p.A_eq, diff[fixed]])
+    A_eq = sparse.vstack([_times_difference(p.A_eq, n_a), diff[fixed]], format="csr")
     b_eq = np.concatenate([p.b_eq, lo[fixed]])
-    A_ub = np.vstack([p.A_ub, -diff[has_lo], diff[has_hi]])
+    A_ub = sparse.vstack(
+        [_times_difference(p.A_ub, n_a), -diff[has_lo], diff[has_hi]], format="csr"
+    )
     b_ub = np.concatenate([p.b_ub, -lo[has_lo], hi[has_hi]])
     lower, upper = p.lower.copy(), p.upper.copy()
     lower[:n_a], upper[:n_a] = -np.inf, np.inf

@@ -47,16 +47,24 @@ def to_clarabel(program):
     # interior-point method no interior.
     lo_rows = np.flatnonzero(np.isfinite(p.lower) & ~fixed)
     hi_rows = np.flatnonzero(np.isfinite(p.upper) & ~fixed)
-    eye = np.eye(n)
     k = p.head.shape[0]
-    # Cone k: s = b - A x = (head_k x + offset_k, body_k x) in SOC(3).
+    # Cone k: s = b - A x = (head_k x + offset_k, body_k x) in SOC(3); rows interleaved
+    # (head_0, body_0, head_1, body_1, ...) as Clarabel reads consecutive cones.
     soc = np.empty((k, 3, n))
     soc[:, 0, :] = -p.head
     soc[:, 1:, :] = -p.body
     soc_b = np.zeros((k, 3))
     soc_b[:, 0] = p.offset
-    A = np.vstack(
-        [p.A_eq, eye[fix_rows], p.A_ub, -eye[lo_rows], eye[hi_rows], soc.reshape(3 * k, n)]
+    A = sparse.vstack(
+        [
+            sparse.csr_matrix(p.A_eq),
+            _unit_rows(fix_rows, n),
+            sparse.csr_matrix(p.A_ub),
+            -_unit_rows(lo_rows, n),
+            _unit_rows(hi_rows, n),
+            sparse.csr_matrix(soc.reshape(3 * k, n)),
+        ],
+        format="csc",
     )
     b = np.concatenate(
         [p.b_eq, p.lower[fix_rows], p.b_ub, -p.lower[lo_rows], p.upper[hi_rows], soc_b.ravel()]
@@ -65,14 +73,23 @@ def to_clarabel(program):
     n_nonneg = p.A_ub.shape[0] + lo_rows.size + hi_rows.size
     q = p.q.copy()
     if p.L is None:
-        return sparse.csc_matrix((n, n)), q, sparse.csc_matrix(A), b, (n_zero, n_nonneg, k)
+        return sparse.csc_matrix((n, n)), q, A, b, (n_zero, n_nonneg, k)
     # ||L x||^2 through lifted variables y = L x: P = diag(0, 2 I) stays sparse, where
     # 2 L'L would be a dense n x n block in every factorisation.
     n_y = p.L.shape[0]
-    A = np.vstack([np.hstack([p.L, -np.eye(n_y)]), np.hstack([A, np.zeros((A.shape[0], n_y))])])
+    lifted = sparse.hstack([sparse.csr_matrix(p.L), -sparse.identity(n_y)])
+    A = sparse.vstack([lifted, sparse.hstack([A, sparse.csr_matrix((A.shape[0], n_y))])])
     b = np.concatenate([np.zeros(n_y), b])
     P = sparse.diags(np.r_[np.zeros(n), np.full(n_y, 2.0)], format="csc")
-    return P, np.r_[q, np.zeros(n_y)], sparse.csc_matrix(A), b, (n_zero + n_y, n_nonneg, k)
+    return P, np.r_[q, np.zeros(n_y)], A.tocsc(), b, (n_zero + n_y, n_nonneg, k)
+
+
+def _unit_rows(columns, n):
+    """Rows of the ``n x n`` identity at ``columns``, sparse."""
+    from scipy import sparse
+
+    m = columns.size
+    return sparse.csr_matrix((np.ones(m), (np.arange(m), columns)), shape=(m, n))
 
 
 def solve(program, max_iter: int = 200, **options) -> Solution:

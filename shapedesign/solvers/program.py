@@ -43,8 +43,10 @@ class ConeProgram:
     ----------
     q : ndarray, shape (n,)
     L : ndarray, shape (p, n) or None
-    A_eq, b_eq : ndarray, shapes (m_eq, n), (m_eq,)
-    A_ub, b_ub : ndarray, shapes (m_ub, n), (m_ub,)
+    A_eq, b_eq : ndarray or scipy.sparse matrix, shape (m_eq, n); ndarray, shape (m_eq,)
+    A_ub, b_ub : ndarray or scipy.sparse matrix, shape (m_ub, n); ndarray, shape (m_ub,)
+        The designer's programs hold them sparse (CSR): on a fine grid their rows are a few
+        non-zeros each, and a dense copy would be ``N`` times larger.
     lower, upper : ndarray, shape (n,), entries may be infinite
     head : ndarray, shape (K, n);  offset : shape (K,);  body : shape (K, 2, n)
     times : ndarray, shape (N + 1,)

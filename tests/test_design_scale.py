@@ -1,0 +1,59 @@
+"""Scale of the designer's programs: sparse assembly, no N x N intermediate (issues 11, 15)."""
+
+from __future__ import annotations
+
+import tracemalloc
+
+import numpy as np
+import pytest
+
+import shapedesign as sd
+from shapedesign.design.formulation import build_program, requirements, zero_vibration_rows
+from shapedesign.sensitivity import mode_moments
+from shapedesign.solvers.clarabel_direct import to_clarabel
+
+
+def _peak_mb(fn):
+    tracemalloc.start()
+    try:
+        out = fn()
+        return out, tracemalloc.get_traced_memory()[1] / 2**20
+    finally:
+        tracemalloc.stop()
+
+
+def test_zero_vibration_rows_are_the_moments_coefficients():
+    # Row k applied to any amplitudes gives mode_moments' M_k (no identity pushed through).
+    rng = np.random.default_rng(3)
+    t = np.sort(rng.uniform(0, 2.0, 40))
+    t[0] = 0.0
+    a = rng.normal(size=40)
+    rows = zero_vibration_rows(t, 1.3, 0.07, 3)
+    moments = mode_moments(a, t, 1.3, 0.07, 3)
+    np.testing.assert_allclose(rows[:4] @ a, moments.real, atol=1e-12)
+    np.testing.assert_allclose(rows[4:] @ a, moments.imag, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        {"modes": [{"frequency": 1.0, "zero_vibration": True, "derivatives": 2}]},
+        {"amplitudes": {"min": -1.0, "max": 1.0}, "partial_sums": {"min": 0.0, "max": 1.0}},
+        {"partial_sums": {"min": 0.2, "max": 1.0}},
+    ],
+)
+def test_fine_grid_program_is_built_in_memory_linear_in_n(extra):
+    # N = 40000: one dense N x N float array would be 12.8 GB; N x K kernels stay ~10 MB.
+    problem = {"modes": [{"frequency": {"min": 0.9, "max": 1.1}, "tolerance": 0.05}]}
+    problem.update(extra)
+    spec = sd.ShaperSpec(**problem)
+    req = requirements(spec).subset(np.arange(requirements(spec).frequency.size) < 3)
+    n = 40_000
+    kind = "minimax" if req.has_band else "sparse"
+    program, peak = _peak_mb(lambda: build_program(req, n, 1e-4, kind, cumulative=True))
+    data, peak_clarabel = _peak_mb(lambda: to_clarabel(program))
+    assert peak < 60 and peak_clarabel < 80, (peak, peak_clarabel)
+    A = data[2]
+    # Bounds and differences: a few non-zeros per row; the kernel rows are dense by nature.
+    kernel = 3 * req.frequency.size * (n + 2) + (program.A_eq.shape[0]) * (n + 1)
+    assert A.nnz < kernel + 8 * (n + 1)
