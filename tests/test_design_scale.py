@@ -57,3 +57,54 @@ def test_fine_grid_program_is_built_in_memory_linear_in_n(extra):
     # Bounds and differences: a few non-zeros per row; the kernel rows are dense by nature.
     kernel = 3 * req.frequency.size * (n + 2) + (program.A_eq.shape[0]) * (n + 1)
     assert A.nnz < kernel + 8 * (n + 1)
+
+
+def _solver_pair(problem):
+    from shapedesign.design.search import GridSolver
+    from shapedesign.solvers import get
+
+    req = requirements(sd.ShaperSpec(**problem))
+    return GridSolver(req, get("clarabel"), {}), GridSolver(req, get("clarabel"), {})
+
+
+@pytest.mark.parametrize(
+    ("problem", "n", "dt"),
+    [
+        # A damped band (minimax) just above and below its shortest length on a fine grid.
+        (
+            {
+                "modes": [
+                    {
+                        "frequency": {"min": 0.8, "max": 1.2},
+                        "damping_ratio": {"min": 0.0, "max": 0.05},
+                        "tolerance": 0.05,
+                    }
+                ]
+            },
+            900,
+            1e-3,
+        ),
+        ({"modes": [{"frequency": {"min": 0.8, "max": 1.2}, "tolerance": 0.05}]}, 700, 1e-3),
+        # Zero vibration only: the time-weighted ("sparse") program, equalities priced.
+        ({"modes": [{"frequency": 2.0, "zero_vibration": True, "derivatives": 2}]}, 800, 1e-3),
+    ],
+)
+def test_column_generation_reaches_the_whole_grid_optimum(problem, n, dt, monkeypatch):
+    from shapedesign.design import columns
+
+    generated, whole = _solver_pair(problem)
+    mask = np.zeros(n + 1, dtype=bool)
+    mask[5::11] = True
+    for zero_mask, last_sign in ((None, 0), (mask, 1)):
+        a = generated.solve(n, dt, zero_mask=zero_mask, last_sign=last_sign)
+        monkeypatch.setattr(columns, "COLUMN_THRESHOLD", 10**9)
+        b = whole.solve(n, dt, zero_mask=zero_mask, last_sign=last_sign)
+        monkeypatch.setattr(columns, "COLUMN_THRESHOLD", 400)
+        assert a.columns is not None and b.columns is None
+        assert a.status == b.status == "optimal"
+        assert a.columns.size < (n + 1) / 2  # a fraction of the grid
+        assert a.level == pytest.approx(b.level, rel=1e-6, abs=1e-9)
+        assert a.objective == pytest.approx(b.objective, rel=1e-6, abs=1e-9)
+        assert a.amplitudes.shape == (n + 1,) and a.amplitudes.sum() == pytest.approx(1.0)
+        if zero_mask is not None:
+            assert np.all(a.amplitudes[mask] == 0.0)

@@ -219,13 +219,16 @@ def partial_sum_sides(req: Requirements) -> tuple[bool, bool]:
     return bool(p_hi < 1.0), bool(p_lo > 0.0)
 
 
-def zero_vibration_rows(times, frequency, damping_ratio, derivatives):
+def zero_vibration_rows(times, frequency, damping_ratio, derivatives, end_time=None):
     """Coefficient rows of the zero-vibration (and derivative) conditions.
 
     Row ``k`` holds the coefficients of ``A`` in the scaled moment ``M_k`` of
     :func:`shapedesign.sensitivity.mode_moments`, which is linear in the amplitudes:
     ``exp(-zeta omega t_N) exp(s t_j) (t_j / t_N)^k``, i.e. the vibration kernel at the mode
     times ``(t_j / t_N)^k`` (no ``N x N`` identity is pushed through the moments).
+
+    ``end_time`` (s, default ``max(times)``) is the ``t_N`` of the scaling: the grid's end when
+    ``times`` are some of its slots.
 
     Returns
     -------
@@ -234,6 +237,7 @@ def zero_vibration_rows(times, frequency, damping_ratio, derivatives):
     """
     t = np.asarray(times, dtype=float)
     t_end = float(t.max()) if t.size else 1.0
+    t_end = t_end if end_time is None else float(end_time)
     scale = t_end if t_end > 0 else 1.0
     c, s = vibration_kernels(t, float(frequency), float(damping_ratio), t_end)
     powers = (t / scale) ** np.arange(int(derivatives) + 1)[:, None]
@@ -248,6 +252,7 @@ def build_program(
     last_sign: int = 0,
     zero_mask=None,
     cumulative: bool = False,
+    columns=None,
 ):
     """Build the cone program for the grid ``t_j = j dt``, ``j = 0..n_steps``.
 
@@ -277,6 +282,12 @@ def build_program(
         two-non-zero rows, where in the amplitudes they are dense lower-triangular rows
         (``N^2 / 2`` non-zeros each side, which make a fine-grid solve cost seconds to minutes).
         Leave it off when callers address the amplitudes as ``x[:N + 1]`` (cvxpy callables).
+    columns : array_like of int, optional
+        Grid indices (increasing, within ``0..N``) of the amplitude variables: the program
+        over those slots only, the others held at zero (a restricted master of column
+        generation, :class:`~shapedesign.design.search.GridSolver`). The grid's end stays
+        ``N dt``; ``zero_mask`` is still over the whole grid; ``last_sign`` applies when the
+        last slot ``N`` is a column. Not with ``cumulative``.
 
     Returns
     -------
@@ -284,8 +295,16 @@ def build_program(
     """
     n_steps = int(n_steps)
     times = np.arange(n_steps + 1) * float(dt)
-    n_a = n_steps + 1
     t_end = float(times[-1])
+    if columns is not None:
+        columns = np.asarray(columns, dtype=int)
+        if zero_mask is not None:
+            zero_mask = np.asarray(zero_mask, dtype=bool)[columns]
+        if columns[-1] != n_steps:
+            last_sign = 0
+        times = times[columns]
+        cumulative = False
+    n_a = times.size
     signed = not req.positive
     n = n_a
     index = {}
@@ -306,7 +325,7 @@ def build_program(
     # Equalities: unity DC gain and zero vibration (+ derivatives) at each nominal mode.
     eq_rows = [np.ones((1, n_a))]
     for f0, z0, nd in req.zero_modes:
-        eq_rows.append(zero_vibration_rows(times, f0, z0, nd))
+        eq_rows.append(zero_vibration_rows(times, f0, z0, nd, t_end))
     A_eq = pad(np.vstack(eq_rows)).tocsr()
     b_eq = np.zeros(A_eq.shape[0])
     b_eq[0] = 1.0
@@ -366,7 +385,7 @@ def build_program(
         b_ub = np.concatenate(ub_rhs)
     else:
         A_ub, b_ub = sparse.csr_matrix((0, n)), np.zeros(0)
-    head, offset, body = _cones(req, times, kind, n, index)
+    head, offset, body = _cones(req, times, t_end, kind, n, index)
     program = ConeProgram(
         q=q,
         A_eq=A_eq,
@@ -393,7 +412,7 @@ def _ones_lower(n_a):
     return sparse.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n_a - 1, n_a))
 
 
-def _cones(req, times, kind, n, index):
+def _cones(req, times, t_end, kind, n, index):
     """``(head, offset, body)``: ``||(c_k A, s_k A)|| <= v scale_k`` (minimax) or ``<= scale_k``.
 
     The kernel block is dense by nature (every amplitude moves every point's vibration):
@@ -406,7 +425,7 @@ def _cones(req, times, kind, n, index):
     offset = np.zeros(k)
     body = np.zeros((k, 2, n))
     if k:
-        c, s = vibration_kernels(times, f, z, float(times[-1]))
+        c, s = vibration_kernels(times, f, z, t_end)
         body[:, 0, :n_a] = c
         body[:, 1, :n_a] = s
         if kind == "minimax":

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..sensitivity import vibration_kernels
 from ..solvers import ConeProgram, bisect
+from .columns import columns_apply, generate_columns
 from .formulation import MARGIN, Requirements, build_program
 
 __all__ = [
@@ -53,6 +54,7 @@ class GridSolution:
     x: np.ndarray | None
     level: float
     objective: float
+    columns: np.ndarray | None = None
 
     @property
     def feasible(self) -> bool:
@@ -60,11 +62,17 @@ class GridSolution:
 
     @property
     def amplitudes(self) -> np.ndarray:
-        return self.program.amplitudes(self.x)
+        """Amplitudes on the whole grid, shape (n_steps + 1,) (zero off the columns)."""
+        a = self.program.amplitudes(self.x)
+        if self.columns is None:
+            return a
+        full = np.zeros(self.n_steps + 1)
+        full[self.columns] = a
+        return full
 
     @property
     def times(self) -> np.ndarray:
-        return self.program.times
+        return np.arange(self.n_steps + 1) * self.dt
 
     @property
     def duration(self) -> float:
@@ -106,12 +114,9 @@ class GridSolver:
     errors: list = field(default_factory=list)
     active: np.ndarray | None = None
 
-    def _once(self, req, n_steps, dt, kind, last_sign, zero_mask):
-        # The cvxpy callables address the amplitudes as x[:N + 1]: no change of variables then.
-        custom = self.options.get("constraints") or self.options.get("objective")
-        program = build_program(
-            req, n_steps, dt, kind, last_sign=last_sign, zero_mask=zero_mask, cumulative=not custom
-        )
+    hint: tuple | None = None
+
+    def _run(self, program, n_steps, dt, columns=None):
         sol = self.backend(program, **self.options)
         self.solves += 1
         self.iterations += sol.iterations
@@ -121,7 +126,20 @@ class GridSolver:
         level = math.inf
         if sol.ok:
             level = float(sol.x[program.index["v"]]) if "v" in program.index else 0.0
-        return GridSolution(n_steps, dt, program, sol.status, sol.x, level, sol.objective)
+        out = GridSolution(n_steps, dt, program, sol.status, sol.x, level, sol.objective, columns)
+        return out, sol
+
+    def _once(self, req, n_steps, dt, kind, last_sign, zero_mask, exact=True):
+        # The cvxpy callables address the amplitudes as x[:N + 1]: no change of variables then.
+        custom = self.options.get("constraints") or self.options.get("objective")
+        if not custom and columns_apply(req, n_steps, kind):
+            got = generate_columns(self, req, n_steps, dt, kind, last_sign, zero_mask, exact)
+            if got is not None:
+                return got
+        program = build_program(
+            req, n_steps, dt, kind, last_sign=last_sign, zero_mask=zero_mask, cumulative=not custom
+        )
+        return self._run(program, n_steps, dt)[0]
 
     def solve(
         self,
@@ -144,7 +162,7 @@ class GridSolver:
         req = self.req
         n_points = req.frequency.size
         if kind == "sparse" or n_points <= GENERATION_THRESHOLD:
-            return self._once(req, n_steps, dt, kind, last_sign, zero_mask)
+            return self._once(req, n_steps, dt, kind, last_sign, zero_mask, exact)
         if self.active is None:
             self.active = _initial_subset(req)
         elif self.active.size < n_points:  # exchange points were added: keep them all
@@ -154,7 +172,8 @@ class GridSolver:
         c, s = vibration_kernels(times, req.frequency[check], req.damping_ratio[check])
         scale = req.scale[check]
         while True:
-            sol = self._once(req.subset(self.active), n_steps, dt, kind, last_sign, zero_mask)
+            sub = req.subset(self.active)
+            sol = self._once(sub, n_steps, dt, kind, last_sign, zero_mask, exact)
             if sol.status != "optimal":
                 return sol
             if not exact and kind == "minimax" and not sol.feasible:

@@ -143,6 +143,7 @@ def solve(program, max_iter: int = 200, **options) -> Solution:
     iterations = int(result.iterations)
     if name in _OPTIMAL:
         x = np.asarray(result.x, dtype=float)[: program.n_variables]
-        return Solution("optimal", x, float(result.obj_val), iterations, elapsed, name)
+        z = np.asarray(result.z, dtype=float)
+        return Solution("optimal", x, float(result.obj_val), iterations, elapsed, name, z)
     status = "infeasible" if name in _INFEASIBLE else "error"
     return Solution(status, None, float("nan"), iterations, elapsed, name)

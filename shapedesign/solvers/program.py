@@ -107,6 +107,10 @@ class Solution:
         Seconds spent inside the solver call (including model building for cvxpy).
     message : str
         The solver's own status text.
+    dual : ndarray or None
+        Multipliers of the constraints, when the backend gives them (``clarabel``: its ``z``,
+        one per row of :func:`~shapedesign.solvers.clarabel_direct.to_clarabel`'s ``A``);
+        column generation prices the grid slots left out of a program with them.
     """
 
     status: SolveStatus
@@ -115,6 +119,7 @@ class Solution:
     iterations: int
     solve_time: float
     message: str = ""
+    dual: np.ndarray | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "status", SolveStatus(self.status))

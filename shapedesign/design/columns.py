@@ -1,0 +1,138 @@
+"""Column generation on a long grid: solve over a few slots, price the rest, add what pays.
+
+A time-optimal grid optimum is sparse: a handful of impulses among thousands of slots (a
+0.2 Hz crane mode on a 1 ms controller grid: 6 of 5000). So the grid program is solved over a
+subset of slots (a *restricted master*: a coarse uniform subset plus windows around the
+impulses of the previous solve), and the slots left out are *priced* with the master's duals
+(Dantzig-Wolfe / Gilmore-Gomory column generation; for cone programs e.g. Ben Amor, Desrosiers
+& Frangioni 2009). With non-negative amplitudes a slot held at zero is optimal for the whole
+grid when its reduced cost
+
+    r_j = q_j + sum_i A_ij z_i          (Clarabel's KKT: P x + q + A' z = 0, z in K*)
+
+is non-negative; the slots with negative ``r_j`` (the bottoms of its dips, with their
+neighbours) join the master, which is solved again until none is left. The last master's
+optimum is then the full grid's, at a fraction of its size: the kernel block of a solve grows
+with the slots it holds, not with the grid.
+
+Applies to non-negative amplitudes without binding partial sums (``minimax`` and ``sparse``
+programs, backends that return duals); other programs are solved whole.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..sensitivity import vibration_kernels
+from .formulation import MARGIN, build_program, partial_sum_sides, zero_vibration_rows
+
+__all__ = ["columns_apply", "generate_columns", "COLUMN_THRESHOLD"]
+
+#: Grids with more slots than this are solved by column generation.
+COLUMN_THRESHOLD = 400
+# Slots of the initial uniform subset, and most dips joined per round.
+_UNIFORM = 120
+_DIPS_PER_ROUND = 40
+_ROUNDS = 40
+
+
+def columns_apply(req, n_steps, kind) -> bool:
+    """Whether a solve of this program is done by column generation."""
+    return (
+        n_steps + 1 > COLUMN_THRESHOLD
+        and kind in ("minimax", "sparse")
+        and req.positive
+        and partial_sum_sides(req) == (False, False)
+    )
+
+
+def _initial(n_a, hint, dt, allowed):
+    """Uniform slots, the grid's ends, and windows around the hinted impulse times."""
+    cols = np.zeros(n_a, dtype=bool)
+    cols[:: max(1, n_a // _UNIFORM)] = True
+    cols[[0, n_a - 1]] = True
+    if hint is not None:
+        relative, hint_dt = hint
+        half = max(2, int(math.ceil(hint_dt / dt)))
+        centres = np.round(np.asarray(relative) * (n_a - 1)).astype(int)
+        for c in centres:
+            cols[max(0, c - half) : c + half + 1] = True
+    return cols & allowed
+
+
+def _pricing(req, n_steps, dt, kind):
+    """Full-grid data that prices slots: ``q``, equality rows, kernels, shapes (., N + 1)."""
+    times = np.arange(n_steps + 1) * dt
+    t_end = float(times[-1])
+    rows = [np.ones((1, times.size))]
+    for f0, z0, nd in req.zero_modes:
+        rows.append(zero_vibration_rows(times, f0, z0, nd, t_end))
+    sel = np.ones(req.frequency.size, dtype=bool) if kind == "minimax" else req.hard
+    c = s = np.zeros((0, times.size))
+    if sel.any():
+        c, s = vibration_kernels(times, req.frequency[sel], req.damping_ratio[sel], t_end)
+    q = times / t_end if kind == "sparse" and t_end > 0 else np.zeros(times.size)
+    return q, np.vstack(rows), c, s
+
+
+def _dips(r, violated, limit):
+    """Slots at the bottoms of the negative reduced-cost dips, with their neighbours."""
+    n = r.size
+    left = np.r_[np.inf, r[:-1]]
+    right = np.r_[r[1:], np.inf]
+    bottoms = np.flatnonzero(violated & (r <= left) & (r <= right))
+    if bottoms.size == 0:
+        bottoms = np.flatnonzero(violated)
+    bottoms = bottoms[np.argsort(r[bottoms])[:limit]]
+    add = np.zeros(n, dtype=bool)
+    for offset in (-1, 0, 1):
+        add[np.clip(bottoms + offset, 0, n - 1)] = True
+    return add & violated | np.isin(np.arange(n), bottoms)
+
+
+def generate_columns(solver, req, n_steps, dt, kind, last_sign, zero_mask, exact=True):
+    """Solve the grid program by column generation; a ``GridSolution``, or ``None`` to fall back.
+
+    ``solver`` is the :class:`~shapedesign.design.search.GridSolver` (it runs the backend,
+    counts the work and keeps the hint: the relative impulse times of its last solve). With
+    ``exact=False`` a master that is already feasible (``v* <= 1``) is returned at once: a
+    bisection only needs to know that the length is feasible, and the master's shaper proves
+    it. ``None`` when the backend gives no duals (the caller then solves the whole grid).
+    """
+    n_a = int(n_steps) + 1
+    allowed = np.ones(n_a, dtype=bool)
+    if zero_mask is not None:
+        allowed &= ~np.asarray(zero_mask, dtype=bool)
+    cols = _initial(n_a, solver.hint, dt, allowed)
+    q, eq, c, s = _pricing(req, n_steps, dt, kind)
+    stride = max(1, n_a // _UNIFORM)
+    for _ in range(_ROUNDS):
+        idx = np.flatnonzero(cols)
+        program = build_program(req, n_steps, dt, kind, last_sign, zero_mask, columns=idx)
+        sol, raw = solver._run(program, n_steps, dt, idx)
+        if not sol.status == "optimal":
+            if idx.size == allowed.sum() or sol.status != "infeasible":
+                return sol
+            # Too few slots for the equalities: a denser uniform subset.
+            stride = max(1, stride // 4)
+            cols[::stride] = True
+            cols &= allowed
+            continue
+        if raw.dual is None:
+            return None
+        if not exact and kind == "minimax" and sol.level <= 1.0 - MARGIN:
+            break
+        z = raw.dual
+        soc = z[z.size - 3 * c.shape[0] :].reshape(-1, 3)
+        r = q + z[: eq.shape[0]] @ eq - (soc[:, 1] @ c + soc[:, 2] @ s)
+        violated = (r < -1e-8 * (1.0 + float(np.abs(z).max()))) & allowed & ~cols
+        if not violated.any():
+            break
+        cols |= _dips(r, violated, _DIPS_PER_ROUND)
+    a = sol.amplitudes
+    if sol.status == "optimal":
+        keep = np.flatnonzero(np.abs(a) > 1e-6 * np.abs(a).max())
+        solver.hint = (keep / max(n_a - 1, 1), dt)
+    return sol
