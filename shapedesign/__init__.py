@@ -31,6 +31,7 @@ __version__ = "0.1.0"
 _LAZY = {
     "time_optimal": "shapedesign.command",
     "simulate": "shapedesign.plants",
+    "modes_from": "shapedesign.plants",
     "zpetc": "shapedesign.feedforward",
     "ShaperFilter": "shapedesign.realtime",
     "MultiAxisShaperFilter": "shapedesign.realtime",

@@ -39,6 +39,7 @@ __all__ = [
     "parse_c_header",
 ]
 
+
 def _numbers(text: str, sep: str, what: str) -> np.ndarray:
     parts = [p.strip() for p in text.replace("\n", sep).split(sep) if p.strip()]
     try:

@@ -217,7 +217,8 @@ def _is_branch(part) -> bool:
     if not isinstance(part, str):
         return False
     scalars = ("float", "int", "bool", "str", "constrained-float", "constrained-int")
-    return part[:1].isupper() or "[" in part or part in scalars
+    # A single capital is a key (the state-space matrices A, B, C, D), not a model name.
+    return (part[:1].isupper() and len(part) > 1) or "[" in part or part in scalars
 
 
 def field_path(loc) -> str:
@@ -226,7 +227,9 @@ def field_path(loc) -> str:
 
 
 def _model_branch(err) -> bool:
-    return any(isinstance(p, str) and (p[:1].isupper() or "[" in p) for p in err["loc"])
+    return any(
+        isinstance(p, str) and ((p[:1].isupper() and len(p) > 1) or "[" in p) for p in err["loc"]
+    )
 
 
 def _most_relevant(errors: list[dict]) -> tuple[dict, bool]:

@@ -270,6 +270,44 @@ class Shaper:
 
         return shape(self, command, sample_time, method)
 
+    def to_lti(self, sample_time: float, method: str = "linear", form: str = "scipy"):
+        """The shaper as the FIR filter it is on a sample grid: ``H(z) = sum_i A_i z^-k_i``.
+
+        A continuous shaper is a sum of pure delays, which has no exact rational transfer
+        function (a Pade approximation would move the zeros that cancel the vibration), so only
+        the exact sampled form is offered.
+
+        Parameters
+        ----------
+        sample_time : float
+            Seconds; off-grid impulses are moved onto the grid by :meth:`discretize`.
+        method : str
+            How off-grid impulses are moved, see :meth:`discretize`.
+        form : {"scipy", "control"}
+            ``scipy.signal.dlti`` (a discrete ``TransferFunction``), or a python-control
+            ``TransferFunction`` with ``dt = sample_time`` (needs ``shapedesign[control]``).
+
+        Returns
+        -------
+        scipy.signal.dlti or control.TransferFunction
+            Numerator ``[A_0, ..., A_d]`` and denominator ``z^d`` (``d`` the delay in samples).
+        """
+        aligned = self if self.is_aligned(sample_time) else self.discretize(sample_time, method)
+        delays = aligned.sample_indices(sample_time)
+        num = np.zeros(int(delays[-1]) + 1)
+        num[delays] = aligned.amplitudes
+        den = np.zeros_like(num)
+        den[0] = 1.0
+        if form == "control":
+            import control  # the optional extra shapedesign[control]
+
+            return control.TransferFunction(num, den, float(sample_time))
+        if form != "scipy":
+            raise ValueError(f"form must be 'scipy' or 'control', got {form!r}")
+        from scipy.signal import dlti
+
+        return dlti(num, den, dt=float(sample_time))
+
     # -- serialisation ------------------------------------------------------------------------
     def to_dict(self) -> dict:
         """Plain-data form ``{"amplitudes": [...], "times": [...], "name": ...}``."""

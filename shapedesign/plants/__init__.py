@@ -13,10 +13,15 @@ metres (the crane) or any consistent unit, times in seconds.
 Every plant's ``A`` and ``B`` are polynomials of degree two in its mode's natural frequency
 ``omega`` (they contain ``omega**2`` and ``zeta * omega``); :meth:`Plant.with_frequency` moves the
 mode, which the robust time-optimal design uses to differentiate with respect to frequency.
+
+:func:`modes_from` reads the lightly damped modes of a python-control or scipy.signal model as
+spec modes, and :func:`simulate` takes such a (continuous) model in place of a plant
+(:mod:`shapedesign.plants.interop`).
 """
 
 from .base import Plant, zoh_matrices
 from .gantry import DualDriveGantry
+from .interop import LTIPlant, ModeList, SystemMode, as_plant, modes_from, system_modes
 from .models import PLANTS, Crane, SpringMass, TwoMass, XYStage, make_plant
 from .simulation import SimulationResult, simulate
 
@@ -32,4 +37,10 @@ __all__ = [
     "SimulationResult",
     "simulate",
     "zoh_matrices",
+    "LTIPlant",
+    "SystemMode",
+    "ModeList",
+    "modes_from",
+    "system_modes",
+    "as_plant",
 ]

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
 from .base import Plant, zoh_matrices
@@ -152,13 +155,13 @@ _MAX_SEGMENTS = 200
 
 
 def simulate(
-    plant: Plant,
-    command,
-    t,
-    x0=None,
+    plant: Plant | Any,
+    command: ArrayLike | Callable[[float], ArrayLike],
+    t: ArrayLike,
+    x0: ArrayLike | None = None,
     *,
     nonlinear: bool = True,
-    breakpoints=None,
+    breakpoints: ArrayLike | None = None,
     settle_time: float | None = None,
     method: str | None = None,
     rtol: float = 1e-9,
@@ -173,7 +176,10 @@ def simulate(
 
     Parameters
     ----------
-    plant : Plant
+    plant : Plant, control.StateSpace, control.TransferFunction or scipy.signal.lti
+        One of this library's plants, or a continuous linear model (python-control or
+        scipy.signal), simulated as :class:`~shapedesign.plants.LTIPlant`: its outputs are the
+        model's ``y``, its modes the lightly damped ones :func:`~shapedesign.modes_from` finds.
     command : array_like, shape (n,) or (n, n_inputs), or callable
         Samples at ``t``, each held until the next time (zero-order hold); or a function
         ``u(t)`` returning a number or an array of shape (n_inputs,).
@@ -211,7 +217,12 @@ def simulate(
         length.
     """
     if not isinstance(plant, Plant):
-        raise ValueError(f"plant must be a Plant, got {type(plant).__name__}")
+        from .interop import as_plant
+
+        try:
+            plant = as_plant(plant)
+        except TypeError as exc:
+            raise ValueError(f"plant: {exc}") from None
     t = np.asarray(t, dtype=float).ravel()
     if t.size < 2 or not np.all(np.diff(t) > 0) or not np.all(np.isfinite(t)):
         raise ValueError("t must hold at least two finite, strictly increasing times")
@@ -224,7 +235,11 @@ def simulate(
         x = _simulate_zoh(plant, u, t, x0)
     else:
         if max_step is None:
-            max_step = 0.05 / max(f for f, _ in plant.modes)
+            # A twentieth of the shortest mode period (of the fastest pole if no mode flexes).
+            rates = [f for f, _ in plant.modes] or [
+                float(np.abs(np.linalg.eigvals(plant.A)).max(initial=1e-2)) / (2 * np.pi)
+            ]
+            max_step = 0.05 / max(rates)
         bps = breakpoints if changes is None else t[changes]
         use_nonlinear = nonlinear and plant.is_nonlinear
         many = changes is not None and changes.size > _MAX_SEGMENTS
@@ -274,7 +289,7 @@ def simulate(
         inputs=u,
         vibration=vib,
         settle_time=float(settle_time),
-        residual_vibration=float(residual.max()),
+        residual_vibration=float(residual.max(initial=0.0)),
         residual_by_mode=residual,
         peak_deflection=np.abs(deflection).max(axis=0),
     )
