@@ -169,6 +169,7 @@ def load_spec(path: Path, allow_command: bool = False, plan=None):
 def _load_spec(path: Path, allow_command: bool):
     from .spec import ProblemError, load_problem
 
+    path = problem_path(path)
     try:
         return load_problem(path)
     except ProblemError as exc:
@@ -280,14 +281,23 @@ def load_shaper_file(path: Path, fmt: str | None = None, axis: str | None = None
 
 
 def find_problems_dir() -> Path | None:
-    """The shipped ``problems/`` folder: ``$SHAPEDESIGN_PROBLEMS``, ``./problems``, or the one
-    beside the package in a repository checkout."""
-    candidates = [os.environ.get("SHAPEDESIGN_PROBLEMS"), Path.cwd() / "problems"]
-    candidates.append(Path(__file__).resolve().parent.parent / "problems")
-    for c in candidates:
+    """The problems folder to list: ``$SHAPEDESIGN_PROBLEMS``, ``./problems``, or the shipped
+    one (installed with the package, :mod:`shapedesign.problems`)."""
+    from .problems import FOLDER
+
+    for c in (os.environ.get("SHAPEDESIGN_PROBLEMS"), Path.cwd() / "problems", FOLDER):
         if c and Path(c).is_dir():
             return Path(c)
     return None
+
+
+def problem_path(path: Path) -> Path:
+    """``path`` itself when it exists, else the shipped problem of that name (``crane``)."""
+    if path.exists():
+        return path
+    from .problems import find
+
+    return find(str(path)) or path
 
 
 # -- reports ---------------------------------------------------------------------------------
