@@ -10,10 +10,14 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import _checks
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["Shaper"]
 
@@ -51,6 +55,10 @@ class Shaper:
     amplitudes: np.ndarray
     times: np.ndarray
     name: str = field(default="", compare=False)
+
+    if TYPE_CHECKING:  # the constructor takes any array-like; the fields hold read-only arrays
+
+        def __init__(self, amplitudes: ArrayLike, times: ArrayLike, name: str = "") -> None: ...
 
     def __post_init__(self):
         a = _checks.vector("amplitudes", self.amplitudes)

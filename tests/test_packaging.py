@@ -120,3 +120,19 @@ def test_checkout_problems_folder_is_the_shipped_one():
     for bad in ("", "no_such", "../pyproject", "/etc/passwd"):
         assert problems.find(bad) is None
     assert "crane" in problems.names() and "commands/crane_move" in problems.names()
+
+
+def test_public_api_type_checks_in_user_code(tmp_path):
+    """mypy accepts typical user code against the package's hints (py.typed ships them)."""
+    pytest.importorskip("mypy")
+    env = {**clean_env(), "MYPYPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", "mypy", "--ignore-missing-imports", "--follow-imports=silent"]
+    cmd += ["--cache-dir", str(tmp_path / "cache"), str(ROOT / "tests" / "typing_usage.py")]
+    done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stdout + done.stderr
+    # The check has teeth: a wrong type in the same code is reported.
+    bad = tmp_path / "bad_usage.py"
+    bad.write_text((ROOT / "tests" / "typing_usage.py").read_text() + "\nwrong: str = s.duration\n")
+    cmd[-1] = str(bad)
+    done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, env=env)
+    assert done.returncode == 1 and 'variable has type "str"' in done.stdout, done.stdout

@@ -79,6 +79,8 @@ class DelaySystem:
     sample_time : float
         Controller sample period ``T > 0`` in seconds.
 
+    Notes
+    -----
     The defaults are the seed's example: 10 Hz controller, 0.1 s delay, ``m = 1``, ``b = 0.5``.
     """
 

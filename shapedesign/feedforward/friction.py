@@ -68,6 +68,8 @@ class FrictionSystem:
     gravity : float
         m/s^2.
 
+    Notes
+    -----
     Defaults are the seed's baseline (mass A 1, mass B 0.5, spring 15, damping 0.3,
     friction 0.3).
     """

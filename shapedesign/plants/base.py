@@ -46,6 +46,14 @@ class Plant:
     about :meth:`equilibrium_deflection`.
     """
 
+    # Set by every subclass (declared here for type checkers).
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    deflection_C: np.ndarray
+    deflection_D: np.ndarray
+
     state_names: tuple[str, ...] = ()
     input_names: tuple[str, ...] = ()
     output_names: tuple[str, ...] = ()

@@ -268,7 +268,7 @@ def simulate(
     if settle_time is None:
         if changes is not None:
             settle_time = float(t[changes[-1]]) if changes.size else float(t[0])
-        elif breakpoints is not None and len(breakpoints):
+        elif breakpoints is not None and np.size(breakpoints):
             settle_time = float(np.max(breakpoints))
         else:
             settle_time = float(t[-1])
