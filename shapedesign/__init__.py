@@ -50,6 +50,7 @@ _LAZY_MODULES = (
     "export",
     "firmware",
     "sweep",
+    "batch",
     "cli",
 )
 
