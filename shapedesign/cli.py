@@ -412,7 +412,9 @@ def _firmware_text(shaper, target: str, axis: str, source: Path) -> str | None:
 
 @app.command()
 def sweep(
-    problem: Annotated[Path, typer.Argument(help="YAML problem file (its first band mode).")],
+    problem: Annotated[
+        Path, typer.Argument(help="YAML problem file: a sweep: section, or one flag below.")
+    ],
     insensitivity: Annotated[
         str | None, typer.Option(help="START:STOP:COUNT of the band width I = (f_hi - f_lo)/f0.")
     ] = None,
@@ -423,12 +425,33 @@ def sweep(
     max_duration: Annotated[
         str | None, typer.Option(help="START:STOP:COUNT of max_duration, s (min-vibration).")
     ] = None,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Parallel processes.")] = 1,
+    jobs: Annotated[
+        int | None,
+        typer.Option(
+            "--jobs", "-j", help="Worker processes of a local Dask cluster (1: this process)."
+        ),
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(help="Run on the Dask cluster at this address (e.g. tcp://host:8786)."),
+    ] = None,
+    out_table: Annotated[
+        Path | None,
+        typer.Option("--out", help="Write the table as Parquet (sweep: files; resumable)."),
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option(help="Keep the rows an interrupted run left in --out.")
+    ] = True,
+    schedule_c: Annotated[
+        Path | None,
+        typer.Option(help="Check the sweep's gain schedule and write its C table here (dir)."),
+    ] = None,
+    between: Annotated[int, typer.Option(help="Values checked inside each schedule interval.")] = 8,
     json_out: JsonOut = None,
     plot: PlotOut = None,
     debug: Debug = False,
 ):
-    """The robustness-duration tradeoff: one design per value of one parameter."""
+    """Many designs: a sweep: section of the problem file, or one parameter of it."""
     with guard(debug):
         from .sweep import PARAMETERS, SweepError, parse_range, plot_sweep, run_sweep
 
@@ -439,12 +462,38 @@ def sweep(
             "max_duration": max_duration,
         }
         chosen = [(k, v) for k, v in given.items() if v is not None]
+        if jobs is not None and jobs < 1:
+            raise InputError(f"--jobs {jobs}: expected a number of processes >= 1")
+        if between < 0:
+            raise InputError(f"--between {between}: expected a count >= 0")
+        if not chosen:
+            if plot is not None:
+                raise InputError("--plot: only for one-parameter sweeps")
+            from .batch.command import sweep_file
+
+            plan, to = output_plan(
+                [problem], json=("--json", json_out), out=("--out", out_table, ("parquet",))
+            )
+            ok = sweep_file(
+                problem,
+                plan=plan,
+                targets=to,
+                jobs=jobs,
+                scheduler=scheduler,
+                schedule_c=schedule_c,
+                between=between,
+                resume=resume,
+                out=out,
+                err=err,
+            )
+            raise typer.Exit(EXIT_OK if ok else EXIT_FAILED)
         if len(chosen) != 1:
             names = ", ".join(f"--{k.replace('_', '-')}" for k in PARAMETERS)
-            raise InputError(f"sweep: give exactly one of {names}")
+            raise InputError(f"sweep: give at most one of {names}")
+        for option, value in (("--out", out_table), ("--schedule-c", schedule_c)):
+            if value is not None:
+                raise InputError(f"{option}: only for problem files with a sweep: section")
         parameter, text = chosen[0]
-        if jobs < 1:
-            raise InputError(f"--jobs {jobs}: expected a number of processes >= 1")
         option = f"--{parameter.replace('_', '-')}"
         try:
             values = parse_range(text)
@@ -455,9 +504,19 @@ def sweep(
         )
         spec = load_spec(problem, plan=plan)
         try:
-            result = run_sweep(spec, parameter, values, jobs=jobs, console=err, source=problem)
+            result = run_sweep(
+                spec,
+                parameter,
+                values,
+                jobs=jobs or 1,
+                console=err,
+                source=problem,
+                client=scheduler,
+            )
         except SweepError as exc:
             raise InputError(f"{problem}: {option}: {exc}") from None
+        except ConnectionError as exc:
+            raise InputError(f"--scheduler: {exc}") from None
         out.print(result.table())
         if not result.monotone():
             out.print("note: durations are not monotone in the swept parameter", markup=False)

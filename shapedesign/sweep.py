@@ -3,10 +3,11 @@
 A sweep takes a problem and varies one requirement of its first band mode — the band width
 (insensitivity), the vibration tolerance, the width of the damping range — or the shaper's
 length limit (``max_duration``, solved as minimum vibration at that duration), designs each
-variant (in parallel processes with ``jobs > 1``) and collects duration, worst vibration and
-measured insensitivity. For insensitivity sweeps the closed-form ZVD, EI, two-hump and three-hump
-EI shapers are placed on the same axes (Singhose, Porter, Tuttle & Singer 1997): an optimal
-design is never longer than a closed-form shaper with at least its insensitivity.
+variant (on a local Dask cluster with ``jobs > 1``, :mod:`shapedesign.batch`) and collects
+duration, worst vibration and measured insensitivity. For insensitivity sweeps the closed-form
+ZVD, EI, two-hump and three-hump EI shapers are placed on the same axes (Singhose, Porter,
+Tuttle & Singer 1997): an optimal design is never longer than a closed-form shaper with at
+least its insensitivity.
 
 Durations of time-optimal designs are monotone in the requirement (a wider band contains the
 narrower one, so its optimum is feasible for the narrower problem); :meth:`SweepResult.monotone`
@@ -17,7 +18,6 @@ from __future__ import annotations
 
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -137,31 +137,6 @@ def sweep_specs(spec, parameter: str, values, source=None) -> list:
         where = f"{source or 'problem'} ({parameter} = {value:g})"
         out.append(parse_problem(data, path=where))
     return out
-
-
-def _design_point(spec_data: dict, index: int) -> dict:
-    """Design one variant (runs in a worker process); plain data in and out."""
-    from .design import design
-    from .spec import parse_problem
-
-    spec = parse_problem(spec_data)
-    start = time.perf_counter()
-    result = design(spec)
-    wall = time.perf_counter() - start
-    report = result.verification
-    shaper = result.shaper
-    return {
-        "status": str(getattr(result.status, "value", result.status)),
-        "success": bool(result.success),
-        "passed": bool(report.passed) if report is not None else False,
-        "duration": None if shaper is None else float(shaper.duration),
-        "worst_vibration": None if report is None else float(report.worst_vibration),
-        "insensitivity": None if report is None else report.insensitivity.get(index),
-        "solve_time": float(result.solve_time),
-        "wall_time": wall,
-        "message": str(getattr(result, "message", "") or ""),
-        "shaper": None if shaper is None else shaper.to_dict(),
-    }
 
 
 def library_points(spec, index: int = 0) -> list[dict]:
@@ -294,7 +269,7 @@ class SweepResult:
         }
 
 
-def run_sweep(spec, parameter: str, values, jobs: int = 1, console=None, source=None):
+def run_sweep(spec, parameter: str, values, jobs: int = 1, console=None, source=None, client=None):
     """Design the problem once per value of ``parameter``.
 
     Parameters
@@ -307,48 +282,37 @@ def run_sweep(spec, parameter: str, values, jobs: int = 1, console=None, source=
         its box within that duration.
     values : array_like, shape (n,)
     jobs : int
-        Worker processes (``concurrent.futures.ProcessPoolExecutor``); 1 designs in this process.
+        1 designs in this process; ``n > 1`` on a local Dask cluster of ``n`` worker processes
+        (:func:`shapedesign.batch.run`, needs the ``[batch]`` extra).
     console : rich.console.Console, optional
         Where the progress bar goes; ``None`` shows none.
     source : str or path, optional
         Problem file name, for messages.
+    client : distributed.Client or str, optional
+        Run on this Dask cluster (or the scheduler at this address) instead.
 
     Returns
     -------
     SweepResult
     """
+    from .batch import design_rows
+
     if int(jobs) < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs!r}")
     values = [float(v) for v in np.asarray(values, dtype=float).ravel()]
     specs = sweep_specs(spec, parameter, values, source=source)
     index = _target_mode(spec, parameter)
-    payload = [s.model_dump(mode="json") for s in specs]
-    points: list[dict | None] = [None] * len(values)
+    labels = [f"{source or 'problem'} ({parameter} = {v:g})" for v in values]
     start = time.perf_counter()
-    progress = _progress(console)
-    if int(jobs) == 1:
-        with progress:
-            task = progress.add_task(f"sweeping {parameter}", total=len(values))
-            for k, data in enumerate(payload):
-                points[k] = _design_point(data, index)
-                progress.advance(task)
-    else:
-        # Submit everything before the progress bar starts its refresh thread, so the worker
-        # processes are created from a parent without extra threads.
-        # Each worker gets one BLAS thread, so the processes share the cores instead of each
-        # process's BLAS threads competing for them.
-        from ._blas import limit_blas_threads
-
-        workers = min(int(jobs), len(values))
-        with ProcessPoolExecutor(max_workers=workers, initializer=limit_blas_threads) as pool:
-            futures = {pool.submit(_design_point, data, index): k for k, data in enumerate(payload)}
-            with progress:
-                task = progress.add_task(f"sweeping {parameter}", total=len(values))
-                from concurrent.futures import as_completed
-
-                for fut in as_completed(futures):
-                    points[futures[fut]] = fut.result()
-                    progress.advance(task)
+    rows, _, _ = design_rows(
+        specs,
+        client,
+        workers=0 if int(jobs) == 1 else int(jobs),
+        labels=labels,
+        insensitivity=index,
+        progress=console or False,
+    )
+    points = [_point(row, spec, index) for row in rows]
     library = library_points(spec, index) if parameter == "insensitivity" else []
     return SweepResult(
         parameter=parameter,
@@ -361,18 +325,13 @@ def run_sweep(spec, parameter: str, values, jobs: int = 1, console=None, source=
     )
 
 
-def _progress(console):
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    return Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=console,
-        transient=True,
-        disable=console is None,
-    )
+def _point(row: dict, spec, index: int) -> dict:
+    """A batch row as a sweep point (``insensitivity`` of the swept mode)."""
+    point = {k: row[k] for k in ("status", "success", "passed", "duration", "worst_vibration")}
+    point.update(solve_time=row["solve_time"] or 0.0, wall_time=row["wall_time"] or 0.0)
+    point.update(message=row["message"] or row["error"] or "", shaper=row["shaper"])
+    point["insensitivity"] = row["insensitivity"]
+    return point
 
 
 def plot_sweep(result: SweepResult, ax=None):

@@ -33,3 +33,23 @@ def close_figures():
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+@pytest.fixture(scope="session")
+def dask_client():
+    """One real Dask cluster for the whole suite: 2 worker processes, 1 thread each.
+
+    Started on first use only (tests of shapedesign.batch and the sweeps), closed at the end.
+    """
+    distributed = pytest.importorskip("distributed")
+    import logging
+
+    cluster = distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    with cluster, distributed.Client(cluster) as client:
+        yield client

@@ -61,8 +61,9 @@ def test_variant_errors_name_the_problem():
 
 
 @pytest.fixture(scope="module")
-def insensitivity_sweep():
-    return run_sweep(BAND, "insensitivity", [0.2, I_EI, 0.6, I_EI2], jobs=2)
+def insensitivity_sweep(dask_client):
+    # On the suite's Dask cluster (jobs > 1 starts its own; tests/test_batch.py covers that).
+    return run_sweep(BAND, "insensitivity", [0.2, I_EI, 0.6, I_EI2], client=dask_client)
 
 
 def test_insensitivity_sweep_is_monotone_and_hits_the_ei_family(insensitivity_sweep):

@@ -21,6 +21,7 @@ from .rows import ERROR, INVALID, ROW_COLUMNS, design_chunk, failure_row, spec_k
 
 __all__ = [
     "run",
+    "design_rows",
     "ERROR",
     "INVALID",
     "spec_key",
@@ -58,10 +59,27 @@ def _frame(rows: list[dict], params: Sequence[dict]):
 
     if params:
         rows = [{**p, **r} for p, r in zip(params, rows, strict=True)]
-    frame = pd.DataFrame(rows)
-    if "n_impulses" in frame:
-        frame["n_impulses"] = frame["n_impulses"].astype("Int64")
+    frame = pd.DataFrame(rows, columns=list(rows[0]) if rows else list(ROW_COLUMNS))
+    # Fixed dtypes, whatever the rows hold (a column of None alone would be 'object').
+    for column, dtype in _DTYPES.items():
+        frame[column] = frame[column].astype(dtype)
     return frame
+
+
+_DTYPES = {
+    "key": "string",
+    "status": "string",
+    "success": bool,
+    "passed": bool,
+    "duration": float,
+    "n_impulses": "Int64",
+    "worst_vibration": float,
+    "insensitivity": float,
+    "solve_time": float,
+    "wall_time": float,
+    "message": "string",
+    "error": "string",
+}
 
 
 def _progress(progress, total: int):
@@ -167,6 +185,43 @@ def run(
     >>> table["status"].tolist()
     ['optimal', 'optimal']
     """
+    rows, engine, designed = design_rows(
+        specs,
+        client,
+        workers=workers,
+        chunk_size=chunk_size,
+        out=out,
+        resume=resume,
+        retry=retry,
+        params=params,
+        labels=labels,
+        insensitivity=insensitivity,
+        progress=progress,
+    )
+    frame = _frame(rows, list(params or []))
+    frame.attrs.update(engine=engine, designed=designed)
+    return frame
+
+
+def design_rows(
+    specs,
+    client=None,
+    *,
+    workers=None,
+    chunk_size=None,
+    out=None,
+    resume=True,
+    retry=(ERROR,),
+    params=None,
+    labels=None,
+    insensitivity=False,
+    progress=False,
+) -> tuple[list[dict], str, int]:
+    """:func:`run` without pandas: ``(rows, engine, designed)``, rows as plain dicts.
+
+    Dask is imported only when the batch goes to a cluster, pandas not at all (pyarrow only
+    with ``out``), so in-process callers such as the one-parameter sweep need neither.
+    """
     from .engine import execute
 
     specs = list(specs)
@@ -203,15 +258,13 @@ def run(
         text = f"task failed on the cluster: {type(exc).__name__}: {exc}"
         return [failure_row(key, ERROR, text) for key, _, _ in chunk]
 
-    work = functools.partial(design_chunk, insensitivity=bool(insensitivity))
+    work = functools.partial(design_chunk, insensitivity=insensitivity)
     with bar:
         engine = execute(todo, work, done, failed, client, workers, chunk_size, probe=warm_up)
     rows = [finished[k] for k in keys]
     if store is not None:
         store.finish([{**p, **r} for p, r in zip(params, rows, strict=True)] if params else rows)
-    frame = _frame(rows, list(params or []))
-    frame.attrs.update(engine=engine, designed=len(todo))
-    return frame
+    return rows, engine, len(todo)
 
 
 def __getattr__(name: str):

@@ -28,6 +28,7 @@ import logging
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable
 
 __all__ = [
@@ -107,13 +108,17 @@ def _client(client, workers: int):
         with own:
             yield own
         return
-    cluster = distributed.LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
+    with warnings.catch_warnings():
+        # With the dashboard off the scheduler still serves /health on a port; another
+        # cluster on the machine makes it pick a free one, which is fine.
+        warnings.filterwarnings("ignore", message="Port .* is already in use")
+        cluster = distributed.LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
     with cluster, distributed.Client(cluster) as own:
         yield own
 

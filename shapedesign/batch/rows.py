@@ -34,6 +34,9 @@ ROW_COLUMNS = (
 
 #: Status of a row whose spec did not validate, and of one whose design raised.
 INVALID, ERROR = "invalid", "error"
+#: The one key of a spec that could not be built (a sweep point whose expression failed); its
+#: value is the error text, and the row is ``"invalid"``.
+UNBUILT = "unbuilt"
 
 
 def spec_key(data: dict) -> str:
@@ -64,8 +67,9 @@ def design_row(key: str, data: dict, label: str | None = None, insensitivity=Fal
         The spec as plain data (``ShaperSpec.model_dump(mode="json")`` or a YAML mapping).
     label : str, optional
         Where the spec came from, for error messages (e.g. ``"crane_schedule.yaml point 7"``).
-    insensitivity : bool
-        Measure ``I(Vtol)`` of the first band mode (costs more than the verification itself).
+    insensitivity : bool or int
+        Measure ``I(Vtol)`` of the first band mode (True) or of mode ``insensitivity`` (an
+        index; None when that mode has no band). It costs more than the verification itself.
 
     Returns
     -------
@@ -78,6 +82,8 @@ def design_row(key: str, data: dict, label: str | None = None, insensitivity=Fal
     from ..spec import ProblemError, parse_problem
 
     start = time.perf_counter()
+    if set(data) == {UNBUILT}:
+        return failure_row(key, INVALID, str(data[UNBUILT]))
     try:
         spec = parse_problem(data, path=label)
     except ProblemError as exc:
@@ -90,7 +96,11 @@ def design_row(key: str, data: dict, label: str | None = None, insensitivity=Fal
         row["wall_time"] = time.perf_counter() - start
         return row
     report, shaper = result.verification, result.shaper
-    measured = report.insensitivity if (insensitivity and report is not None) else {}
+    measured = {}
+    if report is not None and insensitivity is not False:
+        measured = report.insensitivity
+        if insensitivity is not True:
+            measured = {k: v for k, v in measured.items() if k == int(insensitivity)}
     return {
         "key": key,
         "status": str(result.status),

@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from .expressions import ExpressionError, evaluate, names_in
+from .rows import UNBUILT
 
 __all__ = ["Sweep", "load_sweep", "parse_sweep", "MAX_POINTS", "set_path"]
 
@@ -190,11 +191,12 @@ class Sweep:
         """Every point's spec as plain data; a point whose expressions fail gets an invalid
         mapping that names the error (it becomes a row with status ``"invalid"``)."""
         out = []
-        for i, values in enumerate(self.variables):
+        for i, point in enumerate(self.variables):
             try:
+                values = self.values_at({k: v for k, v in point.items() if k not in self.derived})
                 out.append(self.spec_data(values))
             except (ExpressionError, KeyError) as exc:
-                out.append({"sweep_error": f"{self.label(i)}: {exc}"})
+                out.append({UNBUILT: f"{self.label(i)}: {exc}"})
         return out
 
     def params(self) -> list[dict]:
