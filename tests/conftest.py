@@ -41,15 +41,8 @@ def dask_client():
 
     Started on first use only (tests of shapedesign.batch and the sweeps), closed at the end.
     """
-    distributed = pytest.importorskip("distributed")
-    import logging
+    pytest.importorskip("distributed")
+    from shapedesign.batch.engine import local_client
 
-    cluster = distributed.LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
-    with cluster, distributed.Client(cluster) as client:
+    with local_client(2) as client:
         yield client

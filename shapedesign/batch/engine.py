@@ -37,6 +37,7 @@ __all__ = [
     "CLUSTER_START_SECONDS",
     "IN_PROCESS_SECONDS",
     "machine_cores",
+    "local_client",
     "chunked",
     "execute",
 ]
@@ -108,6 +109,14 @@ def _client(client, workers: int):
         with own:
             yield own
         return
+    with local_client(workers) as own:
+        yield own
+
+
+@contextlib.contextmanager
+def local_client(workers: int):
+    """A client of a new ``distributed.LocalCluster``: ``workers`` processes, 1 thread each."""
+    distributed = _require_distributed()
     with warnings.catch_warnings():
         # With the dashboard off the scheduler still serves /health on a port; another
         # cluster on the machine makes it pick a free one, which is fine.
@@ -119,8 +128,8 @@ def _client(client, workers: int):
             dashboard_address=None,
             silence_logs=logging.ERROR,
         )
-    with cluster, distributed.Client(cluster) as own:
-        yield own
+    with cluster, distributed.Client(cluster) as client:
+        yield client
 
 
 def _threads(client) -> int:
