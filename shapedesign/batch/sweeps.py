@@ -48,10 +48,10 @@ _SECTION_KEYS = ("constants", "grid", "points", "derived", "set", "schedule")
 
 
 def _error(message: str, path, field: str, node=None):
-    from ..spec import ProblemError, _node_line
+    from ..problem_file import ProblemError, node_line
 
     loc = tuple(int(p) if p.isdigit() else p for p in field.split("."))
-    return ProblemError(message, path=path, field=field, line=_node_line(node, loc))
+    return ProblemError(message, path=path, field=field, line=node_line(node, loc))
 
 
 def _spec_fields() -> set[str]:
