@@ -13,7 +13,7 @@ pytest.importorskip("distributed")
 pq = pytest.importorskip("pyarrow.parquet")
 
 import shapedesign as sd  # noqa: E402
-from shapedesign.batch import ERROR, INVALID, ROW_COLUMNS, engine, rows, run, spec_key  # noqa: E402
+from shapedesign.batch import ERROR, INVALID, ROW_COLUMNS, engine, plugin, rows, run, spec_key  # noqa: E402
 
 TIMING = ["solve_time", "wall_time"]
 
@@ -94,7 +94,7 @@ def test_cluster_rows_equal_in_process_rows(dask_client, in_process):
 def test_workers_are_warmed_up_once(dask_client):
     run(GOOD[:2], client=dask_client)
     plugins = dask_client.run(lambda dask_worker: list(dask_worker.plugins))
-    assert all(engine.WarmUp.name in names for names in plugins.values())
+    assert all(plugin.WarmUp.name in names for names in plugins.values())
     assert set(dask_client.run(lambda: __import__("os").environ["OMP_NUM_THREADS"]).values()) == {
         "1"
     }

@@ -16,7 +16,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Sequence
 
-from .engine import CLUSTER_START_SECONDS, IN_PROCESS_SECONDS, WarmUp, machine_cores
+from .engine import CLUSTER_START_SECONDS, IN_PROCESS_SECONDS, machine_cores
 from .rows import ERROR, INVALID, ROW_COLUMNS, design_chunk, failure_row, spec_key, warm_up
 
 __all__ = [
@@ -26,7 +26,6 @@ __all__ = [
     "INVALID",
     "spec_key",
     "ROW_COLUMNS",
-    "WarmUp",
     "machine_cores",
     "CLUSTER_START_SECONDS",
     "IN_PROCESS_SECONDS",
@@ -270,7 +269,7 @@ def design_rows(
 def __getattr__(name: str):
     # robustness and schedules load on first use (they need no Dask for small runs).
     if name in ("robustness", "PlantDistribution", "RobustnessResult"):
-        from . import robustness as _mod
+        import importlib
 
-        return getattr(_mod, name)
+        return getattr(importlib.import_module(".montecarlo", __name__), name)
     raise AttributeError(f"module 'shapedesign.batch' has no attribute {name!r}")

@@ -9,8 +9,9 @@ soon as it finishes (``distributed.as_completed``). Choices and the measurements
   process would serialise on the GIL; processes do not. Nannies start workers with one BLAS
   thread (``OMP_NUM_THREADS=1`` and friends), so workers share the cores instead of
   oversubscribing them.
-- **Warm-up**: a worker plugin (:class:`WarmUp`) imports the designer and solves one tiny
-  problem when a worker joins (about 1 s per worker, in parallel), so no task pays it.
+- **Warm-up**: a worker plugin (:class:`~shapedesign.batch.plugin.WarmUp`) imports the
+  designer and solves one tiny problem when a worker joins (about 1 s per worker, in
+  parallel), so no task pays it.
 - **Chunks**: about :data:`CHUNKS_PER_THREAD` chunks per worker thread: few enough that task
   overhead (a few ms per task) is negligible against designs of 40 ms and more, enough that
   workers finishing early pick up more work and the progress bar moves.
@@ -32,7 +33,6 @@ import warnings
 from collections.abc import Callable
 
 __all__ = [
-    "WarmUp",
     "CHUNKS_PER_THREAD",
     "CLUSTER_START_SECONDS",
     "IN_PROCESS_SECONDS",
@@ -63,23 +63,6 @@ def chunked(items: list, threads: int, chunk_size: int | None = None) -> list[li
     if chunk_size is None:
         chunk_size = max(1, math.ceil(len(items) / (max(1, threads) * CHUNKS_PER_THREAD)))
     return [items[i : i + chunk_size] for i in range(0, len(items), chunk_size)]
-
-
-try:
-    from distributed import WorkerPlugin as _PluginBase
-except ImportError:  # pragma: no cover - the [batch] extra is not installed
-    _PluginBase = object
-
-
-class WarmUp(_PluginBase):
-    """Worker plugin: import the designer once per worker, with one BLAS thread."""
-
-    name = "shapedesign-warm-up"
-
-    def setup(self, worker=None):
-        from .rows import warm_up
-
-        warm_up()
 
 
 def _require_distributed():
@@ -148,6 +131,8 @@ def _run_in_process(chunks, work: Callable, done: Callable) -> None:
 
 def _run_on_client(client, chunks, work: Callable, done: Callable, failed: Callable) -> None:
     distributed = _require_distributed()
+    from .plugin import WarmUp
+
     client.register_plugin(WarmUp())
     futures = {
         client.submit(work, chunk, key=f"shapedesign-batch-{os.getpid()}-{time.time_ns()}-{i}"): i
