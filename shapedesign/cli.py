@@ -474,6 +474,13 @@ def sweep(
             plan, to = output_plan(
                 [problem], json=("--json", json_out), out=("--out", out_table, ("parquet",))
             )
+            from .batch.sweeps import has_sweep_section
+
+            if not has_sweep_section(problem):
+                names = ", ".join(f"--{k.replace('_', '-')}" for k in PARAMETERS)
+                raise InputError(
+                    f"{problem}: no sweep: section; add one, or give exactly one of {names}"
+                )
             ok = sweep_file(
                 problem,
                 plan=plan,
@@ -489,7 +496,7 @@ def sweep(
             raise typer.Exit(EXIT_OK if ok else EXIT_FAILED)
         if len(chosen) != 1:
             names = ", ".join(f"--{k.replace('_', '-')}" for k in PARAMETERS)
-            raise InputError(f"sweep: give at most one of {names}")
+            raise InputError(f"sweep: give exactly one of {names}")
         for option, value in (("--out", out_table), ("--schedule-c", schedule_c)):
             if value is not None:
                 raise InputError(f"{option}: only for problem files with a sweep: section")

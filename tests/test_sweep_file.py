@@ -270,7 +270,9 @@ def test_sweep_command_bad_input(tmp_path):
         "--out",
         "sweep: section",
     )
-    assert_bad_input(run("sweep", PROBLEMS / "crane.yaml"), "crane.yaml", "no sweep: section")
+    assert_bad_input(
+        run("sweep", PROBLEMS / "crane.yaml"), "crane.yaml", "no sweep: section", "--tolerance"
+    )
     assert_bad_input(
         run("sweep", problem, "--out", tmp_path / "missing" / "t.parquet"), "--out", "missing"
     )
@@ -279,3 +281,17 @@ def test_sweep_command_bad_input(tmp_path):
         "--scheduler",
         "127.0.0.1:9",
     )
+
+
+def test_readme_batch_example_runs(monkeypatch):
+    import re
+    import textwrap
+
+    readme = (PROBLEMS.parent / "README.md").read_text()
+    (example,) = [b for b in re.findall(r"```python\n(.*?)```", readme, re.S) if "sd.batch" in b]
+    monkeypatch.chdir(PROBLEMS.parent)
+    names: dict = {}
+    exec(compile(textwrap.dedent(example), "README.md", "exec"), names)  # noqa: S102
+    table, study = names["table"], names["study"]
+    assert len(table) == 17 and table["success"].all()
+    assert study.summary(0.05)["probability_below"][0] > 0.99

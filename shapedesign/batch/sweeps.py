@@ -40,7 +40,7 @@ import numpy as np
 from .expressions import ExpressionError, evaluate, names_in
 from .rows import UNBUILT
 
-__all__ = ["Sweep", "load_sweep", "parse_sweep", "MAX_POINTS", "set_path"]
+__all__ = ["Sweep", "load_sweep", "has_sweep_section", "parse_sweep", "MAX_POINTS", "set_path"]
 
 #: Largest number of points a sweep may expand to (a typo in a grid should not eat the memory).
 MAX_POINTS = 1_000_000
@@ -352,6 +352,18 @@ def _schedule(section, sweep: Sweep, path, node) -> dict:
         )
     out["require"] = {str(k): float(v) for k, v in require.items()}
     return out
+
+
+def has_sweep_section(path) -> bool:
+    """True when the file is a YAML mapping with a ``sweep`` key (False if it does not parse:
+    loading it reports why)."""
+    from ..spec import ProblemError, read_problem_yaml
+
+    try:
+        data, _ = read_problem_yaml(path)
+    except ProblemError:
+        return True
+    return isinstance(data, dict) and "sweep" in data
 
 
 def load_sweep(path) -> Sweep:
