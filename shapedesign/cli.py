@@ -28,6 +28,7 @@ from .cli_support import (
     find_problems_dir,
     guard,
     impulse_table,
+    inputs_figure,
     load_input_shapers,
     load_shaper_file,
     load_spec,
@@ -109,7 +110,9 @@ def solve(
         data = figure = None
         if json_out is not None:
             data = result_to_dict(result, spec, problem)
-        if plot is not None and result.shaper is not None:
+        if plot is not None and result.shaper is not None and spec.inputs > 1:
+            figure = inputs_figure(result.shapers, spec)
+        elif plot is not None and result.shaper is not None:
             figure = solution_figure(result.shaper, spec)
         write_outputs(plan, (to["json"], data), (to["plot"], figure))
         if plot is not None and figure is None:

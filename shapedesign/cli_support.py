@@ -510,6 +510,45 @@ def solution_figure(shaper, spec):
     return fig
 
 
+def inputs_figure(shapers, spec):
+    """A multi-input design: each mode's joint vibration (top), each input's impulses (bottom).
+
+    The curves are the joint ``V`` of :func:`shapedesign.verify_multi.input_vibration` at each
+    mode's highest damping ratio, its band shaded; the impulses of input ``j`` are drawn as
+    stems, slightly offset so that shared times stay visible.
+    """
+    use_agg()
+    import matplotlib.pyplot as plt
+
+    from .verify_multi import input_vibration
+
+    fig, (ax_v, ax_a) = plt.subplots(2, 1, figsize=(8, 7), height_ratios=[1.3, 1])
+    f = np.linspace(0.5 * spec.lowest_frequency, 1.5 * spec.highest_frequency, 1500)
+    for i, mode in enumerate(spec.modes):
+        z = mode.damping_range[1]
+        v = input_vibration(shapers, spec.input_weights(i), f, z)
+        ax_v.plot(f, 100.0 * v, color=f"C{i}", label=f"mode {i} (ζ = {z:g})")
+        f_lo, f_hi = mode.frequency_range
+        if f_hi > f_lo:
+            ax_v.axvspan(f_lo, f_hi, color=f"C{i}", alpha=0.12)
+        else:
+            ax_v.axvline(f_lo, color=f"C{i}", linestyle=":")
+        if mode.tolerance is not None:
+            ax_v.axhline(100.0 * mode.tolerance, color=f"C{i}", linestyle="--", linewidth=0.8)
+    ax_v.set(xlabel="Frequency (Hz)", ylabel="Residual vibration (%)", ylim=(0, None))
+    ax_v.set_title(f"{spec.name or 'shapers'}: joint residual vibration of {len(shapers)} inputs")
+    ax_v.legend()
+    span = max(max(s.duration for s in shapers), 1e-9)
+    for j, s in enumerate(shapers):
+        t = s.times + (j - (len(shapers) - 1) / 2) * 0.006 * span
+        ax_a.stem(t, s.amplitudes, linefmt=f"C{j}-", markerfmt=f"C{j}o", label=f"input {j}")
+    ax_a.axhline(0.0, color="0.5", linewidth=0.6)
+    ax_a.set(xlabel="Time (s)", ylabel="Amplitude")
+    ax_a.legend()
+    fig.tight_layout()
+    return fig
+
+
 # -- kind: command ---------------------------------------------------------------------------
 def command_result_to_dict(result, spec, problem_path: Path | None = None) -> dict:
     """JSON form of a time-optimal command result, with the spec echoed back."""

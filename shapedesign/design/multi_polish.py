@@ -19,6 +19,7 @@ from ..sensitivity import _kernel_parts, _rates
 from ..shaper import Shaper
 from ..verify_multi import verify_inputs
 from .formulation import MARGIN
+from .polish import IPOPT_OPTIONS
 
 __all__ = ["polish_inputs"]
 
@@ -146,14 +147,7 @@ class _Problem:
 
         iterations, ok, out = 0, False, None
         for attempt in _ATTEMPTS:
-            opts = {
-                "ipopt.print_level": 0,
-                "ipopt.sb": "yes",
-                "print_time": 0,
-                "ipopt.tol": 1e-11,
-                "ipopt.constr_viol_tol": 1e-11,
-                "ipopt.max_iter": 120,
-            }
+            opts = dict(IPOPT_OPTIONS, **{"ipopt.max_iter": 120})
             opts.update({f"ipopt.{k}": v for k, v in attempt.items()})
             solver = ca.nlpsol("multi_polish", "ipopt", self.nlp, opts)
             out = solver(x0=self.x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)

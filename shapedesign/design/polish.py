@@ -35,6 +35,16 @@ _ATTEMPTS = (
     {"mu_init": 1e-3, "mu_strategy": "adaptive", "max_iter": 150},
 )
 
+#: IPOPT options of every polish: quiet, and tolerances far below the verifier's 1e-6 slack.
+IPOPT_OPTIONS = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": 0,
+    "ipopt.tol": 1e-11,
+    "ipopt.constr_viol_tol": 1e-11,
+    "ipopt.max_iter": 80,
+}
+
 # Smallest last amplitude of a positive polished shaper, relative to the amplitude bound: an
 # impulse of zero amplitude at the end would make the normalisation optimistic.
 _LAST_FLOOR = 1e-3
@@ -213,14 +223,7 @@ class Polisher:
                 _CACHE.pop(next(iter(_CACHE)))
             entry = _CACHE[self._key] = {"nlp": _build(*self._key)}
         if attempt not in entry:
-            opts = {
-                "ipopt.print_level": 0,
-                "ipopt.sb": "yes",
-                "print_time": 0,
-                "ipopt.tol": 1e-11,
-                "ipopt.constr_viol_tol": 1e-11,
-                "ipopt.max_iter": 80,
-            }
+            opts = dict(IPOPT_OPTIONS)
             opts.update({f"ipopt.{k}": v for k, v in _ATTEMPTS[attempt].items()})
             entry[attempt] = ca.nlpsol("polish", "ipopt", entry["nlp"], opts)
         return entry[attempt]
