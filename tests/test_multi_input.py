@@ -68,6 +68,33 @@ def test_band_mode_of_one_input_matches_the_single_input_design():
     assert joint.duration == pytest.approx(single.duration, rel=1e-6)
 
 
+def test_signed_bounds_give_the_excited_input_the_sna_shaper():
+    # Specified negative amplitude P = 0.5 (Singhose, Singer & Seering 1997; closed_forms.md):
+    # A = [a, -P, a], a = (1 + P) / 2, t2 = acos(P / (1 + P)) / omega, t3 = 2 t2.
+    spec = _spec(
+        {"frequency": 2.0, "zero_vibration": True, "participation": [1.0, 0.0]},
+        amplitudes={"min": -0.5, "max": 1.0},
+    )
+    result = sd.design(spec)
+    assert result.success, result.message
+    t2 = np.arccos(0.5 / 1.5) / (2 * np.pi * 2.0)
+    np.testing.assert_allclose(result.shapers[0].amplitudes, [0.75, -0.5, 0.75], atol=1e-6)
+    np.testing.assert_allclose(result.shapers[0].times, [0.0, t2, 2 * t2], atol=1e-6)
+    assert result.shapers[1].isclose(IDENTITY)
+    # With a second mode both inputs excite, every impulse still keeps the bounds.
+    both = sd.design(
+        _spec(
+            {"frequency": 2.0, "zero_vibration": True, "participation": [1.0, 0.4]},
+            {"frequency": 5.0, "zero_vibration": True, "participation": [0.3, -1.0]},
+            amplitudes={"min": -0.5, "max": 1.0},
+        )
+    )
+    assert both.success, both.message
+    for s in both.shapers:
+        assert s.amplitudes.min() >= -0.5 - 1e-9 and s.amplitudes.max() <= 1.0 + 1e-9
+    _simulation_checks(both)
+
+
 def test_other_input_is_not_constrained_by_a_mode_it_does_not_excite():
     # Any shaper at all on input 1 leaves mode 0's vibration unchanged.
     spec = _spec({"frequency": 2.0, "zero_vibration": True, "participation": [1.0, 0.0]})

@@ -41,6 +41,7 @@ from .formulation import (
     zero_vibration_rows,
 )
 from .result import DesignResult, DesignStatus
+from .runs import fit_bounds
 from .search import (
     COARSE_STEPS_PER_PERIOD,
     GENERATION_THRESHOLD,
@@ -435,11 +436,24 @@ def _grid_path(ctx, solver, sol, n_max):
 
 
 def _polish_path(ctx, solver, sol):
-    """Polish the grid structure with every input's times free; exchange until it verifies."""
+    """Polish the grid structure with every input's times free; exchange until it verifies.
+
+    Returns ``(shapers or None, slotted)``. ``slotted``: the grid optimum's runs of adjacent
+    slots add up past the amplitude bounds (signed bounds without ``partial_sums``, see
+    :mod:`.runs`); the start is then fitted into the bounds and the polish holds every impulse
+    within them.
+    """
     from .multi_polish import polish_inputs
 
     start = input_shapers(_sparsify(solver, sol), merge=True)
-    return polish_inputs(ctx, solver.mreq, start, _EXCHANGE_ROUNDS)
+    lo, hi = solver.mreq.req.amplitude_bounds
+    slack = 1e-9 * max(1.0, abs(lo), abs(hi))
+    slotted = any(
+        np.any(s.amplitudes > hi + slack) or np.any(s.amplitudes < lo - slack) for s in start
+    )
+    if slotted:
+        start = [Shaper(fit_bounds(s.amplitudes, lo, hi), s.times) for s in start]
+    return polish_inputs(ctx, solver.mreq, start, _EXCHANGE_ROUNDS), slotted
 
 
 def shared_shapers(shapers, spec):
@@ -506,8 +520,12 @@ def _time_optimal(ctx, solver, spec, polish):
         return None, {"time_step": dt}, why
     best = found.best
     stats = {"grid_steps": best.n_steps, "time_step": best.dt}
+    slotted = False
     if polish:
-        got = _polish_path(ctx, solver, best)
+        got, slotted = _polish_path(ctx, solver, best)
+        if got is not None and slotted:
+            stats.update(polished=True, per_impulse=True)
+            return got, stats, _PER_IMPULSE
         if got is not None and max(s.duration for s in got) <= best.duration + 1e-12:
             stats["polished"] = True
             return got, stats, "time-optimal joint shapers"
@@ -518,7 +536,16 @@ def _time_optimal(ctx, solver, spec, polish):
     text = "time-optimal joint shapers on the design grid"
     if spec.sample_time is not None:
         text = f"time-optimal joint shapers on the {spec.sample_time:g} s sample grid"
+    if slotted:
+        stats["per_impulse"] = False
+        text += " (amplitude bounds held per grid slot only: add partial_sums bounds)"
     return shapers, stats, text
+
+
+_PER_IMPULSE = (
+    "joint shapers with every impulse within the amplitude bounds (the grid optimum's runs of "
+    "slots add up past them; optimal for each input's impulse count and sign pattern)"
+)
 
 
 def _min_vibration(ctx, solver, spec, polish):

@@ -31,6 +31,7 @@ from .extract import merge_runs
 
 __all__ = [
     "runs_break_bounds",
+    "fit_bounds",
     "per_impulse_starts",
     "alternating_starts",
     "polish_per_impulse",
@@ -55,7 +56,7 @@ def runs_break_bounds(grid, req) -> bool:
     return bool(np.any(start.amplitudes > hi + slack) or np.any(start.amplitudes < lo - slack))
 
 
-def _fit_bounds(amplitudes, lo, hi):
+def fit_bounds(amplitudes, lo, hi):
     """Clip to ``[lo, hi]`` and restore ``sum A = 1`` on the impulses with room to move."""
     a = np.clip(np.asarray(amplitudes, dtype=float), lo, hi)
     for _ in range(a.size):
@@ -80,7 +81,7 @@ def per_impulse_starts(grid, req):
     if merged.n_impulses < 2:
         return
     lo, hi = req.amplitude_bounds
-    amps = _fit_bounds(merged.amplitudes, lo, hi)
+    amps = fit_bounds(merged.amplitudes, lo, hi)
     keep = np.abs(amps) > 1e-9
     if keep.sum() < 2:
         return
