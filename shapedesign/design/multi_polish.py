@@ -24,10 +24,14 @@ from .polish import IPOPT_OPTIONS
 __all__ = ["polish_inputs"]
 
 # IPOPT settings tried in turn (as the single-input polish: a small initial barrier first, the
-# start being close to optimal with many constraints nearly active).
+# start being close to optimal with many constraints nearly active), each with the weight of a
+# proximal term ``w ||x - x0||^2``. An input that does not set the end ``T`` is free within its
+# constraints: the objective has flat directions there, and IPOPT can wander along them; the
+# proximal term makes them curved (and moves ``T`` by about ``w`` relative at most).
 _ATTEMPTS = (
-    {"mu_init": 1e-5},
-    {"mu_init": 1e-3, "mu_strategy": "adaptive", "max_iter": 200},
+    ({"mu_init": 1e-5, "max_iter": 120}, 0.0),
+    ({"mu_init": 1e-5, "max_iter": 300}, 1e-3),
+    ({"mu_init": 1e-3, "mu_strategy": "adaptive", "max_iter": 300}, 1e-3),
 )
 _LAST_FLOOR = 1e-3
 
@@ -126,6 +130,11 @@ class _Problem:
                     hi = min(a_hi, 0.0)
                 if j == self.longest and i == s.n_impulses - 1 and req.positive:
                     lo = max(lo, _LAST_FLOOR * a_hi)
+                if i == 0 and a == 0.0:
+                    # A delayed start (:func:`.multi_input.input_shapers`): the empty impulse at
+                    # 0 stays empty, so the first gap is the input's delay, not a free variable
+                    # of a zero impulse (which leaves IPOPT a singular direction).
+                    lo = hi = 0.0
                 lbx.append(lo)
                 ubx.append(hi)
                 x0.append(a)
@@ -146,10 +155,13 @@ class _Problem:
         import casadi as ca
 
         iterations, ok, out = 0, False, None
-        for attempt in _ATTEMPTS:
-            opts = dict(IPOPT_OPTIONS, **{"ipopt.max_iter": 120})
+        for attempt, weight in _ATTEMPTS:
+            opts = dict(IPOPT_OPTIONS)
             opts.update({f"ipopt.{k}": v for k, v in attempt.items()})
-            solver = ca.nlpsol("multi_polish", "ipopt", self.nlp, opts)
+            nlp = dict(self.nlp)
+            if weight:
+                nlp["f"] = nlp["f"] + weight * ca.sumsqr(nlp["x"] - ca.DM(self.x0))
+            solver = ca.nlpsol("multi_polish", "ipopt", nlp, opts)
             out = solver(x0=self.x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
             stats = solver.stats()
             iterations += int(stats.get("iter_count", 0))
