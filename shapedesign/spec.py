@@ -454,6 +454,24 @@ class ShaperSpec(_Model):
             raise ValueError(f"the plant model has no lightly damped, excited mode ({notes})")
         return list(derived)
 
+    firmware: str | None = Field(
+        default=None,
+        description="Firmware target the shaper must load on (klipper, kalico, rrf-3.5, "
+        "rrf-3.6, marlin-ft): design returns only shapers it can load",
+    )
+    max_impulses: Annotated[int, Field(ge=1)] | None = Field(
+        default=None, description="Most impulses the shaper may have"
+    )
+
+    @field_validator("firmware")
+    @classmethod
+    def _known_firmware(cls, value):
+        if value is None:
+            return value
+        from .firmware import get_target  # no solver: the firmware package is pure data
+
+        return get_target(value).name
+
     @model_validator(mode="after")
     def _consistent(self):
         self._check_inputs()

@@ -139,3 +139,29 @@ def test_designed_shapers_round_trip_on_custom_targets(shaper):
         assert (text is not None) == fits, (target, result)
     if shaper.n_impulses > 5:  # no named type has more than five impulses
         assert round_trip(shaper, "klipper")[0] is None
+
+
+def test_readme_printer_section_says_what_the_code_gives():
+    import pathlib
+    import re
+
+    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
+    section = readme.split("## 3D printers", 1)[1].split("\n## ", 1)[0]
+    block = re.findall(r"```python\n(.*?)```", section, re.S)[0]
+    import shapedesign as sd
+
+    names = {"sd": sd}
+    for line in block.splitlines():
+        code, _, claim = line.partition("#")
+        if "=" in code.split("(")[0]:
+            exec(code, names)  # noqa: S102 - the README's own assignment
+            continue
+        text = eval(code, names)  # noqa: S307 - the README's own expression
+        if isinstance(text, str):
+            for part in claim.split("(")[0].split(" / "):
+                assert part.strip() in text, (part, text)
+        else:
+            f = 40.0
+            v = float(sd.residual_vibration(text, f, 0.1))
+            percent = float(re.search(r"([\d.]+) %", claim).group(1))
+            assert round(100 * v, 1) == pytest.approx(percent, abs=0.05 if percent < 10 else 0.5)

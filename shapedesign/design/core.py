@@ -415,6 +415,10 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
     """
     start = time.perf_counter()
     spec = _as_spec(spec)
+    if spec.firmware is not None or spec.max_impulses is not None:
+        from .limits import design_within_limits  # the firmware's limits (issue 13)
+
+        return design_within_limits(spec, backend, **options)
     if spec.multimode == "convolved" and len(spec.modes) > 1 and spec.objective != "min-duration":
         # A convolution multiplies per-mode shapers and adds their durations: there is no
         # per-mode share of a fixed max_duration or of one spectrum to optimise separately.

@@ -18,5 +18,6 @@ max_duration: 0.025                    # s
 resolution:
   time_step: 0.0001                    # s: 250 grid slots; the default 0.1 ms / 3 gives the
                                        # same weighted vibration (to 4 digits) 10x slower
-# The optimum spreads over about ten impulses: export it as a C header (shapedesign export
-# --format c); RepRapFirmware's and Klipper's custom shapers take at most five.
+# Kalico (a Klipper fork) loads custom shapers of up to 25 impulses and 0.2 s, so the unlimited
+# optimum (six impulses) loads as it is: shapedesign export x.json --format kalico.
+firmware: kalico

@@ -1,0 +1,372 @@
+"""Designs a firmware can load: ``firmware:`` and ``max_impulses:`` in the problem.
+
+The unlimited design comes first (:func:`shapedesign.design` without the limits). When the
+target firmware loads it (:meth:`shapedesign.firmware.Target.can_load`: a named form that
+reproduces it, or a custom list within the firmware's limits) and it has at most
+``max_impulses`` impulses, it is the answer. Otherwise a cardinality-limited search looks for
+the best shaper that fits:
+
+- *fewer impulses* (targets with a custom list, or no target): starts with at most ``N``
+  impulses — the unlimited optimum merged down to ``N`` (the adjacent pair of smallest weight
+  merged at its amplitude-weighted time, repeatedly) and the closed-form shapers of at most
+  ``N`` impulses at each mode — each polished with the impulse count fixed (times and
+  amplitudes free, CasADi + IPOPT, with the verifier's worst points exchanged in, as the
+  unlimited designer's polish does);
+- *the firmware's own named types* (every target that has them): each type's parameters
+  (frequency, damping ratio) searched on a grid and refined (Nelder-Mead) for the objective on
+  the design points, evaluated on the shaper the firmware *executes* (its formulas, its clock).
+
+Every candidate is verified by :func:`shapedesign.verify` and must load on the target. The best
+verified one is returned; when none passes, status ``infeasible`` with the best loadable shaper
+and what it achieves. The search is local (polished starts and a parameter search), so the
+result is the best found with the limit, not a certificate that no better ``N``-impulse
+shaper exists.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .. import library
+from ..sensitivity import residual_vibration
+from ..shaper import Shaper
+from .result import DesignResult, DesignStatus
+
+__all__ = ["design_within_limits", "merge_to"]
+
+# Closed-form starts for the fewer-impulse search (positive shapers only).
+_STARTS = ("zv", "mzv", "zvd", "ei", "zvdd", "ei2", "zvdn", "ei3")
+# Grid of the named-type parameter search: frequency factors of the nominal, damping ratios.
+_FREQUENCY_FACTORS = np.geomspace(0.6, 1.8, 49)
+_DAMPING_POINTS = 7
+# Closed-form starts kept for the fewer-impulse search (the best on the design points), the
+# bisection steps on the duration, and the longest search without max_duration (periods).
+_LIBRARY_STARTS = 2
+_BISECTIONS = 6
+# Duration growth per continuation step, and the design points the minimax stage keeps.
+_GROWTH = 1.1
+_MINIMAX_POINTS = 120
+_CAP_PERIODS = 40.0
+# The named-type search holds the tolerance with this relative margin on the design points, so
+# that the verifier's dense grid (which sees between them) passes too.
+_NAMED_MARGIN = 5e-3
+
+
+def merge_to(shaper: Shaper, n_impulses: int) -> Shaper:
+    """``shaper`` with adjacent impulses merged until at most ``n_impulses`` remain.
+
+    The adjacent pair of smallest total ``|A|`` merges into one impulse at its
+    amplitude-weighted time (the time of the larger one when the signs differ), so the big
+    impulses that carry the cancellation keep their places.
+    """
+    a, t = list(shaper.amplitudes), list(shaper.times)
+    while len(a) > max(1, int(n_impulses)):
+        weights = [abs(a[i]) + abs(a[i + 1]) for i in range(len(a) - 1)]
+        i = int(np.argmin(weights))
+        total = a[i] + a[i + 1]
+        if a[i] * a[i + 1] > 0:
+            ti = (a[i] * t[i] + a[i + 1] * t[i + 1]) / total
+        else:
+            ti = t[i] if abs(a[i]) >= abs(a[i + 1]) else t[i + 1]
+        a[i : i + 2], t[i : i + 2] = [total], [ti]
+    return Shaper.from_impulses(a, t, name=shaper.name)
+
+
+def _limit(spec, target) -> int | None:
+    limits = [spec.max_impulses]
+    if target is not None and target.accepts_custom:
+        limits.append(target.max_impulses)
+    limits = [n for n in limits if n is not None]
+    return min(limits) if limits else None
+
+
+def _fits(shaper: Shaper | None, target, limit: int | None) -> bool:
+    if shaper is None or (limit is not None and shaper.n_impulses > limit):
+        return False
+    return target is None or target.can_load(shaper)
+
+
+def _score(report, spec) -> tuple:
+    """Sort key of a verified candidate: passing first, then the objective, then duration."""
+    value = _objective_value(report, spec)
+    return (
+        not report.passed,
+        value if report.passed else _worst_ratio(report),
+        report.shaper.duration,
+    )
+
+
+def _worst_ratio(report) -> float:
+    ratios = [
+        c.value / c.limit for c in report.checks if c.limit and c.limit > 0 and "mode" in c.name
+    ]
+    return max(ratios, default=math.inf)
+
+
+def _objective_value(report, spec) -> float:
+    if spec.objective == "min-duration":
+        return report.shaper.duration
+    if spec.objective == "min-weighted-vibration":
+        return next((c.value for c in report.checks if c.name == "weighted_vibration"), math.inf)
+    return _worst_ratio(report)
+
+
+def _mode_starts(spec, limit: int, positive: bool):
+    """Closed-form shapers with at most ``limit`` impulses at each mode's nominal point."""
+    out = []
+    for mode in spec.modes:
+        f0, z0 = mode.nominal
+        for name in _STARTS:
+            if not positive:
+                break
+            kwargs = {"n": 3} if name == "zvdn" else {}
+            try:
+                s = library.get_shaper(name, frequency=f0, damping_ratio=min(z0, 0.3), **kwargs)
+            except ValueError:
+                continue
+            if s.n_impulses <= limit:
+                out.append(s)
+    if len(spec.modes) > 1 and positive:
+        product = library.zv(*spec.modes[0].nominal)
+        for mode in spec.modes[1:]:
+            product = product * library.zv(*mode.nominal)
+        if product.n_impulses <= limit:
+            out.append(product)
+    return out
+
+
+def _design_points_ratio(req, shaper: Shaper) -> float:
+    """Largest ``V / tolerance`` over the hard design points (and zero modes, to 1e-3)."""
+    hard = np.asarray(req.hard, dtype=bool)
+    ratio = 0.0
+    if hard.any():
+        v = residual_vibration(shaper, req.frequency[hard], req.damping_ratio[hard])
+        ratio = float(np.max(np.asarray(v) / req.scale[hard]))
+    for f0, z0, _ in req.zero_modes:
+        ratio = max(ratio, float(residual_vibration(shaper, f0, z0)) / 1e-3)
+    return ratio
+
+
+def _stretched(shaper: Shaper, duration: float) -> Shaper:
+    return Shaper(shaper.amplitudes, shaper.times * (duration / shaper.duration))
+
+
+def _feasible_start(req, start: Shaper, shortest: float, longest: float) -> Shaper | None:
+    """A start of ``start``'s impulse count that meets the tolerances on the design points.
+
+    Continuation in the duration: from ``shortest`` (the unlimited optimum, a lower bound) the
+    duration grows by :data:`_GROWTH` while the minimax polish (``min-vibration`` with the
+    duration capped, on at most :data:`_MINIMAX_POINTS` of the design points, warm-started from
+    the previous solve) leaves the worst point above its tolerance; then bisection between the
+    last failing and the first passing duration. The full point set and the exchange with the
+    verifier come in the final min-duration polish.
+    """
+    from .polish import Polisher
+
+    m = start.n_impulses
+    picks = np.unique(np.linspace(0, req.frequency.size - 1, _MINIMAX_POINTS).round().astype(int))
+    mask = np.zeros(req.frequency.size, dtype=bool)
+    mask[picks] = True
+    few = req.subset(mask)
+
+    def attempt(duration, seed):
+        try:
+            polisher = Polisher(few, m, "min-vibration", duration, reference_time=duration)
+            got = polisher.solve(_stretched(seed, duration))
+        except (ValueError, RuntimeError):  # a model IPOPT cannot evaluate: no start
+            return None, False
+        if got.shaper is None or got.shaper.n_impulses != m:
+            return None, False
+        return got.shaper, _design_points_ratio(few, got.shaper) <= 1.0 - _NAMED_MARGIN
+
+    low, duration, seed, found = shortest, max(shortest, 1e-6), start, None
+    while duration <= longest:
+        got, ok = attempt(duration, seed)
+        if ok:
+            found = got
+            break
+        seed = got if got is not None else seed
+        low, duration = duration, duration * _GROWTH
+    if found is None:
+        return None
+    for _ in range(_BISECTIONS):
+        mid = 0.5 * (low + found.duration)
+        got, ok = attempt(mid, found)
+        if ok:
+            found = got
+        else:
+            low = mid
+    return found
+
+
+def _fewer_impulses(spec, base, limit: int, backend, options) -> list:
+    """Candidates with at most ``limit`` impulses: ``(shaper, report or None)`` pairs, the
+    starts themselves and their polished forms."""
+    from .. import solvers
+    from .finish import Context
+    from .finish import _polish as polish
+    from .formulation import requirements
+
+    req = requirements(spec)
+    positive = spec.amplitudes.min >= 0
+    starts = sorted(_mode_starts(spec, limit, positive), key=lambda s: _design_points_ratio(req, s))
+    starts = starts[:_LIBRARY_STARTS]
+    if base.shaper is not None and base.shaper.n_impulses > 1:
+        starts.insert(0, merge_to(base.shaper, limit))
+    name = backend or spec.solver.backend
+    ctx = Context(spec, solvers.get(name), dict(options), True)
+    shortest = base.shaper.duration if base.success else 0.25 / spec.highest_frequency
+    longest = spec.max_duration or _CAP_PERIODS / spec.lowest_frequency
+    n_equalities = 1 + sum(2 * (nd + 1) for _, _, nd in req.zero_modes)
+    out = []
+    for start in starts:
+        out.append((start, None))  # unpolished, so an infeasible limit still has a shaper
+        if start.n_impulses < 2 or n_equalities > 2 * start.n_impulses - 1:
+            continue  # too few impulses for the zero-vibration equalities: nothing to polish
+        if spec.objective == "min-duration" and np.any(req.hard):
+            start = _feasible_start(req, start, shortest, longest)
+            if start is None:
+                continue
+        got = polish(ctx, req, start, spec.objective, spec.max_duration)
+        if got is not None and got[0].n_impulses <= limit:
+            out.append(got)
+    return out
+
+
+def _fast_objective(spec, req):
+    """``J(shaper)``: the objective on the design points, with infeasibility penalised."""
+    f, z, scale = req.frequency, req.damping_ratio, req.scale
+    hard = np.asarray(req.hard, dtype=bool)
+
+    def worst(shaper):
+        ratio = 0.0
+        if hard.any():
+            v = residual_vibration(shaper, f[hard], z[hard])
+            ratio = float(np.max(np.asarray(v) / scale[hard]))
+        for f0, z0, _ in req.zero_modes:  # a named shaper is rarely exact: 1e-3 counts as zero
+            ratio = max(ratio, float(residual_vibration(shaper, f0, z0)) / 1e-3)
+        return ratio
+
+    def value(shaper):
+        if spec.max_duration is not None and shaper.duration > spec.max_duration * (1 + 1e-9):
+            return 1e3 + shaper.duration / spec.max_duration
+        if spec.objective == "min-duration":
+            w = worst(shaper)
+            feasible = w <= 1.0 - _NAMED_MARGIN
+            return shaper.duration * spec.highest_frequency if feasible else 1e2 + w
+        if spec.objective == "min-weighted-vibration":
+            v = np.asarray(residual_vibration(shaper, req.weights_frequency, 0.0))
+            penalty = max(0.0, worst(shaper) - 1.0) if hard.any() else 0.0
+            return float(np.sum(req.weights * v**2) / np.sum(req.weights)) + 1e2 * penalty
+        v = np.asarray(residual_vibration(shaper, f, z))
+        return float(np.max(v / scale))
+
+    return value
+
+
+def _named_candidates(spec, target) -> list:
+    """The best shaper of each of ``target``'s named types for ``spec`` (unverified)."""
+    from .formulation import requirements
+
+    req = requirements(spec)
+    value = _fast_objective(spec, req)
+    f_ref = float(np.sqrt(spec.lowest_frequency * spec.highest_frequency))
+    out = []
+    for nt in target.named_types.values():
+        z_hi = min(nt.damping_range[1], 0.5)
+        zetas = np.linspace(nt.damping_range[0], z_hi, _DAMPING_POINTS)
+
+        def cost(p, nt=nt):
+            if nt.check(p[0], p[1]):
+                return 1e6
+            try:
+                return value(nt.shaper(p[0], p[1]))
+            except ValueError:
+                return 1e6
+
+        grid = [(cost((f_ref * k, z0)), f_ref * k, z0) for z0 in zetas for k in _FREQUENCY_FACTORS]
+        grid.sort()
+        best = None
+        for c0, f0, z0 in grid[:3]:
+            scale = np.array([f0, max(z_hi, 1e-3)])
+            fit = minimize(
+                lambda x, s=scale: cost(x * s),
+                np.array([f0, z0]) / scale,
+                method="Nelder-Mead",
+                options={"xatol": 1e-7, "fatol": 1e-10, "maxiter": 300},
+            )
+            c, p = (fit.fun, fit.x * scale) if fit.fun <= c0 else (c0, np.array([f0, z0]))
+            if best is None or c < best[0]:
+                best = (c, p)
+        if best is not None and best[0] < 1e6:
+            f, z = (float(v) for v in best[1])
+            out.append(target.named(nt.name, f, z))
+    return out
+
+
+def design_within_limits(spec, backend: str | None = None, **options) -> DesignResult:
+    """:func:`shapedesign.design` for a spec with ``firmware`` and/or ``max_impulses``.
+
+    See the module docstring for the search; returns a :class:`DesignResult` whose shaper
+    (when there is one) loads on ``spec.firmware`` and has at most ``spec.max_impulses``
+    impulses.
+    """
+    from ..firmware import get_target
+    from ..verify import verify
+    from .core import design
+
+    start = time.perf_counter()
+    target = get_target(spec.firmware) if spec.firmware else None
+    free = spec.model_copy(update={"firmware": None, "max_impulses": None})
+    limit = _limit(spec, target)
+    where = f" on {target.name}" if target is not None else ""
+    base = design(free, backend, **dict(options))
+    if base.success and _fits(base.shaper, target, limit):
+        note = f"; it loads{where}" if target else f"; within {limit} impulses"
+        return replace(base, message=base.message + note, solve_time=time.perf_counter() - start)
+    candidates = []
+    if limit is not None and limit >= 2 and (target is None or target.accepts_custom):
+        candidates += [s for s, _ in _fewer_impulses(free, base, limit, backend, options)]
+    if target is not None:
+        candidates += _named_candidates(free, target)
+    if base.shaper is not None and base.status is not DesignStatus.OPTIMAL:
+        candidates.append(base.shaper)
+    reports = [verify(s, free) for s in candidates if _fits(s, target, limit)]
+    stats = dict(base.statistics, limited_candidates=len(reports), unlimited_impulses=None)
+    if base.shaper is not None:
+        stats["unlimited_impulses"] = base.shaper.n_impulses
+    parts = (f"with at most {limit} impulses" if limit else "", f"that loads{where}" * bool(where))
+    limits = " ".join(x for x in parts if x)
+    elapsed = time.perf_counter() - start
+    if not reports:
+        return DesignResult(
+            DesignStatus.INFEASIBLE, None, None, elapsed, base.backend,
+            f"no shaper {limits} was found (the unlimited design: {base.message})",
+            statistics=stats,
+        )  # fmt: skip
+    best = min(reports, key=lambda r: _score(r, free))
+    shaper = best.shaper
+    value = _objective_value(best, free)
+    if best.passed:
+        message = (
+            f"best shaper found {limits}: {shaper.n_impulses} impulses, duration "
+            f"{shaper.duration:.6g} s, verified (a local search, not a certificate)"
+        )
+        return DesignResult(
+            DesignStatus.OPTIMAL, shaper, best, elapsed, base.backend, message, value, stats
+        )
+    failing = "; ".join(
+        f"{c.name} {c.value:.4g} (limit {c.limit:.4g})" for c in best.checks if not c.passed
+    )
+    message = (
+        f"no shaper {limits} meets the problem; the best one found ({shaper.n_impulses} "
+        f"impulses, {shaper.duration:.6g} s) fails {failing}"
+    )
+    return DesignResult(
+        DesignStatus.INFEASIBLE, shaper, best, elapsed, base.backend, message, value, stats
+    )

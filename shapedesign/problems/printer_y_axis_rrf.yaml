@@ -1,0 +1,22 @@
+# 3D-printer Y axis on RepRapFirmware 3.6, designed to load on it.
+#
+# The same measured resonance test as printer_axis_spectrum.yaml (column psd_y). Minimise the
+# PSD-weighted residual vibration for a shaper no longer than 30 ms that RepRapFirmware 3.6
+# loads: its own zvd/zvdd/zvddd/mzv/ei2/ei3, or a custom list of at most five impulses. When
+# the unlimited optimum has more impulses, the designer searches the five-impulse shapers (the
+# optimum merged down, closed forms, each polished with five impulses) and RRF's named types,
+# and returns the best one RRF executes as verified.
+#   shapedesign solve problems/printer_y_axis_rrf.yaml --json y.json
+#   shapedesign export y.json --format rrf-3.6          # -> M593 P"custom" H... T...
+name: printer-y-axis-rrf
+description: Printer Y axis, minimum PSD-weighted vibration within 30 ms, RepRapFirmware 3.6
+spectrum:
+  file: data/printer_resonances.csv    # relative to this file
+  frequency_column: freq
+  column: psd_y
+amplitudes: {min: 0.0, max: 1.0}
+objective: min-weighted-vibration
+max_duration: 0.030                    # s
+resolution:
+  time_step: 0.0001                    # s
+firmware: rrf-3.6
