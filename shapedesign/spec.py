@@ -419,6 +419,13 @@ class ShaperSpec(_Model):
     plant: PlantModel | None = Field(
         default=None, description="A linear model (tf or ss) the modes are derived from"
     )
+    inputs: Annotated[int, Field(ge=1, le=16)] = Field(
+        default=1, description="Number of actuator inputs, each shaped by its own shaper"
+    )
+    directions: list[Annotated[float, Field(allow_inf_nan=False)]] | None = Field(
+        default=None,
+        description="Step of each input in the commanded move (default: 1 on every input)",
+    )
     modes: list[Mode] = Field(default_factory=list, validate_default=True)
     amplitudes: Bounds = Field(default_factory=lambda: Bounds(min=0.0, max=1.0))
     partial_sums: Bounds | None = None
@@ -433,13 +440,6 @@ class ShaperSpec(_Model):
     spectrum: Spectrum | None = None
     resolution: Resolution = Field(default_factory=Resolution)
     solver: SolverOptions = Field(default_factory=SolverOptions)
-    inputs: Annotated[int, Field(ge=1, le=16)] = Field(
-        default=1, description="Number of actuator inputs, each shaped by its own shaper"
-    )
-    directions: list[Annotated[float, Field(allow_inf_nan=False)]] | None = Field(
-        default=None,
-        description="Step of each input in the commanded move (default: 1 on every input)",
-    )
 
     @field_validator("modes")
     @classmethod
@@ -452,6 +452,15 @@ class ShaperSpec(_Model):
         if not derived:
             notes = "; ".join(derived.notes) or "the model has no poles"
             raise ValueError(f"the plant model has no lightly damped, excited mode ({notes})")
+        inputs = info.data.get("inputs", 1)
+        if inputs > 1:
+            # Each mode's modal input gains from its residue (declared before modes: known here).
+            from .plants.participation import input_gains
+
+            return [
+                m.model_copy(update={"participation": input_gains(sm, inputs)})
+                for m, sm in zip(derived, derived.included, strict=True)
+            ]
         return list(derived)
 
     firmware: str | None = Field(

@@ -359,3 +359,47 @@ def test_bad_multi_input_specs_name_the_field(data, field, words):
         parse_problem({"inputs": 2, **data}, path="p.yaml")
     assert info.value.field == field
     assert words in str(info.value) and "p.yaml" in str(info.value)
+
+
+# -- participation from a state-space model (the residues of modes_from) ----------------------
+def _gantry_ss():
+    from shapedesign.plants import DualDriveGantry
+
+    plant = DualDriveGantry()
+    return plant, {"A": plant.A.tolist(), "B": plant.B.tolist(), "C": plant.C.tolist()}
+
+
+def test_participation_from_the_plant_model_of_a_problem():
+    plant, ss = _gantry_ss()
+    spec = parse_problem(
+        {"inputs": 2, "plant": {"ss": ss, "uncertainty": 0.1, "tolerance": 0.05}}, path="g.yaml"
+    )
+    (b_t, b_r) = [np.asarray(m.participation) for m in spec.modes]
+    # Translation: both drives alike; racking: opposite senses (the plant's [1/2, 1/2] and
+    # [-1/2, 1/2], up to a common sign, times the step oscillation 1 / sqrt(1 - zeta^2)).
+    scale = 0.5 / np.sqrt(1 - 0.02**2)
+    np.testing.assert_allclose(b_t, [scale, scale], rtol=1e-9)
+    np.testing.assert_allclose(np.abs(b_r), [scale, scale], rtol=1e-9)
+    assert b_r[0] * b_r[1] < 0
+    result = sd.design(spec)
+    assert result.success, result.message
+    assert result.verification.check("mode[1].vibration").value < 1e-9  # racking cancels
+    with pytest.raises(ProblemError, match="2 input"):
+        parse_problem({"inputs": 3, "plant": {"ss": ss}}, path="g.yaml")
+
+
+def test_input_modes_refuses_modes_the_inputs_excite_out_of_phase():
+    from shapedesign.plants.participation import input_modes
+
+    plant, _ = _gantry_ss()
+    modes = input_modes(plant)
+    assert [len(m.participation) for m in modes] == [2, 2]
+    # Two masses on springs to ground and to each other, a damper on the first only: the modes
+    # are complex (non-proportional damping), so no real gains describe them.
+    import scipy.signal
+
+    k, c = 400.0, 3.0
+    a = [[0, 0, 1, 0], [0, 0, 0, 1], [-2 * k, k, -c, 0], [k, -2 * k, 0, 0]]
+    system = scipy.signal.lti(a, [[0, 0], [0, 0], [1, 0], [0, 1]], [[1, 0, 0, 0]], [[0, 0]])
+    with pytest.raises(ValueError, match="different phases"):
+        input_modes(system)
