@@ -103,6 +103,8 @@ def test_m593_named_state_and_rejections(target):
         firmware.parse('M593 P"zv" F40', target)
     with pytest.raises(FirmwareConfigError, match="S1.5"):
         firmware.parse('M593 P"zvd" F40 S1.5', target)
+    with pytest.raises(FirmwareConfigError, match="in quotes"):
+        firmware.parse("M593 Pzvd F40", target)  # would otherwise be read as F alone
     with pytest.raises(FirmwareConfigError, match="no M593"):
         firmware.parse("G28\nM92 X80", target)
 

@@ -77,6 +77,8 @@ def m593_state(text: str) -> dict:
         ptype = re.search(r"\bP\s*\"([^\"]*)\"", line, re.I)
         rest = re.sub(r"\"[^\"]*\"", "", line[4:])  # words outside the quoted type name
         words = dict((k.upper(), v) for k, v in re.findall(r"([A-Za-z])\s*([-+0-9.:eE]*)", rest))
+        if ptype is None and "P" in words:
+            raise FirmwareConfigError(f'M593 P takes the type in quotes (P"zvd"): {line!r}')
         seen = False
         for letter, (lo, hi) in (("F", FREQUENCY_RANGE), ("S", DAMPING_RANGE)):
             if letter in words:
