@@ -68,6 +68,7 @@ nav:
   - Guides:
       - Design a shaper: guides/design-a-shaper.md
       - From a python-control model: guides/from-a-model.md
+      - Several actuators: guides/multi-input.md
       - Tune a printer: guides/tune-a-printer.md
       - Time-optimal commands: guides/time-optimal-commands.md
       - Feedforward: guides/feedforward.md

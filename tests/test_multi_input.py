@@ -403,3 +403,16 @@ def test_input_modes_refuses_modes_the_inputs_excite_out_of_phase():
     system = scipy.signal.lti(a, [[0, 0], [0, 0], [1, 0], [0, 1]], [[1, 0, 0, 0]], [[0, 0]])
     with pytest.raises(ValueError, match="different phases"):
         input_modes(system)
+
+
+def test_readme_multi_input_example_runs(monkeypatch):
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text()
+    (example,) = [b for b in re.findall(r"```python\n(.*?)```", readme, re.S) if "shapers" in b]
+    monkeypatch.chdir(root)
+    names: dict = {"sd": sd}
+    exec(compile(example, "README.md", "exec"), names)  # noqa: S102
+    assert names["result"].success and len(names["result"].shapers) == 2
