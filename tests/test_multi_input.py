@@ -411,7 +411,9 @@ def test_readme_multi_input_example_runs(monkeypatch):
 
     root = Path(__file__).resolve().parents[1]
     readme = (root / "README.md").read_text()
-    (example,) = [b for b in re.findall(r"```python\n(.*?)```", readme, re.S) if "shapers" in b]
+    (example,) = [
+        b for b in re.findall(r"```python\n(.*?)```", readme, re.S) if "dual_drive_gantry" in b
+    ]
     monkeypatch.chdir(root)
     names: dict = {"sd": sd}
     exec(compile(example, "README.md", "exec"), names)  # noqa: S102
