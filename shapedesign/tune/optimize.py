@@ -1,0 +1,183 @@
+"""The designed optimum: least printer vibrations at bounded smoothing, within firmware limits.
+
+Three steps (design.md §2, applied to the printer score of :mod:`.score`):
+
+1. the cone program of :mod:`.cone` on a coarse time grid, for a few right extents of the
+   grid beyond the pinned centroid (leading slots may stay empty; the last slot is the last
+   impulse) — each globally optimal on its grid;
+2. each good grid optimum merged into impulses and, when the firmware takes fewer, reduced by
+   merging the closest light neighbours;
+3. the continuous-time polish of :mod:`.polish` from those starts and from any extra starts
+   (the firmware's fitted built-ins, so the design is never worse than they are), keeping the
+   best shaper that meets every limit by the score's own evaluation. When a score of zero is
+   reached, a last polish lowers the smoothing at zero score.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..design.extract import merge_runs
+from ..shaper import Shaper
+from . import cone
+from .polish import polish
+from .score import SMOOTHING_ACCEL, PrinterSpectrum, smoothing, vibrations
+
+__all__ = ["Limits", "design_shaper", "reduce_impulses"]
+
+# Coarse grid step (s): 12 steps per period at the score's top bin (200 Hz); the polish frees
+# the times afterwards, so a finer grid buys little and costs much (measured 10x per halving).
+_GRID_STEP = 4e-4
+# Right extents of the grid beyond the centroid, in units of sqrt(2 S / accel) — the distance
+# at which a full impulse alone would reach the smoothing bound.
+_EXTENTS = (0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.5)
+_LEFT = 3.0
+# Grid optima polished (best first).
+_POLISH_GRIDS = 2
+# Scores below this count as zero (every bin under the threshold).
+_ZERO = 1e-9
+_SLACK = 1e-9
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What a firmware's custom shaper may hold.
+
+    Attributes
+    ----------
+    max_impulses : int
+    max_duration : float
+        Longest shaper, s.
+    min_amplitude : float
+        Smallest impulse amplitude.
+    """
+
+    max_impulses: int = 25
+    max_duration: float = 0.2
+    min_amplitude: float = 1e-3
+
+    def admits(self, shaper: Shaper) -> bool:
+        """True when ``shaper`` fits: count, duration and amplitudes."""
+        return bool(
+            shaper.n_impulses <= self.max_impulses
+            and shaper.duration <= self.max_duration + 1e-12
+            and np.all(shaper.amplitudes >= self.min_amplitude - 1e-12)
+        )
+
+
+def reduce_impulses(shaper: Shaper, count: int) -> Shaper:
+    """Merge neighbours until ``count`` impulses remain.
+
+    Each step merges the adjacent pair with the smallest ``gap * lighter amplitude`` into one
+    impulse at their amplitude-weighted time, which keeps the sum and the centroid.
+    """
+    a, t = list(shaper.amplitudes), list(shaper.times)
+    while len(a) > max(count, 1):
+        cost = np.diff(t) * np.minimum(a[:-1], a[1:])
+        i = int(np.argmin(cost))
+        total = a[i] + a[i + 1]
+        t[i : i + 2] = [(a[i] * t[i] + a[i + 1] * t[i + 1]) / total if total else t[i]]
+        a[i : i + 2] = [total]
+    times = np.asarray(t) - t[0]
+    return Shaper(a, times, name=shaper.name)
+
+
+def _grid_starts(spectrum, max_smoothing, scv, backend):
+    """Merged grid optima over the extent scan, best first."""
+    h = np.sqrt(2.0 * max_smoothing / SMOOTHING_ACCEL)
+    left = int(round(_LEFT * h / _GRID_STEP))
+    found = []
+    for extent in _EXTENTS:
+        right = max(1, int(round(extent * h / _GRID_STEP)))
+        times = np.arange(left + right + 1) * _GRID_STEP
+        grid = cone.solve_grid(spectrum, times, left, max_smoothing, scv, backend=backend)
+        if grid is not None:
+            found.append((grid.level, merge_runs(grid.amplitudes, grid.times)))
+    found.sort(key=lambda item: item[0])
+    return [shaper for _, shaper in found[:_POLISH_GRIDS]]
+
+
+def _evaluate(shaper, spectrum, max_smoothing, scv, limits):
+    """``(vibrations, smoothing)`` of a shaper that fits, else ``None``."""
+    if shaper is None or not limits.admits(shaper):
+        return None
+    s = smoothing(shaper, scv=scv)
+    if s > max_smoothing * (1.0 + _SLACK):
+        return None
+    return vibrations(shaper, spectrum), s
+
+
+def design_shaper(
+    spectrum: PrinterSpectrum,
+    max_smoothing: float,
+    limits: Limits = Limits(),
+    scv: float = 5.0,
+    starts=(),
+    backend: str = "clarabel",
+    progress=None,
+) -> Shaper | None:
+    """The loadable shaper with the least printer vibrations at smoothing <= ``max_smoothing``.
+
+    Parameters
+    ----------
+    spectrum : PrinterSpectrum
+    max_smoothing : float
+        Smoothing bound, mm (Klipper's definition, :func:`.score.smoothing`).
+    limits : Limits
+        The target firmware's limits on a custom shaper.
+    scv : float
+        Square-corner velocity, mm/s.
+    starts : sequence of Shaper
+        Extra starting shapers (e.g. the firmware's built-ins at or below the bound); any that
+        fits is also a candidate, so the result is never worse than the best of them.
+    backend : str
+        Cone backend for the grid program.
+    progress : callable, optional
+        Called with a short text before each stage.
+
+    Returns
+    -------
+    Shaper or None
+        ``None`` when nothing that fits meets the smoothing bound.
+    """
+    say = progress or (lambda text: None)
+    say(f"grid programs at smoothing <= {max_smoothing:.4f} mm")
+    grids = _grid_starts(spectrum, max_smoothing, scv, backend)
+    seeds = []
+    for grid in grids:
+        count = min(grid.n_impulses, limits.max_impulses)
+        seeds += [reduce_impulses(grid, c) for c in sorted({count, max(count - 1, 2)})]
+    seeds += [s.normalized() for s in starts if s.n_impulses <= limits.max_impulses]
+    best = None
+    for i, seed in enumerate(seeds):
+        say(f"polish {i + 1}/{len(seeds)} ({seed.n_impulses} impulses)")
+        for shaper in (seed, _polish(spectrum, seed, max_smoothing, scv, limits, "vibrations")):
+            score = _evaluate(shaper, spectrum, max_smoothing, scv, limits)
+            if score is not None and (best is None or score < best[0]):
+                best = (score, shaper)
+    if best is None:
+        return None
+    (score, _), shaper = best
+    if score <= _ZERO:
+        say("zero vibrations reached: least smoothing at zero")
+        tighter = _polish(spectrum, shaper, max_smoothing, scv, limits, "smoothing")
+        again = _evaluate(tighter, spectrum, max_smoothing, scv, limits)
+        if again is not None and again[0] <= _ZERO and again[1] < best[0][1]:
+            shaper = tighter
+    return Shaper(shaper.amplitudes, shaper.times, name="designed")
+
+
+def _polish(spectrum, seed, max_smoothing, scv, limits, objective):
+    if seed.n_impulses < 2:
+        return None
+    return polish(
+        spectrum,
+        seed,
+        max_smoothing,
+        scv=scv,
+        max_duration=limits.max_duration,
+        min_amplitude=limits.min_amplitude,
+        objective=objective,
+    )

@@ -1,0 +1,167 @@
+"""Continuous-time polish of a printer shaper: impulse times free, a fixed impulse count.
+
+The grid program (:mod:`.cone`) is globally optimal for its grid; this nonlinear program, solved
+by IPOPT through CasADi, frees the times of ``N`` impulses, which is how a shaper of at most a
+firmware's impulse count (5 for RepRapFirmware's ``custom``) gets its best times. Variables:
+amplitudes ``A`` (unit sum), times ``t`` (``t_0 = 0``), bin excesses ``u_kz >= 0`` and the score
+level ``w``. The same epigraph as the cone program, with the true last impulse ``t_{N-1}`` in
+every kernel, so the damped residual vibration is exact (seed Eq. 9.1-9.3)::
+
+    p_k^2 (C_kz^2 + S_kz^2) <= (u_kz + thr)^2,     sum_k u_kz / total <= w
+
+The smoothing keeps a fixed split of the impulses at the centroid (the first ``m`` before it,
+the rest after), under which Klipper's corner offsets are smooth functions of ``(A, t)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..shaper import Shaper
+from .cone import LAST_AMPLITUDE
+from .score import SMOOTHING_ACCEL, PrinterSpectrum, vibration_curve, vibrations
+
+__all__ = ["polish"]
+
+# Smallest gap between impulses (s): keeps the times strictly increasing for the Shaper type.
+_MIN_GAP = 2e-5
+
+
+def _bins(spectrum: PrinterSpectrum):
+    keep = (spectrum.frequencies > 0) & (spectrum.excess > 0)
+    return spectrum.frequencies[keep], spectrum.weights[keep]
+
+
+def _score_terms(ca, a, t, spectrum):
+    """Expressions ``(p / thr)^2 (C^2 + S^2)`` per damping ratio (scaled to order one)."""
+    f, p = _bins(spectrum)
+    omega = 2.0 * np.pi * f
+    terms = []
+    for z in spectrum.damping_ratios:
+        rate, omega_d = z * omega, omega * np.sqrt(1.0 - z * z)
+        decay = ca.exp(ca.mtimes(ca.DM(rate), (t - t[-1]).T))  # (K, N)
+        phase = ca.mtimes(ca.DM(omega_d), t.T)
+        c = ca.mtimes(decay * ca.cos(phase), a)
+        s = ca.mtimes(decay * ca.sin(phase), a)
+        terms.append(ca.DM((p / spectrum.threshold) ** 2) * (c**2 + s**2))
+    return terms, f.size
+
+
+def _start_excess(shaper, spectrum):
+    """Scaled bin excesses ``max(p V / thr - 1, 0)`` of ``shaper`` and its score: a start point."""
+    f, p = _bins(spectrum)
+    u = [
+        np.maximum(p * vibration_curve(shaper, f, (z,)) / spectrum.threshold - 1.0, 0.0)
+        for z in spectrum.damping_ratios
+    ]
+    return np.concatenate(u), vibrations(shaper, spectrum)
+
+
+def polish(
+    spectrum: PrinterSpectrum,
+    start: Shaper,
+    max_smoothing: float,
+    scv: float = 5.0,
+    max_duration: float = 0.2,
+    min_amplitude: float = 1e-3,
+    last_amplitude: float = LAST_AMPLITUDE,
+    objective: str = "vibrations",
+):
+    """Polish ``start`` (its impulse count kept) for the printer score.
+
+    Parameters
+    ----------
+    spectrum : PrinterSpectrum
+    start : Shaper
+        Starting impulses (positive, any sum; normalised here).
+    max_smoothing : float
+        Bound on both corner offsets, mm (for ``objective="vibrations"``).
+    scv : float
+        Square-corner velocity, mm/s.
+    max_duration : float
+        Longest shaper the firmware takes, s.
+    min_amplitude : float
+        Smallest amplitude of an impulse.
+    last_amplitude : float
+        Smallest amplitude of the last impulse (see :data:`.cone.LAST_AMPLITUDE`).
+    objective : {"vibrations", "smoothing"}
+        Least score at bounded smoothing, or least smoothing at zero score (every bin at or
+        below the threshold).
+
+    Returns
+    -------
+    Shaper or None
+        The polished shaper, or ``None`` when IPOPT did not converge to a feasible point.
+    """
+    import casadi as ca
+
+    unit = start.normalized()
+    n = unit.n_impulses
+    a = ca.SX.sym("a", n)
+    tail = ca.SX.sym("t", n - 1)
+    t = ca.vertcat(0.0, tail)
+    terms, n_k = _score_terms(ca, a, t, spectrum)
+    centroid = ca.dot(a, t)
+    n_z = len(terms)
+    u = ca.SX.sym("u", n_k * n_z)
+    w = ca.SX.sym("w")
+    thr = spectrum.threshold
+    total = spectrum.excess.sum()
+    constant = spectrum.excess[spectrum.frequencies <= 0].sum() / total
+    g, lbg, ubg = [], [], []
+
+    def add(expr, lo, hi):
+        g.append(expr)
+        lbg.extend(np.broadcast_to(lo, expr.shape[0]).tolist())
+        ubg.extend(np.broadcast_to(hi, expr.shape[0]).tolist())
+
+    for i, term in enumerate(terms):
+        ui = u[i * n_k : (i + 1) * n_k]
+        add(term - (ui + 1.0) ** 2, -np.inf, 0.0)
+        add(ca.sum1(ui) * (thr / total) + constant - w, -np.inf, 0.0)
+    add(ca.sum1(a), 1.0, 1.0)
+    d = t - centroid
+    m = int(np.searchsorted(unit.times, float(unit.amplitudes @ unit.times)))
+    m = min(max(m, 1), n - 1) if n > 1 else 0
+    half = 0.5 * SMOOTHING_ACCEL
+    if n > 1:
+        add(d[:m], -np.inf, 0.0)
+        add(d[m:], 0.0, np.inf)
+        add(ca.diff(t), _MIN_GAP, np.inf)
+    off90 = np.sqrt(2.0) * ca.dot(a[m:], (scv + half * d[m:]) * d[m:])
+    off180 = half * ca.dot(a, d**2)
+    level = ca.SX.sym("s")
+    if objective == "smoothing":
+        add(ca.vertcat(off90, off180) - level, -np.inf, 0.0)
+        add(w, -np.inf, 0.0)
+        cost = level
+    else:
+        add(ca.vertcat(off90, off180), -np.inf, max_smoothing)
+        cost = w
+    x = ca.vertcat(a, tail, u, w, level)
+    solver = ca.nlpsol(
+        "printer_polish",
+        "ipopt",
+        {"x": x, "f": cost, "g": ca.vertcat(*g)},
+        {
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "print_time": 0,
+            "ipopt.max_iter": 300,
+            "ipopt.tol": 1e-10,
+            "ipopt.constr_viol_tol": 1e-9,
+        },
+    )
+    u0, w0 = _start_excess(unit, spectrum)
+    x0 = np.r_[unit.amplitudes, unit.times[1:], u0, w0, max_smoothing]
+    lbx = np.r_[np.full(n, min_amplitude), np.zeros(n - 1), np.zeros(n_k * n_z), 0.0, 0.0]
+    lbx[n - 1] = max(min_amplitude, min(last_amplitude, unit.amplitudes[-1]))
+    ubx = np.r_[np.ones(n), np.full(n - 1, max_duration), np.full(n_k * n_z + 2, np.inf)]
+    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    # IPOPT's last iterate is judged by the score itself (an iteration limit on a degenerate
+    # optimum still leaves a good point); the caller keeps it only if it beats the start.
+    xs = np.asarray(sol["x"]).ravel()
+    amplitudes, times = np.clip(xs[:n], 0.0, None), np.r_[0.0, xs[n : 2 * n - 1]]
+    if not np.all(np.isfinite(xs)) or np.any(np.diff(times) <= 0) or amplitudes.sum() <= 0:
+        return None
+    return Shaper(amplitudes / amplitudes.sum(), times)
