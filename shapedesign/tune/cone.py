@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..design import backends
-from ..design.formulation import ConeProgram
+from .. import solvers
+from ..solvers import ConeProgram
 from ..sensitivity import vibration_kernels
 from .score import SMOOTHING_ACCEL, PrinterSpectrum, smoothing_rows
 
@@ -143,14 +143,14 @@ def solve_grid(
     scv : float
         Square-corner velocity, mm/s.
     backend : str
-        Cone backend name (:mod:`shapedesign.design.backends`).
+        Cone backend name (:mod:`shapedesign.solvers`).
 
     Returns
     -------
     GridDesign or None
     """
     program = build(spectrum, times, centroid_index, max_smoothing, scv, last_amplitude)
-    sol = backends.get(backend)(program)
+    sol = solvers.get(backend)(program)
     if not sol.ok:
         return None
     amplitudes = np.clip(sol.x[: program.n_amplitudes], 0.0, None)
