@@ -166,7 +166,7 @@ def _penalised(target, name, spectrum, scv, max_smoothing):
 def best_named(target, spectrum: PrinterSpectrum, max_smoothing: float, scv=5.0) -> Fit | None:
     """The named shaper (type, frequency, damping_ratio) of least vibrations at a smoothing bound.
 
-    A coarse scan (1 Hz, damping_ratio in steps of 0.025 within what the type accepts, up to
+    A coarse scan (2 Hz, damping_ratio in steps of 0.05 within what the type accepts, up to
     0.3) finds the best point of each type; Nelder-Mead then refines it, and only refined
     points that meet the bound count.
 
@@ -179,8 +179,8 @@ def best_named(target, spectrum: PrinterSpectrum, max_smoothing: float, scv=5.0)
     best = None
     for name, nt in t.named_types.items():
         z_lo, z_hi = nt.damping_range
-        dampings = np.arange(max(z_lo, 0.0), min(z_hi, 0.3) + 1e-9, 0.025)
-        freqs = np.arange(max(_lowest(t, name) - 10.0, nt.frequency_range[0]), 151.0, 1.0)
+        dampings = np.arange(max(z_lo, 0.0), min(z_hi, 0.3) + 1e-9, 0.05).clip(z_lo, z_hi)
+        freqs = np.arange(max(_lowest(t, name) - 10.0, nt.frequency_range[0]), 151.0, 2.0)
         start = None
         for z in dampings:
             for f in freqs:

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import solvers
-from ..solvers import ConeProgram
 from ..sensitivity import vibration_kernels
+from ..solvers import ConeProgram
 from .score import SMOOTHING_ACCEL, PrinterSpectrum, smoothing_rows
 
 __all__ = ["LAST_AMPLITUDE", "GridDesign", "solve_grid"]

@@ -151,11 +151,11 @@ def vibrations(shaper, spectrum: PrinterSpectrum) -> float:
     """
     f, p, thr = spectrum.frequencies, spectrum.weights, spectrum.threshold
     total = spectrum.excess.sum()
-    worst = 0.0
-    for z in spectrum.damping_ratios:
-        v = vibration_curve(shaper, f, (z,))
-        worst = max(worst, float(np.maximum(v * p - thr, 0.0).sum() / total))
-    return worst
+    v = np.ones((len(spectrum.damping_ratios), f.size))
+    pos = f > 0
+    z = np.asarray(spectrum.damping_ratios, dtype=float)[:, None]
+    v[:, pos] = residual_vibration(shaper.normalized(), f[pos][None, :], z)
+    return float(np.max(np.maximum(v * p - thr, 0.0).sum(axis=1)) / total)
 
 
 def smoothing_rows(times, centroid, accel=SMOOTHING_ACCEL, scv=5.0):
