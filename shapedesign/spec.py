@@ -657,10 +657,13 @@ def _resolve_spectrum(spec: ShaperSpec, path, node) -> ShaperSpec:
     freqs, weights = [], []
     for n, row in enumerate(rows[1:], start=2):
         try:
-            freqs.append(float(row[fi]))
-            weights.append(float(row[wi]))
+            freq, weight = float(row[fi]), float(row[wi])
         except (ValueError, IndexError):
             raise fail(f"spectrum file {csv_path} row {n}: expected numbers, got {row}") from None
+        if freq == 0.0 and not freqs:
+            continue  # the 0 Hz (DC) bin of a measured PSD holds no vibration
+        freqs.append(freq)
+        weights.append(weight)
     try:
         inline = Spectrum(frequencies=freqs, weights=weights)
     except ValidationError as exc:

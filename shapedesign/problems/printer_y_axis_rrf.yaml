@@ -1,6 +1,7 @@
 # 3D-printer Y axis on RepRapFirmware 3.6, designed to load on it.
 #
-# The same measured resonance test as printer_axis_spectrum.yaml (column psd_y). Minimise the
+# A Creality Ender 3's Y-axis (moving bed) resonance test, measured (data/ender3_y.csv, CC0;
+# source in data/README.md), column psd_y. Minimise the
 # PSD-weighted residual vibration for a shaper no longer than 30 ms that RepRapFirmware 3.6
 # loads: its own zvd/zvdd/zvddd/mzv/ei2/ei3, or a custom list of at most five impulses. When
 # the unlimited optimum has more impulses, the designer searches the five-impulse shapers (the
@@ -11,7 +12,7 @@
 name: printer-y-axis-rrf
 description: Printer Y axis, minimum PSD-weighted vibration within 30 ms, RepRapFirmware 3.6
 spectrum:
-  file: data/printer_resonances.csv    # relative to this file
+  file: data/ender3_y.csv              # relative to this file
   frequency_column: freq
   column: psd_y
 amplitudes: {min: 0.0, max: 1.0}
