@@ -38,6 +38,8 @@ _LAZY = {
     "ShaperSchedule": "shapedesign.realtime",
     "ScheduledShaperFilter": "shapedesign.realtime",
     "generate_c": "shapedesign.realtime",
+    "tune": "shapedesign.tuning",
+    "TuneResult": "shapedesign.tuning",
 }
 _LAZY_MODULES = (
     "plotting",
@@ -51,6 +53,8 @@ _LAZY_MODULES = (
     "firmware",
     "sweep",
     "batch",
+    "measure",
+    "tuning",
     "cli",
 )
 

@@ -558,8 +558,8 @@ def tune(
     """The best shaper a printer firmware can load for a measured spectrum, vs its built-ins."""
     with guard(debug):
         from .measure import MeasurementError
-        from .tune import TuneError
-        from .tune.report import run_tune
+        from .tuning import TuneError
+        from .tuning.report import run_tune
 
         try:
             ok = run_tune(data, firmware, max_smoothing, scv, axis, json_out, plot, out, err)
