@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from shapedesign.library import zv
 from shapedesign.measure import MeasurementError, PowerSpectrum, TimeResponse, read_measurement
 from shapedesign.tuning.score import PrinterSpectrum, vibrations
-from shapedesign.library import zv
 
 DATA = Path(__file__).resolve().parents[1] / "problems" / "data"
 ORIGINAL = DATA / "ender3_x.csv"
