@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["limit_blas_threads"]
+__all__ = ["limit_blas_threads", "blas_threads"]
 
 
 def limit_blas_threads(n: int = 1) -> list[str]:
@@ -28,3 +28,20 @@ def limit_blas_threads(n: int = 1) -> list[str]:
 
     threadpool_limits(limits=int(n), user_api="blas")
     return [info["filepath"] for info in threadpool_info() if info["user_api"] == "blas"]
+
+
+def blas_threads(n: int = 1):
+    """Context manager: the block runs with ``n`` BLAS threads, the previous counts restored.
+
+    For library entry points (``sd.tune``, identification) that cannot assume the console
+    script set the count; a no-op when the user set ``OPENBLAS_NUM_THREADS`` or
+    ``OMP_NUM_THREADS``.
+    """
+    import contextlib
+
+    if os.environ.get("OPENBLAS_NUM_THREADS") or os.environ.get("OMP_NUM_THREADS"):
+        return contextlib.nullcontext()
+    import scipy.linalg  # noqa: F401
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=int(n), user_api="blas")

@@ -46,8 +46,15 @@ def identify(data, axis: str = "xyz", max_modes: int = 3) -> Identification:
         ``modes`` are :class:`~.peaks.Peak` or :class:`~.ringdown.RingdownMode` objects, each
         with ``frequency``, ``damping_ratio``, ``frequency_range`` and ``damping_range``.
     """
+    from .._blas import blas_threads
+
     if isinstance(data, (str, Path)):
         data = read_measurement(data)
+    with blas_threads(1):
+        return _identify(data, axis, max_modes)
+
+
+def _identify(data, axis, max_modes) -> Identification:
     if isinstance(data, PowerSpectrum):
         peaks = spectrum_peaks(data.frequencies, data.series(axis), max_peaks=max_modes)
         return Identification(peaks, "spectrum peaks (modal fit)", data.source)

@@ -23,6 +23,7 @@ from scipy.optimize import least_squares
 __all__ = ["RingdownMode", "ringdown_modes", "matrix_pencil_poles"]
 
 _SIGMAS = 3.0
+_MAX_PENCIL = 400
 
 
 @dataclass(frozen=True)
@@ -55,7 +56,9 @@ def matrix_pencil_poles(values, sample_time, order=None, max_order=20) -> np.nda
     """
     y = np.asarray(values, dtype=float)
     n = y.size
-    pencil = n // 3
+    # Any pencil length between the model order and n - order works (Hua & Sarkar 1990); n / 3
+    # is the least noise-sensitive, capped so the SVD of the Hankel matrix stays cheap.
+    pencil = min(n // 3, _MAX_PENCIL)
     hankel = np.lib.stride_tricks.sliding_window_view(y, pencil + 1)
     _, sv, vt = np.linalg.svd(hankel, full_matrices=False)
     if order is None:

@@ -17,6 +17,10 @@ from .score import PrinterSpectrum, max_accel, smoothing, vibrations
 __all__ = ["Candidate", "TuneResult", "TuneError", "tune", "printer_spectrum"]
 
 
+# Designs redone when the firmware's clock rounding pushes the smoothing over the bound.
+_CLOCK_RETRIES = 3
+
+
 class TuneError(ValueError):
     """Bad input to :func:`tune` (the data, the firmware name, the axis or a bound)."""
 
@@ -260,6 +264,15 @@ def tune(
     >>> r = sd.tune("problems/data/ender3_x.csv", firmware="kalico")  # doctest: +SKIP
     >>> r.vibrations, r.smoothing, r.config  # doctest: +SKIP
     """
+    from .._blas import blas_threads
+
+    # One BLAS thread: these programs are small and dense, and worker threads only fight
+    # the solvers on a busy machine (measured 10x slower SVDs and solves with the default).
+    with blas_threads(1):
+        return _tune(data, firmware, max_smoothing, scv, axis, progress)
+
+
+def _tune(data, firmware, max_smoothing, scv, axis, progress) -> TuneResult:
     from .. import firmware as fw
 
     start = time.perf_counter()
@@ -286,17 +299,10 @@ def tune(
         _candidate(f.shaper, spectrum, scv, target, config_axis, f.name, "built-in", f)
         for f in fits
     ]
-    best = _best(target, spectrum, bound, scv, fits, say)
-    message = ""
-    if best is None:
-        message = f"no shaper {target.name} can load has smoothing <= {bound:.4g} mm"
-    else:
-        name = "designed" if target.accepts_custom else f"{best[0]} (tuned)"
-        cand = _candidate(best[1], spectrum, scv, target, config_axis, name, "designed", best[2])
-        if not cand.config:
-            message = f"{target.name} cannot load the designed shaper"
-        candidates.append(cand)
-    winner = candidates[-1] if best is not None else None
+    best, message = _loaded_best(target, spectrum, bound, scv, fits, config_axis, say)
+    if best is not None:
+        candidates.append(best)
+    winner = best
     return TuneResult(
         success=bool(winner is not None and winner.config and not message),
         message=message,
@@ -310,6 +316,33 @@ def tune(
         solve_time=time.perf_counter() - start,
         axis=axis,
         source=source,
+    )
+
+
+def _loaded_best(target, spectrum, bound, scv, fits, axis, say):
+    """``(candidate, message)``: the best shaper as the firmware executes it, within the bound.
+
+    A firmware that rounds times to its clock executes a shaper a little off the design; when
+    that pushes the smoothing over the bound, the design is redone with the bound lowered by
+    twice the excess (at most :data:`_CLOCK_RETRIES` times).
+    """
+    design_bound = bound
+    for _ in range(_CLOCK_RETRIES):
+        best = _best(target, spectrum, design_bound, scv, fits, say)
+        if best is None:
+            return None, f"no shaper {target.name} can load has smoothing <= {bound:.4g} mm"
+        name = "designed" if target.accepts_custom else f"{best[0]} (tuned)"
+        cand = _candidate(best[1], spectrum, scv, target, axis, name, "designed", best[2])
+        if not cand.config:
+            return cand, f"{target.name} cannot load the designed shaper"
+        excess = cand.smoothing - bound
+        if excess <= 1e-9 * bound:
+            return cand, ""
+        say(f"the firmware's clock moves the smoothing {excess:.2g} mm over: designing again")
+        design_bound -= 2.0 * excess
+    return cand, (
+        f"{target.name} executes the design with smoothing {cand.smoothing:.6g} mm, over the "
+        f"bound {bound:.6g} mm"
     )
 
 

@@ -147,9 +147,10 @@ def polish(
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "print_time": 0,
-            "ipopt.max_iter": 300,
-            "ipopt.tol": 1e-10,
-            "ipopt.constr_viol_tol": 1e-9,
+            "ipopt.max_iter": 150,
+            "ipopt.tol": 1e-8,
+            "ipopt.constr_viol_tol": 1e-10,
+            "ipopt.mu_strategy": "adaptive",
         },
     )
     u0, w0 = _start_excess(unit, spectrum)
