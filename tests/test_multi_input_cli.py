@@ -64,3 +64,25 @@ def test_verify_names_the_shapers_field_when_the_count_is_wrong(tmp_path):
 def test_participation_of_the_wrong_length_is_bad_input(tmp_path):
     problem = write(tmp_path / "p.yaml", PROBLEM.replace("[1.0, 0.0]", "[1.0, 0.0, 2.0]"))
     assert_bad_input(run("solve", problem), "p.yaml", "modes.0.participation", "must list 2")
+
+
+def test_infeasible_duration_limit_exits_1_with_the_best_effort(tmp_path):
+    zero = write(tmp_path / "z.yaml", PROBLEM + "    max_duration: 0.1\n")  # ZV 2 Hz: 0.25 s
+    result = run("solve", zero)
+    assert result.exit_code == 1, result.output
+    assert "cannot be met" in result.stdout and "would be needed" in result.stdout
+    band = """\
+        inputs: 2
+        max_duration: 0.05
+        modes:
+          - frequency: {min: 4.5, max: 5.5}
+            tolerance: 0.05
+            participation: [1.0, 1.0]
+    """
+    out = tmp_path / "r.json"
+    result = run("solve", write(tmp_path / "b.yaml", band), "--json", out)
+    assert result.exit_code == 1, result.output
+    data = json.loads(out.read_text())
+    assert data["status"] == "infeasible" and data["success"] is False
+    assert "would be needed" in data["message"] and len(data["shapers"]) == 2
+    assert data["verification"]["passed"] is False

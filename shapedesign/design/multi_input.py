@@ -512,12 +512,7 @@ def _time_optimal(ctx, solver, spec, polish):
     else:
         found = shortest(solver, dt, n_max)
     if found.best is None:
-        limit = spec.max_duration if spec.max_duration is not None else cap
-        level = found.longest.level if found.longest is not None else math.inf
-        why = f"no joint shapers meet the spec within {limit:.6g} s"
-        if math.isfinite(level):
-            why += f"; the smallest reachable vibration there is {level:.4g} times each tolerance"
-        return None, {"time_step": dt}, why
+        return _infeasible(solver, spec, found.longest, dt, cap, k)
     best = found.best
     stats = {"grid_steps": best.n_steps, "time_step": best.dt}
     slotted = False
@@ -546,6 +541,34 @@ _PER_IMPULSE = (
     "joint shapers with every impulse within the amplitude bounds (the grid optimum's runs of "
     "slots add up past them; optimal for each input's impulse count and sign pattern)"
 )
+
+
+def _infeasible(solver, spec, longest, dt, cap, k):
+    """Nothing within the limit: the best effort there, and how long it would have to be.
+
+    Returns ``(shapers or None, stats, message)`` with ``stats["infeasible"]``: the grid
+    optimum at the longest allowed length (it fails verification) when the solver found one.
+    """
+    limit = spec.max_duration if spec.max_duration is not None else cap
+    stats = {"time_step": dt, "infeasible": True}
+    why = f"no joint shapers meet the spec within {limit:.6g} s"
+    shapers = None
+    if longest is not None and longest.status == "optimal" and math.isfinite(longest.level):
+        why += (
+            f"; the smallest reachable vibration there is {longest.level:.4g} times each tolerance"
+        )
+        shapers = input_shapers(longest, merge=False)
+        stats["grid_steps"] = longest.n_steps
+    elif longest is not None and longest.status == "infeasible":
+        why += "; the zero-vibration and bound constraints cannot be met there"
+    if spec.max_duration is not None:
+        # A coarse search without the limit says how long the shapers would have to be.
+        free = MultiGridSolver(solver.mreq, solver.backend, solver.options)
+        longer = shortest(free, k * dt, max_steps(k * dt, None, max(cap, 4 * limit)))
+        solver.solves += free.solves
+        if longer.best is not None:
+            why += f"; a duration of about {longer.best.duration:.4g} s would be needed"
+    return shapers, stats, why
 
 
 def _min_vibration(ctx, solver, spec, polish):
@@ -605,6 +628,7 @@ def design_inputs(spec, backend_name: str, solve, options: dict, polish: bool) -
     )
     stats.setdefault("polished", False)
     if shapers is None:
+        stats.pop("infeasible", None)
         return DesignResult(
             status=DesignStatus.INFEASIBLE,
             shaper=None,
@@ -625,7 +649,9 @@ def design_inputs(spec, backend_name: str, solve, options: dict, polish: bool) -
     per_input = ", ".join(f"{s.n_impulses}" for s in shapers)
     message = f"{text}: impulses per input {per_input}, duration {duration:.6g} s"
     status = DesignStatus.OPTIMAL
-    if not report.passed:
+    if stats.pop("infeasible", False):
+        status, message, value = DesignStatus.INFEASIBLE, text, math.nan
+    elif not report.passed:
         status = DesignStatus.VERIFICATION_FAILED
         message += "; failed: " + ", ".join(c.name for c in report.failed)
     return DesignResult(
