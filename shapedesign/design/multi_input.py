@@ -8,341 +8,39 @@ L. Y. Pao, Automatica 35, 1999; :mod:`shapedesign.verify_multi`)::
     V_i = | sum_j w_ij sum_k A_jk exp(-zeta omega (t_N - t_k)) exp(j omega_d t_k) |,
     w_ij = b_ij d_j / sum_j |b_ij d_j|
 
-is the norm of a vector *linear* in all inputs' amplitudes: the kernel columns of
-:func:`shapedesign.sensitivity.vibration_kernels`, scaled by ``w_ij``, side by side for the
-inputs. So the single-input machinery carries over unchanged: a 3-dimensional cone per band
-point, zero-vibration (and derivative) rows, per-input unity DC gain, amplitude and partial-sum
-bounds; the shortest grid (the longest input's shaper) found by the same bisection
-(:func:`.search.shortest`); a structure solve that pushes every input's impulses early (an input
-no mode needs to shape gets the unshaped single impulse); and the continuous polish with every
-input's times free (:mod:`.multi_polish`), checked by the multi-input verifier, which also
-simulates the modal state-space model.
+is the norm of a vector *linear* in all inputs' amplitudes (the grid program of
+:mod:`.multi_program`). So the single-input machinery carries over unchanged: a 3-dimensional
+cone per band point, zero-vibration (and derivative) rows, per-input unity DC gain, amplitude
+and partial-sum bounds; the shortest grid (the longest input's shaper) found by the same
+bisection (:func:`.search.shortest`); a structure solve that pushes every input's impulses
+early (an input no mode needs to shape gets the unshaped single impulse); and the continuous
+polish with every input's times free (:mod:`.multi_polish`), checked by the multi-input
+verifier, which also simulates the modal state-space model.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..sensitivity import vibration_kernels
 from ..shaper import Shaper
-from ..solvers import ConeProgram
 from ..verify_multi import verify_inputs
 from .extract import merge_runs, support
-from .formulation import (
-    MARGIN,
-    Requirements,
-    base_time_step,
-    partial_sum_sides,
-    requirements,
-    zero_vibration_rows,
-)
+from .formulation import MARGIN, base_time_step
+from .multi_program import MultiGridSolution, MultiGridSolver, multi_requirements
 from .result import DesignResult, DesignStatus
 from .runs import fit_bounds
-from .search import (
-    COARSE_STEPS_PER_PERIOD,
-    GENERATION_THRESHOLD,
-    _initial_subset,
-    max_steps,
-    refine,
-    shortest,
-)
+from .search import COARSE_STEPS_PER_PERIOD, max_steps, refine, shortest
 
-__all__ = [
-    "MultiRequirements",
-    "multi_requirements",
-    "build_multi_program",
-    "MultiGridSolver",
-    "design_inputs",
-    "independent_specs",
-]
+__all__ = ["design_inputs", "independent_specs", "input_shapers", "shared_shapers"]
 
 # Without max_duration the search gives up beyond this many longest periods (as single-input).
 _CAP_PERIODS = 40.0
 # Exchange rounds (the verifier's worst points added, re-solved) before giving up.
 _EXCHANGE_ROUNDS = 8
-# Smallest last amplitude held away from zero, relative to the amplitude bound.
-_LAST_FLOOR = 1e-3
-
-
-@dataclass(frozen=True)
-class MultiRequirements:
-    """The numeric content of a multi-input spec.
-
-    Attributes
-    ----------
-    req : Requirements
-        Band points, limits, zero-vibration modes and bounds, as for a single input
-        (:func:`.formulation.requirements`); the bounds hold for every input.
-    weights : ndarray, shape (n_modes, n_inputs)
-        ``w_ij = b_ij d_j / sum_j |b_ij d_j|`` of each mode (:meth:`ShaperSpec.input_weights`).
-    zero_owner : tuple of int
-        Mode index of each entry of ``req.zero_modes``.
-    """
-
-    req: Requirements
-    weights: np.ndarray
-    zero_owner: tuple
-
-    @property
-    def n_inputs(self) -> int:
-        return int(self.weights.shape[1])
-
-    @property
-    def point_weights(self) -> np.ndarray:
-        """Input weights of every band point, shape (K, n_inputs)."""
-        return self.weights[self.req.mode_index]
-
-    def with_points(self, points) -> MultiRequirements:
-        """A copy with extra band points ``[(mode_index, frequency, damping_ratio), ...]``."""
-        return replace(self, req=self.req.with_points(points))
-
-
-def multi_requirements(spec) -> MultiRequirements:
-    """Collect the requirements and input weights of a (multi-input) spec."""
-    weights = np.array([spec.input_weights(i) for i in range(len(spec.modes))], dtype=float)
-    owner = tuple(i for i, m in enumerate(spec.modes) if m.zero_vibration)
-    return MultiRequirements(requirements(spec), weights, owner)
-
-
-def build_multi_program(
-    mreq: MultiRequirements,
-    n_steps: int,
-    dt: float,
-    kind: str,
-    last=None,
-    zero_mask=None,
-    level: float = 1.0 - MARGIN,
-) -> ConeProgram:
-    """The cone program of all inputs' amplitudes on the grid ``t_k = k dt``, ``k = 0..N``.
-
-    Variables ``x = [A_1 | A_2 | ... | A_J | aux]``, each block ``N + 1`` long (the program's
-    ``times`` repeat the grid once per input).
-
-    Parameters
-    ----------
-    mreq : MultiRequirements
-    n_steps : int
-        ``N``; the longest input's shaper spans at most ``N dt``.
-    dt : float
-        Grid spacing, s.
-    kind : {"minimax", "sparse"}
-        ``"minimax"``: minimise ``v`` with every band point's ``V_k <= v Vtol_k`` (the
-        time-optimal oracle, feasible iff ``v* <= 1``). ``"sparse"``: the band as hard limits,
-        minimise ``sum_j sum_k (t_k / t_N) |A_jk|``: a vertex with few, early impulses on every
-        input (an input without a constraint gets one impulse at 0).
-    last : (int, int), optional
-        ``(input, sign)``: hold that input's last grid amplitude away from zero, so the grid's
-        end is the last impulse (the damped normalisation of design.md §2).
-    zero_mask : array_like of bool, shape (J, N + 1), optional
-        Amplitudes fixed at zero (a re-solve on the support of an earlier solution).
-    level : float
-        ``"sparse"`` only: the band limits are ``level Vtol_k`` (a minimax solve's level keeps
-        its optimum's structure on the inputs that the band binds).
-    """
-    req, n_in = mreq.req, mreq.n_inputs
-    n_a = int(n_steps) + 1
-    times = np.arange(n_a) * float(dt)
-    t_end = float(times[-1])
-    n_amp = n_in * n_a
-    signed = not req.positive
-    index, n = {}, n_amp
-    if kind == "minimax":
-        index["v"], n = n, n + 1
-    elif kind == "sparse" and signed:
-        index["u"], n = slice(n, n + n_amp), n + n_amp
-    elif kind != "sparse":
-        raise ValueError(f"kind must be 'minimax' or 'sparse', got {kind!r}")
-
-    def blocks(rows_of_input):
-        """Rows acting on every input: one column block per input, padded to ``n``."""
-        parts = [rows_of_input(j) for j in range(n_in)]
-        out = np.zeros((parts[0].shape[0], n))
-        for j, part in enumerate(parts):
-            out[:, j * n_a : (j + 1) * n_a] = part
-        return out
-
-    eq = [np.kron(np.eye(n_in), np.ones((1, n_a)))]  # each input's sum A = 1
-    for owner, (f0, z0, nd) in zip(mreq.zero_owner, req.zero_modes, strict=True):
-        rows = zero_vibration_rows(times, f0, z0, nd)
-        eq.append(blocks(lambda j, rows=rows, w=mreq.weights[owner]: w[j] * rows)[:, :n_amp])
-    A_eq = np.zeros((sum(r.shape[0] for r in eq), n))
-    A_eq[:, :n_amp] = np.vstack(eq)
-    b_eq = np.zeros(A_eq.shape[0])
-    b_eq[:n_in] = 1.0
-
-    lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
-    lower[:n_amp], upper[:n_amp] = req.amplitude_bounds
-    ub_rows, ub_rhs = [], []
-    upper_sums, lower_sums = partial_sum_sides(req)
-    if (upper_sums or lower_sums) and n_a > 1:
-        tri = np.tril(np.ones((n_a - 1, n_a)))
-        p_lo, p_hi = req.partial_sum_bounds
-        for j in range(n_in):
-            rows = np.zeros((n_a - 1, n))
-            rows[:, j * n_a : (j + 1) * n_a] = tri
-            if upper_sums:
-                ub_rows.append(rows)
-                ub_rhs.append(np.full(n_a - 1, p_hi))
-            if lower_sums:
-                ub_rows.append(-rows)
-                ub_rhs.append(np.full(n_a - 1, -p_lo))
-    if zero_mask is not None:
-        mask = np.asarray(zero_mask, dtype=bool).ravel()
-        lower[:n_amp][mask] = upper[:n_amp][mask] = 0.0
-    if last is not None:
-        j, sign = last
-        k = (j + 1) * n_a - 1
-        if sign > 0:
-            lower[k] = max(lower[k], _LAST_FLOOR * req.amplitude_bounds[1])
-        else:
-            upper[k] = min(upper[k], _LAST_FLOOR * req.amplitude_bounds[0])
-
-    q = np.zeros(n)
-    weight = np.tile(times / t_end if t_end > 0 else np.zeros(n_a), n_in)
-    if kind == "minimax":
-        q[index["v"]], lower[index["v"]] = 1.0, 0.0
-    elif signed:
-        u = index["u"]
-        q[u], lower[u] = weight, 0.0
-        eye = np.eye(n_amp)
-        ub_rows += [np.hstack([eye, -eye]), np.hstack([-eye, -eye])]
-        ub_rhs += [np.zeros(n_amp), np.zeros(n_amp)]
-    else:
-        q[:n_amp] = weight
-    A_ub = np.vstack(ub_rows) if ub_rows else np.zeros((0, n))
-    b_ub = np.concatenate(ub_rhs) if ub_rhs else np.zeros(0)
-
-    sel = np.ones(req.frequency.size, bool) if kind == "minimax" else req.hard
-    k_pts = int(sel.sum())
-    head, offset, body = np.zeros((k_pts, n)), np.zeros(k_pts), np.zeros((k_pts, 2, n))
-    if k_pts:
-        c, s = vibration_kernels(times, req.frequency[sel], req.damping_ratio[sel], t_end)
-        w = mreq.point_weights[sel]
-        for j in range(n_in):
-            body[:, 0, j * n_a : (j + 1) * n_a] = w[:, j, None] * c
-            body[:, 1, j * n_a : (j + 1) * n_a] = w[:, j, None] * s
-        if kind == "minimax":
-            head[:, index["v"]] = req.scale[sel]
-        else:
-            offset[:] = req.scale[sel] * level
-    return ConeProgram(
-        q=q,
-        A_eq=A_eq,
-        b_eq=b_eq,
-        A_ub=A_ub,
-        b_ub=b_ub,
-        lower=lower,
-        upper=upper,
-        head=head,
-        offset=offset,
-        body=body,
-        times=np.tile(times, n_in),
-        index=index,
-        kind=kind,
-    )
-
-
-@dataclass
-class MultiGridSolution:
-    """One solve on the grid ``k dt``, ``k = 0..n_steps``, for every input."""
-
-    n_steps: int
-    dt: float
-    n_inputs: int
-    status: str
-    x: np.ndarray | None
-    level: float
-
-    @property
-    def feasible(self) -> bool:
-        return self.status == "optimal" and self.level <= 1.0 - MARGIN
-
-    @property
-    def times(self) -> np.ndarray:
-        return np.arange(self.n_steps + 1) * self.dt
-
-    @property
-    def amplitudes(self) -> np.ndarray:
-        """Shape (n_inputs, N + 1)."""
-        return np.asarray(self.x[: self.n_inputs * (self.n_steps + 1)]).reshape(
-            self.n_inputs, self.n_steps + 1
-        )
-
-    @property
-    def duration(self) -> float:
-        return self.n_steps * self.dt
-
-
-@dataclass
-class MultiGridSolver:
-    """Builds and solves multi-input grid programs, counting the work (the ``GridSolver`` API
-    that :func:`.search.shortest` and :func:`.search.refine` use)."""
-
-    mreq: MultiRequirements
-    backend: object
-    options: dict
-    solves: int = 0
-    iterations: int = 0
-    solver_time: float = 0.0
-    active: np.ndarray | None = None
-
-    def solve(self, n_steps, dt, kind=None, exact=True, last=None, zero_mask=None, level=None):
-        """Solve grid length ``n_steps``; ``kind`` defaults to the time-optimal oracle.
-
-        With many band points the constraints are generated as in the single-input
-        :class:`.search.GridSolver`: solve on an active subset, add the points the solution
-        violates, repeat (the answer is the full program's); ``exact=False`` stops as soon as a
-        subset proves the length infeasible.
-        """
-        if kind is None:
-            kind = "minimax" if self.mreq.req.has_band else "sparse"
-        level = 1.0 - MARGIN if level is None else level
-        req = self.mreq.req
-        if req.frequency.size <= GENERATION_THRESHOLD:
-            return self._once(self.mreq, n_steps, dt, kind, last, zero_mask, level)
-        if self.active is None or self.active.size != req.frequency.size:
-            old = self.active
-            self.active = _initial_subset(req)
-            if old is not None:  # exchange points were added: keep the old subset and them
-                self.active[: old.size] |= old
-                self.active[old.size :] = True
-        check = np.ones(req.frequency.size, bool) if kind == "minimax" else req.hard
-        times = np.arange(int(n_steps) + 1) * float(dt)
-        c, s = vibration_kernels(times, req.frequency, req.damping_ratio)
-        w = self.mreq.point_weights
-        while True:
-            sub = replace(self.mreq, req=req.subset(self.active))
-            sol = self._once(sub, n_steps, dt, kind, last, zero_mask, level)
-            if sol.status != "optimal" or (not exact and kind == "minimax" and not sol.feasible):
-                return sol
-            a = sol.amplitudes
-            re = np.einsum("kj,kj->k", w, c @ a.T)
-            im = np.einsum("kj,kj->k", w, s @ a.T)
-            ratio = np.hypot(re, im) / req.scale
-            bound = sol.level if kind == "minimax" else level
-            over = check & (ratio > bound * (1 + 1e-9) + 1e-12) & ~self.active
-            if not over.any():
-                if kind == "minimax":
-                    sol.level = max(sol.level, float(ratio[check].max()))
-                return sol
-            self.active |= over
-
-    def _once(self, mreq, n_steps, dt, kind, last, zero_mask, level):
-        program = build_multi_program(mreq, n_steps, dt, kind, last, zero_mask, level)
-        sol = self.backend(program, **self.options)
-        self.solves += 1
-        self.iterations += sol.iterations
-        self.solver_time += sol.solve_time
-        level = math.inf
-        if sol.ok:
-            level = float(sol.x[program.index["v"]]) if "v" in program.index else 0.0
-        return MultiGridSolution(
-            int(n_steps), float(dt), self.mreq.n_inputs, sol.status, sol.x, level
-        )
 
 
 # -- from grid amplitudes to one shaper per input ------------------------------------------------
