@@ -269,10 +269,30 @@ def test_simulated_residual_vibration_matches_the_formula_per_mode():
     assert isinstance(sd.plants.as_plant(system), LTIPlant)
 
 
-def test_simulate_rejects_discrete_and_unknown_systems():
+def test_discrete_model_simulates_on_its_grid_like_the_continuous_one():
+    """c2d (ZOH) of a model, stepped on its own grid, equals the continuous model held over the
+    same samples: outputs and each mode's vibration, for a shaped command."""
+    dt, f, z = 0.002, 4.0, 0.03
+    continuous = second_order(f, z)
+    discrete = control.c2d(control.ss(continuous), dt)
+    shaper = sd.library.zvd(f, z).discretize(dt)
+    t = np.arange(0.0, 1.5, dt)
+    command = shaper.shape(np.ones_like(t), dt)[: t.size]
+    a = simulate(continuous, command, t)
+    as_scipy = signal.dlti(discrete.A, discrete.B, discrete.C, discrete.D, dt=dt)
+    for model in (discrete, as_scipy):
+        b = simulate(model, command, t)
+        np.testing.assert_allclose(b.outputs, a.outputs, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(b.vibration, a.vibration, rtol=0, atol=1e-9)
+        assert b.residual_vibration == pytest.approx(a.residual_vibration, abs=1e-9)
+    with pytest.raises(ValueError, match="sample time 0.002"):
+        simulate(discrete, np.ones(10), np.arange(10) * 0.001)
+    with pytest.raises(ValueError, match="sampled command"):
+        simulate(discrete, lambda ti: 1.0, t)
+
+
+def test_simulate_rejects_unknown_systems():
     t = np.arange(0.0, 1.0, 0.01)
-    with pytest.raises(ValueError, match="discrete-time"):
-        simulate(control.c2d(second_order(2.0, 0.1), 0.01), np.ones_like(t), t)
     with pytest.raises(ValueError, match="plant: system must be"):
         simulate("crane", np.ones_like(t), t)
 
@@ -287,3 +307,25 @@ def test_simulate_model_without_flexible_modes():
 def test_system_modes_lists_every_pole_pair():
     found = system_modes(TwoMass(1.0, 1.0, 50.0, 0.1))
     assert [m.included for m in found] == [False, True]
+
+
+def test_multi_input_model_gives_each_mode_its_input_gains():
+    """The dual-drive gantry: translation driven alike by both drives, racking oppositely
+    (its docstring's gains [1/2, 1/2] and [-1/2, 1/2]); the derived modes design as a
+    two-input spec."""
+    from shapedesign.plants import DualDriveGantry
+
+    gantry = DualDriveGantry()
+    modes = sd.modes_from(gantry, uncertainty=0.1)
+    w_t = np.sqrt(2 * gantry.stiffness / gantry.mass)
+    w_r = np.sqrt(gantry.stiffness * gantry.span**2 / (2 * gantry.yaw_inertia))
+    np.testing.assert_allclose(
+        [m.nominal_frequency for m in modes], np.array([w_t, w_r]) / (2 * np.pi)
+    )
+    translation, racking = (np.array(m.participation) for m in modes)
+    np.testing.assert_allclose(translation, [1.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(racking * np.sign(racking[1]), [-1.0, 1.0], atol=1e-12)
+    spec = sd.ShaperSpec(inputs=2, directions=[1.0, 1.0], modes=modes)
+    result = sd.design(spec)
+    assert result.success and result.verification.passed
+    assert sd.modes_from(second_order(2.0, 0.01))[0].participation is None  # one input

@@ -44,6 +44,20 @@ def test_transfer_function_and_discrete_plants():
     assert spec.modes[0].frequency == pytest.approx(3.0, rel=1e-9)
 
 
+def test_two_input_state_space_plant_fills_participation():
+    k, m = 100.0, 1.0  # two decoupled oscillators at 1.59 Hz, driven by u1 + u2 and u2 - u1
+    ss = {
+        "A": [[0, 1, 0, 0], [-k / m, -0.1, 0, 0], [0, 0, 0, 1], [0, 0, -4 * k, -0.2]],
+        "B": [[0, 0], [1, 1], [0, 0], [-1, 1]],
+        "C": [[1, 0, 1, 0]],
+    }
+    spec = parse_problem({"plant": {"ss": ss}, "inputs": 2, "directions": [1, 1]})
+    gains = [m.participation for m in spec.modes]
+    assert gains[0] == pytest.approx([1.0, 1.0])
+    # Only ratios and signs matter: the second mode is driven by the inputs in opposition.
+    assert np.abs(gains[1]) == pytest.approx([1.0, 1.0]) and gains[1][0] == -gains[1][1]
+
+
 def test_listed_modes_win_and_the_dump_round_trips():
     listed = {"frequency": 9.0, "tolerance": 0.05}
     spec = parse_problem({"plant": {"ss": ARM}, "modes": [listed]})

@@ -15,7 +15,7 @@ Every plant's ``A`` and ``B`` are polynomials of degree two in its mode's natura
 mode, which the robust time-optimal design uses to differentiate with respect to frequency.
 
 :func:`modes_from` reads the lightly damped modes of a python-control or scipy.signal model as
-spec modes, and :func:`simulate` takes such a (continuous) model in place of a plant
+spec modes, and :func:`simulate` takes such a model (continuous or discrete) in place of a plant
 (:mod:`shapedesign.plants.interop`).
 """
 

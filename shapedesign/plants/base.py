@@ -67,6 +67,10 @@ class Plant:
     def n_inputs(self) -> int:
         return int(self.B.shape[1])
 
+    def hold_matrices(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(Phi, Gamma)`` of one input sample held for ``dt`` seconds (:func:`zoh_matrices`)."""
+        return zoh_matrices(self.A, self.B, dt)
+
     def state_space(self):
         """The linear model as :class:`scipy.signal.StateSpace`."""
         from scipy.signal import StateSpace
@@ -97,6 +101,11 @@ class Plant:
     def ode(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Right-hand side ``dx/dt`` used by :func:`simulate` (the linear model by default)."""
         return self.A @ x + self.B @ u
+
+    @property
+    def is_discrete(self) -> bool:
+        """True for a model that steps on its own sample grid (``x[k+1] = A x[k] + B u[k]``)."""
+        return False
 
     @property
     def is_nonlinear(self) -> bool:

@@ -4,9 +4,10 @@
 ``control.TransferFunction`` (python-control, the optional extra ``shapedesign[control]``), a
 ``scipy.signal.lti`` / ``dlti`` or one of this library's :class:`~shapedesign.plants.Plant`
 models, and returns them as spec :class:`~shapedesign.spec.Mode` entries ready for
-:class:`~shapedesign.ShaperSpec`. :func:`as_plant` wraps a continuous model as an
-:class:`LTIPlant`, so :func:`~shapedesign.plants.simulate` runs commands through it with the
-exact zero-order-hold recurrence and measures each mode's residual vibration.
+:class:`~shapedesign.ShaperSpec` (for a model with several inputs, each with its modal input
+gains as ``participation``). :func:`as_plant` wraps a model as an :class:`LTIPlant`, so
+:func:`~shapedesign.plants.simulate` runs commands through it (the exact zero-order-hold
+recurrence, or a discrete model's own steps) and measures each mode's residual vibration.
 
 The modal quantities come from the eigen-decomposition ``A = V diag(p) V^-1`` of a state-space
 realisation: the transfer matrix is ``G(s) = D + sum_i R_i / (s - p_i)`` with residues
@@ -35,6 +36,7 @@ __all__ = [
     "LTIPlant",
     "modes_from",
     "system_modes",
+    "input_gains",
     "as_plant",
     "state_space_of",
 ]
@@ -176,7 +178,8 @@ or Plant
     control = _control_module()
     name = type(system).__name__
     if isinstance(system, Plant):
-        mats, dt = (system.A, system.B, system.C, system.D), None
+        mats = (system.A, system.B, system.C, system.D)
+        dt = getattr(system, "sample_time", None) if system.is_discrete else None
     elif control is not None and isinstance(system, control.StateSpace):
         mats, dt = (system.A, system.B, system.C, system.D), _dt(system.dt, name)
     elif control is not None and isinstance(system, control.TransferFunction):
@@ -356,7 +359,8 @@ or Plant
     Returns
     -------
     ModeList
-        A list of :class:`~shapedesign.spec.Mode`, lowest frequency first, with
+        A list of :class:`~shapedesign.spec.Mode`, lowest frequency first (for a model with
+        several inputs each with its ``participation``, see :func:`input_gains`), with
         ``.system_modes`` (every pole pair with its residue, amplitude and participation) and
         ``.notes`` (why each left-out mode was left out).
 
@@ -402,25 +406,47 @@ or Plant
             entry["tolerance"] = tolerance
         if zero_vibration:
             entry["zero_vibration"] = True
+        if m.residue.shape[1] > 1:
+            entry["participation"] = input_gains(m)
         modes.append(Mode(**entry))
     return ModeList(modes, found)
+
+
+def input_gains(mode: SystemMode) -> list[float]:
+    """The mode's relative gain from each input: a multi-input spec's ``participation``.
+
+    The residue factors as ``R_ij = (C v)_i (w^H B)_j / (w^H v)``: along the output row that
+    sees the mode most, the inputs' entries differ only by the modal input gains ``(w^H B)_j``.
+    They are rotated to the phase of the largest and scaled to it (largest ``|b_j| = 1``; only
+    ratios and signs matter, design.md §3). With proportional damping they are real; otherwise
+    the in-phase part is returned.
+    """
+    row = mode.residue[int(np.argmax(np.abs(mode.residue).max(axis=1)))]
+    ref = row[int(np.argmax(np.abs(row)))]
+    if ref == 0:
+        return [0.0] * row.size
+    return [float(g) for g in (row * np.conj(ref)).real / abs(ref) ** 2]
 
 
 # -- LTI models as plants ------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class LTIPlant(Plant):
-    """A continuous linear model as a :class:`Plant`: ``dx/dt = A x + B u``, ``y = C x + D u``.
+    """A linear model as a :class:`Plant`: ``dx/dt = A x + B u`` (or, with ``sample_time``,
+    ``x[k+1] = A x[k] + B u[k]``), ``y = C x + D u``.
 
     Its modes are the ones :func:`modes_from` includes. The deflection of each mode is that
     mode's part of the output that sees it most (the output row with the largest residue),
-    measured from the mode's equilibrium under the current input: ``c P x + c 2 Re(P / p) B u``
-    with ``P`` the mode's spectral projector. In free motion it is a damped sinusoid of the
-    mode, so :meth:`Plant.vibration_amplitude` measures its amplitude exactly.
+    measured from the mode's equilibrium under the current input: ``2 Re(c P (x - x_eq))`` with
+    ``P`` the mode's spectral projector and ``P x_eq = -P B u / p`` (discrete: ``P B u / (1 - z)``).
+    In free motion ``c P (x - x_eq)`` turns as ``e^{p t}`` (``z^k``), so the mode's vibration
+    amplitude is exactly ``2 |c P (x - x_eq)|``.
 
     Parameters
     ----------
     A, B, C, D : ndarray
         Shapes (n, n), (n, m), (p, n), (p, m).
+    sample_time : float, optional
+        Seconds per step of a discrete model; ``None`` for continuous time.
     max_damping_ratio, min_participation : float
         The inclusion rule of :func:`modes_from`.
     """
@@ -429,9 +455,11 @@ class LTIPlant(Plant):
     B: np.ndarray
     C: np.ndarray
     D: np.ndarray
+    sample_time: float | None = None
     max_damping_ratio: float = 0.3
     min_participation: float = 0.01
     mode_details: tuple[SystemMode, ...] = field(init=False, repr=False)
+    _modal: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)
 
     def __post_init__(self):
         for key in ("A", "B", "C", "D"):
@@ -444,46 +472,61 @@ class LTIPlant(Plant):
             )
         if self.D.shape != (p, m):
             raise ValueError(f"D must have shape ({p}, {m}), got {self.D.shape}")
-        found = _analyse(
-            self.A, self.B, self.C, None, self.max_damping_ratio, self.min_participation
-        )
+        dt = _dt(self.sample_time, "sample_time")
+        found = _analyse(self.A, self.B, self.C, dt, self.max_damping_ratio, self.min_participation)
         found = [(mode, pole) for mode, pole in found if mode.included]
         object.__setattr__(self, "mode_details", tuple(mode for mode, _ in found))
         rows_c, rows_d = [], []
         for mode, pole in found:
-            # The output that sees the mode most; its modal part from the mode's equilibrium.
             c = self.C[int(np.argmax(np.abs(mode.residue).max(axis=1)))]
-            rows_c.append(c @ (2 * pole.projector).real)
-            rows_d.append(c @ (2 * pole.projector / pole.eigenvalue).real @ self.B)
+            lam = pole.eigenvalue
+            # -P x_eq per unit input: P B / p for dx/dt = A x + B u, -P B / (1 - z) for steps.
+            shift = pole.projector / lam if dt is None else -pole.projector / (1.0 - lam)
+            rows_c.append(c @ pole.projector)
+            rows_d.append(c @ shift @ self.B)
         n_modes = len(found)
-        object.__setattr__(self, "deflection_C", np.array(rows_c).reshape(n_modes, n))
-        object.__setattr__(self, "deflection_D", np.array(rows_d).reshape(n_modes, m))
+        modal_c = np.array(rows_c, dtype=complex).reshape(n_modes, n)
+        modal_d = np.array(rows_d, dtype=complex).reshape(n_modes, m)
+        object.__setattr__(self, "_modal", (modal_c, modal_d))
+        object.__setattr__(self, "deflection_C", 2 * modal_c.real)
+        object.__setattr__(self, "deflection_D", 2 * modal_d.real)
 
     @property
     def modes(self) -> list[tuple[float, float]]:
         return [(d.frequency, d.damping_ratio) for d in self.mode_details]
 
+    @property
+    def is_discrete(self) -> bool:
+        return self.sample_time is not None
+
+    def hold_matrices(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        if self.sample_time is None:
+            return super().hold_matrices(dt)
+        if abs(dt - self.sample_time) > 1e-9 * self.sample_time:
+            raise ValueError(
+                f"t must step by the model's sample time {self.sample_time} s, got a step of {dt} s"
+            )
+        return self.A, self.B
+
+    def vibration_amplitude(self, t: np.ndarray, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``2 |c P (x - x_eq(u))|`` per mode: its free oscillation's envelope, shape (n, r)."""
+        modal_c, modal_d = self._modal
+        return 2 * np.abs(x @ modal_c.T + u @ modal_d.T)
+
 
 def as_plant(system: Any, **rule: float) -> Plant:
     """``system`` as a :class:`Plant` for :func:`~shapedesign.plants.simulate`.
 
-    A :class:`Plant` is returned as it is; a continuous python-control or scipy.signal model
-    becomes an :class:`LTIPlant` (``rule``: ``max_damping_ratio``, ``min_participation``).
+    A :class:`Plant` is returned as it is; a python-control or scipy.signal model, continuous or
+    discrete, becomes an :class:`LTIPlant` (``rule``: ``max_damping_ratio``,
+    ``min_participation``).
 
     Raises
     ------
     TypeError
         If ``system`` is not a supported model.
-    ValueError
-        For a discrete-time model: simulate it on its own grid (``scipy.signal.dlsim``) or
-        pass the continuous model.
     """
     if isinstance(system, Plant):
         return system
     A, B, C, D, dt = state_space_of(system)
-    if dt is not None:
-        raise ValueError(
-            f"system is a discrete-time {type(system).__name__} (dt = {dt} s); simulate takes "
-            "continuous models (the zero-order hold is exact for them)"
-        )
-    return LTIPlant(A, B, C, D, **rule)
+    return LTIPlant(A, B, C, D, sample_time=dt, **rule)

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
-from .base import Plant, zoh_matrices
+from .base import Plant
 from .models import Crane
 
 __all__ = ["SimulationResult", "simulate"]
@@ -87,7 +87,7 @@ def _simulate_zoh(plant, u, t, x0):
     for k in range(t.size - 1):
         dt = round(float(t[k + 1] - t[k]), 15)
         if dt not in cache:
-            cache[dt] = zoh_matrices(plant.A, plant.B, dt)
+            cache[dt] = plant.hold_matrices(dt)
         phi, gamma = cache[dt]
         x[k + 1] = phi @ x[k] + gamma @ u[k]
     return x
@@ -176,10 +176,12 @@ def simulate(
 
     Parameters
     ----------
-    plant : Plant, control.StateSpace, control.TransferFunction or scipy.signal.lti
-        One of this library's plants, or a continuous linear model (python-control or
-        scipy.signal), simulated as :class:`~shapedesign.plants.LTIPlant`: its outputs are the
-        model's ``y``, its modes the lightly damped ones :func:`~shapedesign.modes_from` finds.
+    plant : Plant, control.StateSpace, control.TransferFunction, scipy.signal.lti or dlti
+        One of this library's plants, or a linear model (python-control or scipy.signal),
+        simulated as :class:`~shapedesign.plants.LTIPlant`: its outputs are the model's ``y``,
+        its modes the lightly damped ones :func:`~shapedesign.modes_from` finds. A discrete
+        model steps on its own grid: ``t`` must advance by its sample time and ``command`` be
+        sampled.
     command : array_like, shape (n,) or (n, n_inputs), or callable
         Samples at ``t``, each held until the next time (zero-order hold); or a function
         ``u(t)`` returning a number or an array of shape (n_inputs,).
@@ -231,6 +233,8 @@ def simulate(
         raise ValueError(f"x0 must have length {plant.n_states}, got {x0.shape}")
     u_of, u, changes = _command_function(command, t, plant.n_inputs)
     use_ode = callable(command) or (nonlinear and plant.is_nonlinear)
+    if use_ode and plant.is_discrete:
+        raise ValueError("a discrete-time model takes a sampled command, not a function of t")
     if not use_ode:
         x = _simulate_zoh(plant, u, t, x0)
     else:
