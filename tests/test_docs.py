@@ -99,3 +99,79 @@ def test_hooks_render_sphinx_roles_as_code():
     assert textwrap.dedent(hooks.api_page("shapedesign.verify")).startswith(
         "# shapedesign.verify\n\n::: shapedesign.verify"
     )
+
+
+# Commands design.md §3 announces that may land after a guide describing them.
+ANNOUNCED = {"tune", "identify"}
+
+
+def guide_commands() -> list[tuple[str, list[str]]]:
+    """``(page, argv)`` of every ``shapedesign ...`` line in the pages' bash blocks."""
+    import re
+    import shlex
+
+    found = []
+    for page in sorted((ROOT / "docs").rglob("*.md")):
+        for block in re.findall(r"```bash\n(.*?)```", page.read_text(encoding="utf-8"), re.S):
+            for line in block.splitlines():
+                line = line.split(" #")[0].strip()
+                if line.startswith("shapedesign "):
+                    found.append((page.name, shlex.split(line)[1:]))
+    return found
+
+
+def test_guide_commands_use_commands_and_options_that_exist():
+    """Every command a page shows exists, and so does each option and --format value."""
+    import typer.main
+    from cli_helpers import run
+
+    from shapedesign.cli import app
+
+    commands = set(typer.main.get_command(app).commands)
+    shown = guide_commands()
+    assert len(shown) > 20
+    for page, argv in shown:
+        name = argv[0]
+        if name not in commands:
+            assert name in ANNOUNCED, (page, argv)
+            continue
+        helped = run(name, "--help")
+        assert helped.exit_code == 0, (page, argv)
+        for i, arg in enumerate(argv):
+            if arg.startswith("-"):
+                assert word_in(arg.split("=")[0], helped.stdout), (page, arg)
+            if arg == "--format":
+                assert word_in(argv[i + 1], helped.stdout), (page, argv[i + 1])
+
+
+def word_in(word: str, text: str) -> bool:
+    """``word`` in ``text`` as a whole word (``rrf`` is not in ``rrf-3.6``)."""
+    import re
+
+    return re.search(rf"(?<![\w-]){re.escape(word)}(?![\w-])", text) is not None
+
+
+def test_guide_python_runs():
+    """Each page's Python blocks run, in order, as one script (from the repository root).
+
+    A page showing a feature design.md §3 announces but that has not landed (``sd.tune``,
+    ``sd.batch``) is skipped until it has.
+    """
+    import re
+
+    import shapedesign as sd
+
+    pages = sorted((ROOT / "docs").rglob("*.md"))
+    ran = 0
+    for page in pages:
+        blocks = re.findall(r"```python\n(.*?)```", page.read_text(encoding="utf-8"), re.S)
+        code = "\n".join(blocks)
+        if not code or any(f"sd.{n}" in code and not hasattr(sd, n) for n in ("tune", "batch")):
+            continue
+        env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT)}
+        done = subprocess.run(
+            [sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True
+        )
+        assert done.returncode == 0, (page.name, done.stderr[-3000:])
+        ran += 1
+    assert ran >= 6
