@@ -314,18 +314,19 @@ def test_multi_input_model_gives_each_mode_its_input_gains():
     (its docstring's gains [1/2, 1/2] and [-1/2, 1/2]); the derived modes design as a
     two-input spec."""
     from shapedesign.plants import DualDriveGantry
+    from shapedesign.plants.participation import input_modes
 
     gantry = DualDriveGantry()
-    modes = sd.modes_from(gantry, uncertainty=0.1)
+    modes = input_modes(gantry, uncertainty=0.1)
     w_t = np.sqrt(2 * gantry.stiffness / gantry.mass)
     w_r = np.sqrt(gantry.stiffness * gantry.span**2 / (2 * gantry.yaw_inertia))
     np.testing.assert_allclose(
         [m.nominal_frequency for m in modes], np.array([w_t, w_r]) / (2 * np.pi)
     )
     translation, racking = (np.array(m.participation) for m in modes)
-    np.testing.assert_allclose(translation, [1.0, 1.0], atol=1e-12)
-    np.testing.assert_allclose(racking * np.sign(racking[1]), [-1.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(translation / translation[0], [1.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(racking / racking[1], [-1.0, 1.0], atol=1e-12)
     spec = sd.ShaperSpec(inputs=2, directions=[1.0, 1.0], modes=modes)
     result = sd.design(spec)
     assert result.success and result.verification.passed
-    assert sd.modes_from(second_order(2.0, 0.01))[0].participation is None  # one input
+    assert sd.modes_from(gantry)[0].participation is None  # modes_from leaves gains alone

@@ -52,10 +52,10 @@ def test_two_input_state_space_plant_fills_participation():
         "C": [[1, 0, 1, 0]],
     }
     spec = parse_problem({"plant": {"ss": ss}, "inputs": 2, "directions": [1, 1]})
-    gains = [m.participation for m in spec.modes]
-    assert gains[0] == pytest.approx([1.0, 1.0])
-    # Only ratios and signs matter: the second mode is driven by the inputs in opposition.
-    assert np.abs(gains[1]) == pytest.approx([1.0, 1.0]) and gains[1][0] == -gains[1][1]
+    first, second = (np.array(m.participation) for m in spec.modes)
+    # Only ratios and signs matter: the first mode is driven alike, the second in opposition.
+    assert first / first[0] == pytest.approx([1.0, 1.0])
+    assert second / second[1] == pytest.approx([-1.0, 1.0])
 
 
 def test_listed_modes_win_and_the_dump_round_trips():

@@ -4,8 +4,8 @@
 ``control.TransferFunction`` (python-control, the optional extra ``shapedesign[control]``), a
 ``scipy.signal.lti`` / ``dlti`` or one of this library's :class:`~shapedesign.plants.Plant`
 models, and returns them as spec :class:`~shapedesign.spec.Mode` entries ready for
-:class:`~shapedesign.ShaperSpec` (for a model with several inputs, each with its modal input
-gains as ``participation``). :func:`as_plant` wraps a model as an :class:`LTIPlant`, so
+:class:`~shapedesign.ShaperSpec` (:mod:`.participation` adds a multi-input model's modal input
+gains). :func:`as_plant` wraps a model as an :class:`LTIPlant`, so
 :func:`~shapedesign.plants.simulate` runs commands through it (the exact zero-order-hold
 recurrence, or a discrete model's own steps) and measures each mode's residual vibration.
 
@@ -36,7 +36,6 @@ __all__ = [
     "LTIPlant",
     "modes_from",
     "system_modes",
-    "input_gains",
     "as_plant",
     "state_space_of",
 ]
@@ -360,7 +359,8 @@ or Plant
     -------
     ModeList
         A list of :class:`~shapedesign.spec.Mode`, lowest frequency first (for a model with
-        several inputs each with its ``participation``, see :func:`input_gains`), with
+        several inputs, :func:`shapedesign.plants.participation.input_modes` adds each mode's
+        ``participation``), with
         ``.system_modes`` (every pole pair with its residue, amplitude and participation) and
         ``.notes`` (why each left-out mode was left out).
 
@@ -406,26 +406,8 @@ or Plant
             entry["tolerance"] = tolerance
         if zero_vibration:
             entry["zero_vibration"] = True
-        if m.residue.shape[1] > 1:
-            entry["participation"] = input_gains(m)
         modes.append(Mode(**entry))
     return ModeList(modes, found)
-
-
-def input_gains(mode: SystemMode) -> list[float]:
-    """The mode's relative gain from each input: a multi-input spec's ``participation``.
-
-    The residue factors as ``R_ij = (C v)_i (w^H B)_j / (w^H v)``: along the output row that
-    sees the mode most, the inputs' entries differ only by the modal input gains ``(w^H B)_j``.
-    They are rotated to the phase of the largest and scaled to it (largest ``|b_j| = 1``; only
-    ratios and signs matter, design.md §3). With proportional damping they are real; otherwise
-    the in-phase part is returned.
-    """
-    row = mode.residue[int(np.argmax(np.abs(mode.residue).max(axis=1)))]
-    ref = row[int(np.argmax(np.abs(row)))]
-    if ref == 0:
-        return [0.0] * row.size
-    return [float(g) for g in (row * np.conj(ref)).real / abs(ref) ** 2]
 
 
 # -- LTI models as plants ------------------------------------------------------------------
