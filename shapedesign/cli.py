@@ -73,6 +73,14 @@ def solve(
     backend: Annotated[
         str | None, typer.Option(help="Solver backend (overrides solver.backend).")
     ] = None,
+    memory_limit: Annotated[
+        float | None,
+        typer.Option(
+            "--memory-limit",
+            help="Memory budget of the design in MB (overrides resources.memory_limit; "
+            "default 3072).",
+        ),
+    ] = None,
     debug: Debug = False,
 ):
     """Design the shaper a problem file asks for, verify it and report."""
@@ -90,6 +98,8 @@ def solve(
             spec = spec.model_copy(
                 update={"solver": spec.solver.model_copy(update={"backend": backend})}
             )
+        if memory_limit is not None and spec.kind != "command":
+            spec = _with_memory_limit(spec, memory_limit)
         if spec.kind == "command":
             raise typer.Exit(_solve_command(spec, problem, plan, to))
         result = _design(spec, problem)
@@ -140,6 +150,15 @@ def _solve_command(spec, problem: Path, plan, to) -> int:
     if to["plot"] is not None and figure is None:
         err.print(f"no command to plot; {to['plot'].path} not written")
     return EXIT_OK if result.success else EXIT_FAILED
+
+
+def _with_memory_limit(spec, memory_limit: float):
+    import math
+
+    if not math.isfinite(memory_limit) or memory_limit <= 0:
+        raise InputError(f"--memory-limit {memory_limit:g}: expected a positive number of MB")
+    limited = spec.resources.model_copy(update={"memory_limit": float(memory_limit)})
+    return spec.model_copy(update={"resources": limited})
 
 
 def _design(spec, problem: Path):

@@ -71,13 +71,14 @@ def discretize(
         lo, hi = _phase_split(shaper.amplitudes, frac, dt, frequency, damping_ratio)
     idx = np.concatenate([below, below + 1.0])
     amps = np.concatenate([lo, hi])
-    # Accumulate per sample index, then drop the empty slots.
-    n = int(idx.max()) + 1
-    grid = np.bincount(idx.astype(int), weights=amps, minlength=n)
+    # Accumulate per occupied sample index (never a whole-grid array: a shaper of 0.1 s on a
+    # 1 ns grid would be 10^8 slots), then drop the slots that cancelled.
+    slots, inverse = np.unique(idx.astype(np.int64), return_inverse=True)
+    values = np.bincount(inverse.ravel(), weights=amps, minlength=slots.size)
     if method == "phase":
-        grid = _restore_dc_gain(grid, shaper.dc_gain, dt, frequency, damping_ratio)
-    keep = np.abs(grid) > 1e-14
-    return Shaper.from_impulses(grid[keep], np.nonzero(keep)[0] * dt, name=shaper.name)
+        values = _restore_dc_gain(values, slots, shaper.dc_gain, dt, frequency, damping_ratio)
+    keep = np.abs(values) > 1e-14
+    return Shaper.from_impulses(values[keep], slots[keep] * dt, name=shaper.name)
 
 
 def shape(shaper: Shaper, command, sample_time: float, method: str = "linear") -> np.ndarray:
@@ -138,15 +139,16 @@ def _phase_split(amplitudes, frac, dt, frequency, damping_ratio):
     return a, b
 
 
-def _restore_dc_gain(grid, dc_gain, dt, frequency, damping_ratio):
-    """Smallest change of the grid amplitudes that restores ``sum A`` and keeps the mode vector.
+def _restore_dc_gain(grid, slots, dc_gain, dt, frequency, damping_ratio):
+    """Smallest change of the amplitudes that restores ``sum A`` and keeps the mode vector.
 
-    Only slots already occupied are changed, so no impulse is added.
+    ``grid`` holds the amplitudes of the sample indices ``slots``. Only slots already occupied
+    are changed, so no impulse is added.
     """
     occupied = np.nonzero(np.abs(grid) > 1e-14)[0]
     if occupied.size < 3:
         return grid
-    t = occupied * dt
+    t = slots[occupied] * dt
     c, s = vibration_kernels(t, frequency, damping_ratio)
     # Rows: DC gain, then the real and imaginary parts of the vibration vector at the mode.
     constraints = np.vstack([np.ones(occupied.size), c, s])

@@ -38,6 +38,7 @@ __all__ = [
     "TransferFunctionModel",
     "StateSpaceModel",
     "PlantModel",
+    "Resources",
     "ShaperSpec",
     "ProblemError",
     "load_problem",
@@ -258,6 +259,16 @@ class Resolution(_Model):
     )
 
 
+class Resources(_Model):
+    """Resource budget of one design (the designer's resource model checks it before work)."""
+
+    memory_limit: PositiveFinite | None = Field(
+        default=None,
+        description="Memory budget of one design in MB (default 3072: fits a 2-core, 8 GB "
+        "machine); a spec estimated above it is refused before any work",
+    )
+
+
 class SolverOptions(_Model):
     """Which backend solves the cone program, and whether continuous times are polished."""
 
@@ -440,6 +451,7 @@ class ShaperSpec(_Model):
     spectrum: Spectrum | None = None
     resolution: Resolution = Field(default_factory=Resolution)
     solver: SolverOptions = Field(default_factory=SolverOptions)
+    resources: Resources = Field(default_factory=Resources)
 
     @field_validator("modes")
     @classmethod

@@ -87,6 +87,8 @@ def _solver_pair(problem):
         ({"modes": [{"frequency": {"min": 0.8, "max": 1.2}, "tolerance": 0.05}]}, 700, 1e-3),
         # Zero vibration only: the time-weighted ("sparse") program, equalities priced.
         ({"modes": [{"frequency": 2.0, "zero_vibration": True, "derivatives": 2}]}, 800, 1e-3),
+        # ... and shorter than the ZVDD (0.75 s): infeasible, proved by Farkas pricing.
+        ({"modes": [{"frequency": 2.0, "zero_vibration": True, "derivatives": 2}]}, 600, 1e-3),
     ],
 )
 def test_column_generation_reaches_the_whole_grid_optimum(problem, n, dt, monkeypatch):
@@ -101,8 +103,12 @@ def test_column_generation_reaches_the_whole_grid_optimum(problem, n, dt, monkey
         b = whole.solve(n, dt, zero_mask=zero_mask, last_sign=last_sign)
         monkeypatch.setattr(columns, "COLUMN_THRESHOLD", 400)
         assert a.columns is not None and b.columns is None
-        assert a.status == b.status == "optimal"
+        assert a.status == b.status
         assert a.columns.size < (n + 1) / 2  # a fraction of the grid
+        if n * dt < 0.75 and "derivatives" in str(problem):
+            assert a.status == "infeasible"
+            continue
+        assert a.status == "optimal"
         assert a.level == pytest.approx(b.level, rel=1e-6, abs=1e-9)
         assert a.objective == pytest.approx(b.objective, rel=1e-6, abs=1e-9)
         assert a.amplitudes.shape == (n + 1,) and a.amplitudes.sum() == pytest.approx(1.0)

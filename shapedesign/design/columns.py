@@ -28,10 +28,12 @@ import numpy as np
 from ..sensitivity import vibration_kernels
 from .formulation import MARGIN, build_program, partial_sum_sides, zero_vibration_rows
 
-__all__ = ["columns_apply", "generate_columns", "COLUMN_THRESHOLD"]
+__all__ = ["columns_apply", "generate_columns", "COLUMN_THRESHOLD", "BLOCK"]
 
 #: Grids with more slots than this are solved by column generation.
 COLUMN_THRESHOLD = 400
+#: Slots priced at a time (the kernels of a block: ``K x BLOCK`` numbers).
+BLOCK = 8192
 # Slots of the initial uniform subset, and most dips joined per round.
 _UNIFORM = 120
 _DIPS_PER_ROUND = 40
@@ -62,19 +64,35 @@ def _initial(n_a, hint, dt, allowed):
     return cols & allowed
 
 
-def _pricing(req, n_steps, dt, kind):
-    """Full-grid data that prices slots: ``q``, equality rows, kernels, shapes (., N + 1)."""
-    times = np.arange(n_steps + 1) * dt
-    t_end = float(times[-1])
-    rows = [np.ones((1, times.size))]
-    for f0, z0, nd in req.zero_modes:
-        rows.append(zero_vibration_rows(times, f0, z0, nd, t_end))
+def _reduced_costs(req, n_steps, dt, kind, z, with_q):
+    """``r = [q] + A' z`` over every slot of the grid, computed in blocks of slots.
+
+    The full kernels would be ``K x (N + 1)`` numbers each for ``c`` and ``s`` (gigabytes on a
+    long fine grid); a block of :data:`BLOCK` slots at a time keeps the memory at ``O(N)``.
+    """
+    n_a = int(n_steps) + 1
+    t_end = n_steps * dt
     sel = np.ones(req.frequency.size, dtype=bool) if kind == "minimax" else req.hard
-    c = s = np.zeros((0, times.size))
-    if sel.any():
-        c, s = vibration_kernels(times, req.frequency[sel], req.damping_ratio[sel], t_end)
-    q = times / t_end if kind == "sparse" and t_end > 0 else np.zeros(times.size)
-    return q, np.vstack(rows), c, s
+    f, zeta = req.frequency[sel], req.damping_ratio[sel]
+    n_eq = 1 + sum(2 * (nd + 1) for _, _, nd in req.zero_modes)
+    y = z[:n_eq]
+    soc = z[z.size - 3 * f.size :].reshape(-1, 3)
+    r = np.empty(n_a)
+    for lo in range(0, n_a, BLOCK):
+        times = np.arange(lo, min(n_a, lo + BLOCK)) * dt
+        part = np.full(times.size, y[0])  # the DC-gain row
+        row = 1
+        for f0, z0, nd in req.zero_modes:
+            rows = zero_vibration_rows(times, f0, z0, nd, t_end)
+            part += y[row : row + rows.shape[0]] @ rows
+            row += rows.shape[0]
+        if f.size:
+            c, s = vibration_kernels(times, f, zeta, t_end)
+            part -= soc[:, 1] @ c + soc[:, 2] @ s
+        if with_q and kind == "sparse" and t_end > 0:
+            part += times / t_end
+        r[lo : lo + times.size] = part
+    return r
 
 
 def _dips(r, violated, limit):
@@ -99,40 +117,44 @@ def generate_columns(solver, req, n_steps, dt, kind, last_sign, zero_mask, exact
     counts the work and keeps the hint: the relative impulse times of its last solve). With
     ``exact=False`` a master that is already feasible (``v* <= 1``) is returned at once: a
     bisection only needs to know that the length is feasible, and the master's shaper proves
-    it. ``None`` when the backend gives no duals (the caller then solves the whole grid).
+    it. ``None`` when the backend gives no duals or the rounds run out (the caller then solves
+    the whole grid).
     """
     n_a = int(n_steps) + 1
     allowed = np.ones(n_a, dtype=bool)
     if zero_mask is not None:
         allowed &= ~np.asarray(zero_mask, dtype=bool)
     cols = _initial(n_a, solver.hint, dt, allowed)
-    q, eq, c, s = _pricing(req, n_steps, dt, kind)
     stride = max(1, n_a // _UNIFORM)
+    sol = None
     for _ in range(_ROUNDS):
         idx = np.flatnonzero(cols)
         program = build_program(req, n_steps, dt, kind, last_sign, zero_mask, columns=idx)
         sol, raw = solver._run(program, n_steps, dt, idx)
-        if not sol.status == "optimal":
-            if idx.size == allowed.sum() or sol.status != "infeasible":
-                return sol
-            # Too few slots for the equalities: a denser uniform subset.
-            stride = max(1, stride // 4)
-            cols[::stride] = True
-            cols &= allowed
-            continue
+        if sol.status not in ("optimal", "infeasible") or idx.size == allowed.sum():
+            return sol
         if raw.dual is None:
-            return None
+            if sol.status == "optimal":
+                return None
+            # No certificate to price with: a denser uniform subset.
+            stride = max(1, stride // 4)
+            cols |= allowed & (np.arange(n_a) % stride == 0)
+            continue
         if not exact and kind == "minimax" and sol.level <= 1.0 - MARGIN:
             break
         z = raw.dual
-        soc = z[z.size - 3 * c.shape[0] :].reshape(-1, 3)
-        r = q + z[: eq.shape[0]] @ eq - (soc[:, 1] @ c + soc[:, 2] @ s)
+        r = _reduced_costs(req, n_steps, dt, kind, z, sol.status == "optimal")
+        # Optimal master: a slot with r_j < 0 would lower the objective. Infeasible master
+        # (Farkas pricing): z certifies infeasibility for every slot with r_j >= 0, so only
+        # those with r_j < 0 can make the program feasible; none left proves it infeasible.
         violated = (r < -1e-8 * (1.0 + float(np.abs(z).max()))) & allowed & ~cols
         if not violated.any():
             break
         cols |= _dips(r, violated, _DIPS_PER_ROUND)
-    a = sol.amplitudes
+    else:
+        return None  # not converged within the rounds: the caller solves the whole grid
     if sol.status == "optimal":
+        a = sol.amplitudes
         keep = np.flatnonzero(np.abs(a) > 1e-6 * np.abs(a).max())
         solver.hint = (keep / max(n_a - 1, 1), dt)
     return sol

@@ -11,7 +11,8 @@ import numpy as np
 from .. import solvers as backends
 from ..shaper import Shaper
 from ..spec import ShaperSpec, parse_problem
-from .extract import grid_shaper
+from . import resources
+from .extract import grid_shaper, merge_runs
 from .finish import (
     Context,
     finish,
@@ -39,7 +40,7 @@ from .search import (
 __all__ = ["design"]
 
 # Without max_duration the time-optimal search gives up beyond this many longest periods.
-_CAP_PERIODS = 40.0
+_CAP_PERIODS = resources.CAP_PERIODS
 # Coarse-grid steps of slack in the time-optimal search when the polish follows.
 _COARSE_SLACK = 2
 
@@ -70,13 +71,31 @@ def _tolerance_text(req, level):
     return f"the smallest reachable vibration is {level:.4g} times each mode's tolerance"
 
 
+def _only_unit_impulse(spec) -> bool:
+    """Partial sums pinned to 1: every partial sum is 1, so the shaper is one unit impulse."""
+    ps = spec.partial_sums
+    return ps is not None and ps.min >= 1.0 and ps.max <= 1.0
+
+
+def _unit_impulse(spec) -> _Outcome:
+    shaper = Shaper([1.0], [0.0])
+    report = verify_shaper(shaper, spec)
+    status = DesignStatus.OPTIMAL if report.passed else DesignStatus.INFEASIBLE
+    text = "partial_sums min = max = 1 leave one shaper, the unit impulse (no shaping)"
+    if not report.passed:
+        text = f"no shaper meets the spec: {text}, worst vibration {report.worst_vibration:.4g}"
+    return _Outcome(status, shaper, report, text, 0.0)
+
+
 def _min_duration(ctx, spec) -> _Outcome:
+    if _only_unit_impulse(spec):
+        return _unit_impulse(spec)
     req = requirements(spec)
     solver = GridSolver(req, ctx.backend, ctx.backend_options)
     dt = base_time_step(spec)
     cap = _CAP_PERIODS / spec.lowest_frequency
     k = _time_step_factor(spec, dt)
-    n_max = max_steps(dt, spec.max_duration, cap)
+    n_max = max(1, min(max_steps(dt, spec.max_duration, cap), resources.slot_limit(spec) - 1))
     coarse = first = None
     slotted = False  # the grid optimum saturates runs of slots (see .runs)
     if k > 1 and n_max // k >= 2:
@@ -115,7 +134,7 @@ def _min_duration(ctx, spec) -> _Outcome:
                         _stats(solver, stats),
                     )
                 first = polished
-    found = search(solver, dt, spec.max_duration, cap, k, coarse=coarse)
+    found = search(solver, dt, n_max * dt, cap, k, coarse=coarse)
     if found.best is None:
         return _infeasible(ctx, spec, solver, found, dt, cap)
     if ctx.polish and not slotted and runs_break_bounds(found.best, req):
@@ -123,6 +142,8 @@ def _min_duration(ctx, spec) -> _Outcome:
         if out is not None:
             return out
         slotted = True
+    if slotted:
+        return _unbounded(ctx, solver, found.best, 1.7 * found.best.duration, "min-duration")
     shaper, report, stats = finish(ctx, solver, found.best, "min-duration")
     if first is not None and report.passed and first[0].duration < shaper.duration:
         shaper, report = first
@@ -135,10 +156,45 @@ def _min_duration(ctx, spec) -> _Outcome:
     )
     if report.passed and not stats.get("polished") and spec.sample_time is not None:
         message += _grid_text(found.best.n_steps, stats.get("grid_steps"), dt)
-    if slotted:
-        stats["per_impulse"] = False
-        message += "; " + _SLOTTED
     return _Outcome(status, shaper, report, message, shaper.duration, _stats(solver, stats))
+
+
+def _unbounded(ctx, solver, grid, limit, objective) -> _Outcome:
+    """No shaper with every impulse within the amplitude bounds: a failure, never a success.
+
+    The grid optimum's runs of adjacent slots add up past the bounds (see :mod:`.runs`) and no
+    per-impulse polish verified. The result carries the best shaper found whose impulses are
+    each within the bounds (a least-vibration polish within ``limit`` s) and its vibration, or,
+    when there is none, the per-slot grid shaper; its status is ``INFEASIBLE``.
+    """
+    lo, hi = solver.req.amplitude_bounds
+    runs = merge_runs(grid.amplitudes, grid.times)
+    text = (
+        f"no shaper with every impulse within the amplitude bounds [{lo:g}, {hi:g}] was found: "
+        f"the grid optimum's runs of adjacent slots add up to impulses of "
+        f"{runs.amplitudes.min():.4g} to {runs.amplitudes.max():.4g}"
+    )
+    best = best_effort(ctx, polish_points(solver), grid, True, limit)
+    stats = {"grid_steps": grid.n_steps, "time_step": grid.dt, "per_impulse": best is not None}
+    if best is not None:
+        shaper, report = best
+        text += (
+            f"; the best shaper found with every impulse within them ({shaper.n_impulses} "
+            f"impulses, {shaper.duration:.6g} s) leaves worst vibration "
+            f"{report.worst_vibration:.4g}"
+        )
+        status = DesignStatus.OPTIMAL if report.passed else DesignStatus.INFEASIBLE
+        if report.passed:
+            text = f"{shaper.n_impulses} impulses within the bounds, {shaper.duration:.6g} s "
+            text += "(a least-vibration shaper: shorter ones were not found)"
+    else:
+        sol = sparsify(solver, grid)
+        shaper = grid_shaper(sol.amplitudes, sol.times)
+        report = verify_shaper(shaper, ctx.spec)
+        text += "; returned: the per-slot grid shaper, whose runs break the bounds; " + _ADVICE
+        status = DesignStatus.INFEASIBLE
+    value = shaper.duration if objective == "min-duration" else worst_ratio(shaper, solver.req)
+    return _Outcome(status, shaper, report, text, value, _stats(solver, stats))
 
 
 def _grid_text(n_found, n_final, dt):
@@ -187,11 +243,7 @@ def _per_impulse(ctx, solver, grid, objective):
     return shaper, report, stats, text
 
 
-_SLOTTED = (
-    "amplitude bounds held per grid slot only: no shaper with every impulse within them was "
-    "found, and runs of adjacent grid impulses add up past them (add partial_sums bounds, or "
-    "see shapedesign.design.runs)"
-)
+_ADVICE = "add partial_sums bounds, or a sample_time (bounds per sample), see design.runs"
 
 
 def _optimal_text(shaper):
@@ -278,6 +330,8 @@ def _fixed_duration(ctx, spec, objective) -> _Outcome:
     slotted = ctx.polish and objective == "min-vibration" and runs_break_bounds(grid, req)
     if slotted:
         got = _per_impulse(ctx, solver, grid, objective)
+        if got is None:
+            return _unbounded(ctx, solver, grid, spec.max_duration, objective)
     shaper, report, stats = got[:3] if got else finish(ctx, solver, grid, objective)
     if objective == "min-weighted-vibration":
         value = weighted_value(shaper, req)
@@ -285,9 +339,6 @@ def _fixed_duration(ctx, spec, objective) -> _Outcome:
     else:
         value = worst_ratio(shaper, solver.req)
         what = f"worst vibration {report.worst_vibration:.4g}"
-    if slotted and not got:
-        stats["per_impulse"] = False
-        what += "; " + _SLOTTED
     stats = _stats(solver, stats)
     if not report.passed:
         hard = [c.name for c in report.failed]
@@ -415,6 +466,7 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
     """
     start = time.perf_counter()
     spec = _as_spec(spec)
+    resources.check(spec)  # before any work: the numbers and what to change, or nothing
     if spec.firmware is not None or spec.max_impulses is not None:
         from .limits import design_within_limits  # the firmware's limits (issue 13)
 

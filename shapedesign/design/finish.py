@@ -18,6 +18,7 @@ from ..sensitivity import residual_vibration
 from ..shaper import Shaper
 from ..spec import ShaperSpec
 from .extract import grid_shaper, merge_runs, support
+from .resources import MAX_POLISH_IMPULSES
 
 __all__ = [
     "Context",
@@ -280,7 +281,7 @@ def _polish(ctx, req, start: Shaper, objective, max_duration, keep_signs=False):
     floor = 0  # collapsing below this count was tried and failed
     for _ in range(_EXCHANGE_ROUNDS):
         m = current.n_impulses
-        if m < 2 or ctx.polish_rounds >= _POLISH_BUDGET:
+        if m < 2 or m > MAX_POLISH_IMPULSES or ctx.polish_rounds >= _POLISH_BUDGET:
             return None
         if m not in polishers or len(added) > polishers[m].slots:
             # (Re)built with room for every exchange point so far and as many again.

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..shaper import Shaper
 from .extract import merge_runs
+from .resources import MAX_POLISH_IMPULSES
 
 __all__ = [
     "runs_break_bounds",
@@ -168,8 +169,10 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
     return best
 
 
-def best_effort(ctx, req, grid, per_impulse):
+def best_effort(ctx, req, grid, per_impulse, limit=None):
     """Least-vibration polish within ``max_duration`` for a spec no shaper meets, or ``None``.
+
+    ``limit`` (s) replaces ``max_duration``: how long the shaper may be.
 
     An infeasible spec still gets its best shaper (design.md §3): from the grid optimum's
     merged runs (per-impulse bounds: also from alternating starts), one min-vibration polish
@@ -179,7 +182,7 @@ def best_effort(ctx, req, grid, per_impulse):
     from .finish import verify_shaper
     from .polish import Polisher
 
-    limit = ctx.spec.max_duration
+    limit = ctx.spec.max_duration if limit is None else limit
     if limit is None:
         return None
     if per_impulse:
@@ -192,7 +195,7 @@ def best_effort(ctx, req, grid, per_impulse):
     slack = _SLACK * max(1.0, abs(lo), abs(hi))
     best = None
     for start in starts:
-        if start.n_impulses < 2:
+        if not 2 <= start.n_impulses <= MAX_POLISH_IMPULSES:
             continue
         try:
             polisher = Polisher(
@@ -211,6 +214,8 @@ def best_effort(ctx, req, grid, per_impulse):
         shaper = got.shaper
         if shaper is None or shaper.duration > limit * (1 + 1e-9):
             continue
+        if abs(float(shaper.amplitudes.sum()) - 1.0) > 1e-6:
+            continue  # IPOPT stopped short of the unity-gain constraint
         if np.any(shaper.amplitudes > hi + slack) or np.any(shaper.amplitudes < lo - slack):
             continue
         report = verify_shaper(shaper, ctx.spec)

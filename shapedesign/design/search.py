@@ -169,7 +169,6 @@ class GridSolver:
             self.active = np.r_[self.active, np.ones(n_points - self.active.size, dtype=bool)]
         check = np.ones(n_points, dtype=bool) if kind == "minimax" else req.hard
         times = np.arange(int(n_steps) + 1) * float(dt)
-        c, s = vibration_kernels(times, req.frequency[check], req.damping_ratio[check])
         scale = req.scale[check]
         while True:
             sub = req.subset(self.active)
@@ -178,8 +177,12 @@ class GridSolver:
                 return sol
             if not exact and kind == "minimax" and not sol.feasible:
                 return sol  # a relaxation is already infeasible
+            # Only the impulses move V: the kernels of the support, not of the whole grid.
             a = sol.amplitudes
-            ratio = np.hypot(c @ a, s @ a) / scale
+            on = np.flatnonzero(a)
+            f, z = req.frequency[check], req.damping_ratio[check]
+            c, s = vibration_kernels(times[on], f, z, end_time=float(times[-1]))
+            ratio = np.hypot(c @ a[on], s @ a[on]) / scale
             bound = sol.level if kind == "minimax" else 1.0 - MARGIN
             over = np.zeros(n_points, dtype=bool)
             over[check] = ratio > bound * (1 + 1e-9) + 1e-12

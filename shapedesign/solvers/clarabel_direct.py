@@ -145,5 +145,8 @@ def solve(program, max_iter: int = 200, **options) -> Solution:
         x = np.asarray(result.x, dtype=float)[: program.n_variables]
         z = np.asarray(result.z, dtype=float)
         return Solution("optimal", x, float(result.obj_val), iterations, elapsed, name, z)
-    status = "infeasible" if name in _INFEASIBLE else "error"
-    return Solution(status, None, float("nan"), iterations, elapsed, name)
+    if name in _INFEASIBLE:
+        # z is then Clarabel's certificate of infeasibility (A'z = 0, b'z < 0, z in K*).
+        z = np.asarray(result.z, dtype=float)
+        return Solution("infeasible", None, float("nan"), iterations, elapsed, name, z)
+    return Solution("error", None, float("nan"), iterations, elapsed, name)

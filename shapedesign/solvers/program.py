@@ -109,8 +109,9 @@ class Solution:
         The solver's own status text.
     dual : ndarray or None
         Multipliers of the constraints, when the backend gives them (``clarabel``: its ``z``,
-        one per row of :func:`~shapedesign.solvers.clarabel_direct.to_clarabel`'s ``A``);
-        column generation prices the grid slots left out of a program with them.
+        one per row of :func:`~shapedesign.solvers.clarabel_direct.to_clarabel`'s ``A``; for
+        an infeasible program its certificate of infeasibility); column generation prices
+        the grid slots left out of a program with them.
     """
 
     status: SolveStatus
