@@ -29,7 +29,8 @@ def run_child(problem, tree, timeout=600.0, address_limit_mb=8000, cli_args=None
 
     ``cli_args``: run ``shapedesign solve`` on the problem written as YAML with these extra
     arguments instead of :func:`shapedesign.design` (for CLI-only options).
-    Keys: ``outcome`` ("ok", "timeout", "memory" or "crash"), ``status``, ``success``,
+    Keys: ``outcome`` ("ok", "timeout", "memory" or "crash"), ``status`` ("refused" for a
+    spec the library refuses with a ``ValueError``), ``success``,
     ``time`` (s, inside the child), ``peak_mb``, ``amplitudes``, ``times``, ``message``.
     """
     env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS="1")
@@ -113,7 +114,10 @@ def _design(problem, cli_args):
     else:
         import shapedesign as sd
 
-        result = sd.design(problem)
+        try:
+            result = sd.design(problem)
+        except ValueError as exc:  # refused before any work (the resource model)
+            return {"status": "refused", "success": False, "message": str(exc)}
         shaper = result.shaper
         out = {
             "status": str(getattr(result.status, "value", result.status)),

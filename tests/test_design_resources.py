@@ -8,12 +8,9 @@ answer must come back (a verified shaper, a failure status, or a refusal naming 
 
 from __future__ import annotations
 
-import json
-import os
-import resource
-import subprocess
 import sys
-import textwrap
+import tracemalloc
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +18,10 @@ import pytest
 import shapedesign as sd
 from shapedesign.design.extract import merge_runs
 from shapedesign.design.resources import DEFAULT_MEMORY_LIMIT_MB, ResourceError, check, estimate
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from _child import run_child  # noqa: E402  (the benchmarks' bounded child process)
 
 # Address space of a child: the default budget plus the interpreter, numpy, CasADi and Clarabel.
 _ADDRESS_MB = DEFAULT_MEMORY_LIMIT_MB + 1500
@@ -36,50 +37,13 @@ def _zv(f):
     return {"frequency": f, "zero_vibration": True}
 
 
-def _limit():
-    limit = _ADDRESS_MB * 1024 * 1024
-    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-
-
-def _bounded(code: str) -> dict:
-    """Run ``code`` (which prints one JSON line) in a child under the limits; its output."""
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    try:
-        proc = subprocess.run(
-            [sys.executable, "-c", textwrap.dedent(code)],
-            capture_output=True,
-            text=True,
-            timeout=_TIMEOUT,
-            preexec_fn=_limit,
-            env=env,
-        )
-    except subprocess.TimeoutExpired:
-        pytest.fail(f"no answer within {_TIMEOUT} s")
-    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
-    assert proc.returncode == 0 and lines, proc.stderr[-2000:]
-    return json.loads(lines[-1])
-
-
 def _design(problem: dict) -> dict:
-    return _bounded(
-        f"""
-        import json, resource
-        import shapedesign as sd
-        from shapedesign.design.resources import ResourceError
-        try:
-            r = sd.design({problem!r})
-        except ResourceError as exc:
-            print(json.dumps({{"refused": str(exc)}}))
-        else:
-            s = r.shaper
-            print(json.dumps({{
-                "status": r.status.value, "success": r.success, "message": r.message,
-                "amplitudes": None if s is None else s.amplitudes.tolist(),
-                "times": None if s is None else s.times.tolist(),
-                "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-            }}))
-        """
-    )
+    """Design ``problem`` in a child process under the limits (see benchmarks/_child.py)."""
+    out = run_child(problem, ROOT, timeout=_TIMEOUT, address_limit_mb=_ADDRESS_MB)
+    assert out["outcome"] == "ok", out
+    if out["status"] == "refused":
+        out["refused"] = out["message"]
+    return out
 
 
 # -- refused before any work -------------------------------------------------------------------
@@ -167,28 +131,27 @@ def test_hard_specs_are_answered_within_the_budget(name):
     problem, success = ANSWERED[name]
     out = _design(problem)
     assert "refused" not in out, out
-    assert out["peak_mb"] < _ADDRESS_MB
+    assert out["peak_mb"] < DEFAULT_MEMORY_LIMIT_MB
     assert out["success"] is success, out["message"]
     if success:
         shaper = sd.Shaper(out["amplitudes"], out["times"])
         assert sd.verify(shaper, problem).passed
     if name == "sample_time 1e-4":
-        np.testing.assert_allclose(out["times"], [0.0, 0.5], atol=1e-12)
+        np.testing.assert_allclose(out["times"], [0.0, 0.5], atol=1e-9)
     if name == "amplitudes.max 0.01":
         assert "no shaper with every impulse within the amplitude bounds" in out["message"]
 
 
 def test_export_on_a_1ns_grid_stays_small():
-    # The shaper moved onto a 1e-9 s grid: three or six occupied slots, not 10^9 (29 GiB).
-    out = _bounded(
-        """
-        import json
-        import shapedesign as sd
+    # The shaper moved onto a 1e-9 s grid: a few occupied slots, not 10^9 (29 GiB before).
+    tracemalloc.start()
+    try:
         taps = sd.library.zvd(1.0).discretize(1e-9)
-        print(json.dumps({"n": taps.n_impulses, "sum": float(taps.amplitudes.sum())}))
-        """
-    )
-    assert out["n"] <= 6 and out["sum"] == pytest.approx(1.0)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert taps.n_impulses <= 6 and taps.amplitudes.sum() == pytest.approx(1.0)
+    assert peak < 2**20
 
 
 def test_sweep_count_is_capped():

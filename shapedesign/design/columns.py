@@ -38,6 +38,8 @@ BLOCK = 8192
 _UNIFORM = 120
 _DIPS_PER_ROUND = 40
 _ROUNDS = 40
+# Half-width (slots) of the window around each hinted impulse; pricing adds what it misses.
+_WINDOW = 8
 
 
 def columns_apply(req, n_steps, kind) -> bool:
@@ -57,7 +59,7 @@ def _initial(n_a, hint, dt, allowed):
     cols[[0, n_a - 1]] = True
     if hint is not None:
         relative, hint_dt = hint
-        half = max(2, int(math.ceil(hint_dt / dt)))
+        half = min(max(2, int(math.ceil(hint_dt / dt))), _WINDOW)
         centres = np.round(np.asarray(relative) * (n_a - 1)).astype(int)
         for c in centres:
             cols[max(0, c - half) : c + half + 1] = True
