@@ -136,22 +136,42 @@ def _grid_path(ctx, solver, sol, n_max):
 def _polish_path(ctx, solver, sol):
     """Polish the grid structure with every input's times free; exchange until it verifies.
 
+    Two starts in turn: the sparse structure (every input's impulses early; an input without a
+    constraint keeps one impulse), then the minimax solution itself, which sits inside the
+    constraints where the sparse vertex sits on them (IPOPT can fail from a vertex it would
+    reach from inside). The first polished result no longer than the grid is taken; else the
+    shortest verified one.
+
     Returns ``(shapers or None, slotted)``. ``slotted``: the grid optimum's runs of adjacent
     slots add up past the amplitude bounds (signed bounds without ``partial_sums``, see
-    :mod:`.runs`); the start is then fitted into the bounds and the polish holds every impulse
+    :mod:`.runs`); the starts are then fitted into the bounds and the polish holds every impulse
     within them.
     """
     from .multi_polish import polish_inputs
 
-    start = input_shapers(_sparsify(solver, sol), merge=True)
     lo, hi = solver.mreq.req.amplitude_bounds
     slack = 1e-9 * max(1.0, abs(lo), abs(hi))
-    slotted = any(
-        np.any(s.amplitudes > hi + slack) or np.any(s.amplitudes < lo - slack) for s in start
-    )
-    if slotted:
-        start = [Shaper(fit_bounds(s.amplitudes, lo, hi), s.times) for s in start]
-    return polish_inputs(ctx, solver.mreq, start, _EXCHANGE_ROUNDS), slotted
+    best, slotted = None, False
+    for grid in (_sparsify(solver, sol), sol):
+        start = input_shapers(grid, merge=True)
+        broken = any(
+            np.any(s.amplitudes > hi + slack) or np.any(s.amplitudes < lo - slack) for s in start
+        )
+        slotted = slotted or broken
+        if broken:
+            start = [Shaper(fit_bounds(s.amplitudes, lo, hi), s.times) for s in start]
+        got = polish_inputs(ctx, solver.mreq, start, _EXCHANGE_ROUNDS)
+        if got is None:
+            continue
+        if best is None or _longest(got) < _longest(best):
+            best = got
+        if _longest(best) <= sol.duration + 1e-12:
+            break
+    return best, slotted
+
+
+def _longest(shapers) -> float:
+    return max(s.duration for s in shapers)
 
 
 def shared_shapers(shapers, spec):
