@@ -567,6 +567,13 @@ class ShaperSpec(_Model):
                 "objective min-weighted-vibration is single-input only; with inputs > 1 use "
                 "min-duration or min-vibration",
             )
+        if n > 1 and (self.firmware is not None or self.max_impulses is not None):
+            field = "firmware" if self.firmware is not None else "max_impulses"
+            raise _FieldError(
+                (field,),
+                f"{field} is single-input only (one axis, one shaper); with inputs > 1 leave it "
+                "out and check each input's shaper against the firmware afterwards",
+            )
         if n > 1 and self.multimode == "convolved":
             raise _FieldError(
                 ("multimode",),

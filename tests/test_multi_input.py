@@ -346,6 +346,14 @@ def test_result_json_and_verify_round_trip():
         ),
         (
             {
+                "max_impulses": 4,
+                "modes": [{"frequency": 1, "zero_vibration": True, "participation": [1, 1]}],
+            },
+            "max_impulses",
+            "single-input only",
+        ),
+        (
+            {
                 "multimode": "convolved",
                 "modes": [{"frequency": 1, "zero_vibration": True, "participation": [1, 1]}],
             },
