@@ -18,6 +18,7 @@ from ..sensitivity import residual_vibration
 from ..shaper import Shaper
 from ..spec import ShaperSpec
 from .extract import grid_shaper, merge_runs, support
+from .polish import RETRY_IMPULSES
 from .resources import MAX_POLISH_IMPULSES
 
 __all__ = [
@@ -371,6 +372,8 @@ def polish_grid(ctx, req, grid, objective):
     if polished is not None:
         return polished
     best = None
+    if start.n_impulses >= RETRY_IMPULSES:
+        return None  # fail fast: splits of a many-impulse start fail as it did
     for alt in itertools.islice(_split(start, grid.dt), _SPLIT_TRIES):
         got = _polish(ctx, req, alt, objective, ctx.spec.max_duration)
         if got is not None and (best is None or got[0].duration < best[0].duration):

@@ -35,6 +35,9 @@ _ATTEMPTS = (
     {"mu_init": 1e-3, "mu_strategy": "adaptive", "max_iter": 150},
 )
 
+#: Largest impulse count whose polish is retried with the later IPOPT attempts.
+RETRY_IMPULSES = 12
+
 #: IPOPT options of every polish: quiet, and tolerances far below the verifier's 1e-6 slack.
 IPOPT_OPTIONS = {
     "ipopt.print_level": 0,
@@ -279,7 +282,11 @@ class Polisher:
         x0 = np.clip(np.array(x0), self._lbx, self._ubx)
         p, ubg = self._params()
         iterations = 0
-        for attempt in range(len(_ATTEMPTS)):
+        # Fail fast: a start of many impulses that the first attempt cannot settle is not
+        # settled by the slower ones either (measured: 3 x 80-150 iterations spent, then the
+        # grid shaper anyway), so only few-impulse starts get the retries.
+        attempts = len(_ATTEMPTS) if self.m <= RETRY_IMPULSES else 1
+        for attempt in range(attempts):
             solver = self._solver(attempt)
             out = solver(x0=x0, lbx=self._lbx, ubx=self._ubx, lbg=self._lbg, ubg=ubg, p=p)
             stats = solver.stats()
