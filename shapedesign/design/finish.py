@@ -372,7 +372,7 @@ def polish_grid(ctx, req, grid, objective):
     if polished is not None:
         return polished
     best = None
-    if start.n_impulses >= RETRY_IMPULSES:
+    if start.n_impulses > RETRY_IMPULSES:
         return None  # fail fast: splits of a many-impulse start fail as it did
     for alt in itertools.islice(_split(start, grid.dt), _SPLIT_TRIES):
         got = _polish(ctx, req, alt, objective, ctx.spec.max_duration)
