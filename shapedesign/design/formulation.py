@@ -4,8 +4,8 @@ Once the candidate impulse times ``t_j = j dt`` are fixed, every requirement of 
 linear or second-order-cone in the amplitudes (design.md §2):
 
 * zero vibration and ``n`` zero derivatives at a nominal mode: ``sum_j A_j t_j^k e^{s t_j} = 0``
-  (Singer & Seering 1990), real and imaginary parts, built from
-  :func:`shapedesign.sensitivity.mode_moments`;
+  (Singer & Seering 1990), real and imaginary parts, in the equivalent, well-conditioned
+  Chebyshev form of :func:`zero_vibration_rows`;
 * a tolerance over a frequency x damping box: one 3-dimensional cone
   ``||(c_k A, s_k A)|| <= Vtol`` per grid point (Singhose, Seering & Singer 1994), with the
   kernels ``(c, s)`` of :func:`shapedesign.sensitivity.vibration_kernels` -- the same numbers
@@ -222,10 +222,18 @@ def partial_sum_sides(req: Requirements) -> tuple[bool, bool]:
 def zero_vibration_rows(times, frequency, damping_ratio, derivatives, end_time=None):
     """Coefficient rows of the zero-vibration (and derivative) conditions.
 
-    Row ``k`` holds the coefficients of ``A`` in the scaled moment ``M_k`` of
-    :func:`shapedesign.sensitivity.mode_moments`, which is linear in the amplitudes:
-    ``exp(-zeta omega t_N) exp(s t_j) (t_j / t_N)^k``, i.e. the vibration kernel at the mode
-    times ``(t_j / t_N)^k`` (no ``N x N`` identity is pushed through the moments).
+    Row ``k`` holds the coefficients of ``A`` in ``sum_j A_j T_k(u_j) K_j``, with ``K_j`` the
+    vibration kernel at the nominal mode (:func:`shapedesign.sensitivity.vibration_kernels`,
+    normalised at the grid's end ``t_N``), ``T_k`` the Chebyshev polynomial of degree ``k``
+    and ``u_j = 2 t_j / t_N - 1`` (no ``N x N`` identity is pushed through the moments).
+    ``T_0 .. T_n`` span the same polynomials as ``t^0 .. t^n``, so the rows vanish exactly
+    when the moments ``M_k`` of :func:`shapedesign.sensitivity.mode_moments` do (and since
+    every ``(t/t_N)^k`` is a combination of the ``T_k`` with coefficients summing to at most 1,
+    ``|M_k|`` never exceeds the largest row residual). The monomial rows themselves become
+    nearly parallel as ``k`` grows (a Vandermonde matrix): at 7-8 derivatives a solver's
+    round-off on them let grids shorter than the ``(n + 1) / 2`` periods of ZVD^n pass as
+    feasible, and the extracted shaper missed the verifier's 1e-6 limit. The Chebyshev rows
+    stay of order one and well apart.
 
     ``end_time`` (s, default ``max(times)``) is the ``t_N`` of the scaling: the grid's end when
     ``times`` are some of its slots.
@@ -238,10 +246,10 @@ def zero_vibration_rows(times, frequency, damping_ratio, derivatives, end_time=N
     t = np.asarray(times, dtype=float)
     t_end = float(t.max()) if t.size else 1.0
     t_end = t_end if end_time is None else float(end_time)
-    scale = t_end if t_end > 0 else 1.0
     c, s = vibration_kernels(t, float(frequency), float(damping_ratio), t_end)
-    powers = (t / scale) ** np.arange(int(derivatives) + 1)[:, None]
-    return np.vstack([c * powers, s * powers])
+    u = 2.0 * t / (t_end if t_end > 0 else 1.0) - 1.0
+    basis = np.polynomial.chebyshev.chebvander(u, int(derivatives)).T
+    return np.vstack([basis * c, basis * s])
 
 
 def build_program(
