@@ -117,6 +117,13 @@ def vibration_kernels(times, frequency, damping_ratio=0.0, end_time=None):
 
 def _impulses(shaper_or_amplitudes, times=None):
     if times is None:
+        if not (
+            hasattr(shaper_or_amplitudes, "amplitudes") and hasattr(shaper_or_amplitudes, "times")
+        ):
+            raise TypeError(
+                "shaper must be a Shaper (or have amplitudes and times), "
+                f"got {type(shaper_or_amplitudes).__name__}"
+            )
         return (
             np.asarray(shaper_or_amplitudes.amplitudes, dtype=float),
             np.asarray(shaper_or_amplitudes.times, dtype=float),

@@ -157,15 +157,22 @@ class Shaper:
 
         Times are shifted so the first impulse is at 0. ``tol`` (seconds) defaults to 1e-9
         times the span of the times.
+
+        Raises
+        ------
+        ValueError
+            Naming ``amplitudes``, ``times`` or ``tol``: a value that is not finite (NaN would
+            otherwise vanish in the merge and an infinite time swallow the rest), unequal
+            lengths, no impulses, all amplitudes zero, or a negative ``tol``.
         """
-        a = np.asarray(amplitudes, dtype=float).ravel()
-        t = np.asarray(times, dtype=float).ravel()
+        a = _checks.vector("amplitudes", _flat(amplitudes))
+        t = _checks.vector("times", _flat(times))
         if a.size != t.size:
             raise ValueError(
                 f"amplitudes and times must have equal lengths, got {a.size} and {t.size}"
             )
-        if a.size == 0:
-            raise ValueError("amplitudes must not be empty")
+        if tol is not None:
+            tol = _checks.nonnegative("tol", tol)
         order = np.argsort(t, kind="stable")
         a, t = a[order], t[order] - t[order][0]
         span = max(float(t[-1]), 1.0)
@@ -348,3 +355,11 @@ class Shaper:
         except json.JSONDecodeError as exc:
             raise ValueError(f"shaper JSON is not valid: {exc}") from exc
         return cls.from_dict(data)
+
+
+def _flat(values):
+    """``values`` as a flat float array when it converts; as given otherwise (for the message)."""
+    try:
+        return np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError):
+        return values

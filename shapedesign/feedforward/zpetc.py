@@ -115,6 +115,10 @@ class ZPETC:
         yd = _checks.vector("desired", desired)
         p = self.preview
         ext = np.concatenate([yd, np.full(p, yd[-1])])
+        if max(self.numerator.size, self.denominator.size) == 1:
+            # A static plant (b and a of one coefficient each): the inverse is a gain, and a
+            # filter without state has no initial conditions to compute.
+            return (ext * (self.numerator[0] / self.denominator[0]))[p:]
         zi = lfilter_zi(self.numerator, self.denominator) * yd[0]
         out, _ = lfilter(self.numerator, self.denominator, ext, zi=zi)
         return out[p:]

@@ -26,6 +26,7 @@ of this filter in :mod:`shapedesign.realtime.codegen`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,9 +70,11 @@ class FilterState:
     samples: int = 0
 
     def __post_init__(self):
-        pending = np.array(self.pending, dtype=float).ravel()
+        # A NaN restored into the buffer would spoil the next delay_samples outputs.
+        pending = _checks.vector("pending", self.pending, min_size=0)
         pending.setflags(write=False)
         object.__setattr__(self, "pending", pending)
+        object.__setattr__(self, "samples", _checks.count("samples", self.samples))
 
     def to_dict(self) -> dict:
         """Plain data (JSON-ready) to store the state across a controller restart."""
@@ -261,18 +264,28 @@ class ShaperFilter:
         Parameters
         ----------
         u : float
-            Baseline command at this sample (finiteness is not checked here, for speed; a
-            non-finite input spoils the next ``delay_samples`` outputs).
+            Baseline command at this sample; finite (a NaN or infinity would spoil the next
+            ``delay_samples`` outputs, so it is refused as :meth:`process` refuses it).
 
         Returns
         -------
         float
             Shaped command.
+
+        Raises
+        ------
+        ValueError
+            Naming ``u`` when it is not a finite number; the filter's state is unchanged.
         """
+        try:
+            x = float(u)
+        except (TypeError, ValueError):
+            raise ValueError(f"u must be a finite number, got {u!r}") from None
+        if not math.isfinite(x):
+            raise ValueError(f"u must be finite, got {u!r}")
         if self._ring is None:
             self._to_ring()
         ring, h, n = self._ring, self._head, self.buffer_length
-        x = float(u)
         for a, k in self._pairs:
             j = h + k
             if j >= n:

@@ -48,7 +48,8 @@ class ScheduledFilterState:
 
     def __post_init__(self):
         for name in ("history", "phase"):
-            arr = np.array(getattr(self, name), dtype=float).ravel()
+            # Finite, or the restored filter would emit NaN for a whole history length.
+            arr = _checks.vector(name, getattr(self, name), min_size=0)
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
 
