@@ -102,7 +102,7 @@ def solve(
             spec = _with_memory_limit(spec, memory_limit)
         if spec.kind == "command":
             raise typer.Exit(_solve_command(spec, problem, plan, to))
-        result = _design(spec, problem)
+        result = _design(spec, problem, backend)
         report = result.verification  # design() attaches it whenever there is a shaper
         out.print(f"problem {problem} ({spec.name or 'unnamed'}): objective {spec.objective}")
         if spec.description:
@@ -161,15 +161,20 @@ def _with_memory_limit(spec, memory_limit: float):
     return spec.model_copy(update={"resources": limited})
 
 
-def _design(spec, problem: Path):
+def _design(spec, problem: Path, backend: str | None = None):
     from .design import design
 
     with err.status(f"designing {problem.name} ...", spinner="dots"):
         try:
             return design(spec)
         except (KeyError, ValueError) as exc:
-            # The designer raises for a spec it cannot use (e.g. an unknown backend name).
-            raise InputError(f"{problem}: {exc}") from exc
+            # The designer raises for a spec it cannot use (e.g. a linear-only backend for a
+            # problem with cones): name the option or field that chose the backend.
+            if not str(exc).startswith("backend"):
+                raise InputError(f"{problem}: {exc}") from exc
+            if backend is not None:
+                raise InputError(f"--backend {backend}: {problem}: {exc}") from exc
+            raise InputError(f"{problem}: field solver.backend: {exc}") from exc
 
 
 @app.command()

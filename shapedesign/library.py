@@ -82,6 +82,12 @@ def _poly(coefficients, x):
 
 
 # -- ZV family -------------------------------------------------------------------------------
+#: Most zero derivatives :func:`zvdn` builds: the first and last impulses are ``2^-(n+1)`` of
+#: the total (undamped), which drops below the double-precision resolution of the unit sum
+#: (2^-52) past n = 50; a longer shaper only adds delay that no arithmetic can resolve.
+MAX_ZVDN_DERIVATIVES = 50
+
+
 def zvdn(n: int, frequency: float, damping_ratio: float = 0.0) -> Shaper:
     """ZV shaper with ``n`` zero derivatives, ZVD^n (Singer & Seering 1990; Singhose Eq. 9.22).
 
@@ -93,7 +99,8 @@ def zvdn(n: int, frequency: float, damping_ratio: float = 0.0) -> Shaper:
     Parameters
     ----------
     n : int
-        Number of zero derivatives (0 = ZV, 1 = ZVD, 2 = ZVDD, ...).
+        Number of zero derivatives (0 = ZV, 1 = ZVD, 2 = ZVDD, ...), at most
+        :data:`MAX_ZVDN_DERIVATIVES`.
     frequency : float
         Design frequency in Hz.
     damping_ratio : float
@@ -106,6 +113,12 @@ def zvdn(n: int, frequency: float, damping_ratio: float = 0.0) -> Shaper:
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
         raise ValueError(f"n must be an integer >= 0, got {n!r}")
+    if n > MAX_ZVDN_DERIVATIVES:
+        raise ValueError(
+            f"n must be <= {MAX_ZVDN_DERIVATIVES}, got {n!r}: the outer impulses of ZVD^n are "
+            "2^-(n+1) of the total, below double precision beyond that (and the shaper would "
+            "last (n + 1) / 2 periods)"
+        )
     n = int(n)
     _, _, k, td = _mode(frequency, damping_ratio)
     i = np.arange(n + 2)

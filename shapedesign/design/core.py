@@ -424,6 +424,24 @@ def _as_spec(spec) -> ShaperSpec:
     raise ValueError(f"spec must be a ShaperSpec or a mapping, got {type(spec).__name__}")
 
 
+def _check_backend_fits(name: str, spec) -> None:
+    """Refuse, before any solve, a linear-programming backend for a problem with cones."""
+    if backends.solves_cones(name):
+        return
+    needs = []
+    if spec.band_modes:
+        needs.append("tolerance bands (a second-order cone per band point)")
+    if spec.objective == "min-vibration":
+        needs.append("a minimised vibration (second-order cones)")
+    if spec.objective == "min-weighted-vibration":
+        needs.append("a quadratic weighted-vibration objective")
+    if needs:
+        raise ValueError(
+            f"backend {name!r} solves linear programs only, and this problem has "
+            f"{' and '.join(needs)}; use backend 'clarabel' or 'cvxpy'"
+        )
+
+
 def design(spec, backend: str | None = None, **options) -> DesignResult:
     """Design a shaper from a problem spec by convex optimisation, and verify it.
 
@@ -452,7 +470,8 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
     Raises
     ------
     ValueError
-        For a spec that does not validate, an unknown backend or option, or
+        For a spec that does not validate, an unknown backend or option, a linear-programming
+        backend (``highs``) for a problem with cones, or
         ``multimode: convolved`` with several modes and an objective other than
         ``min-duration``.
 
@@ -481,6 +500,7 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
         )
     name = backend or spec.solver.backend
     solve = backends.get(name)
+    _check_backend_fits(name, spec)
     polish = bool(options.pop("polish", spec.solver.polish))
     backend_options = dict(options)
     if name == "cvxpy" and backend_options.get("solver") is None:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from .bisection import bisect
 from .program import ConeProgram, Solution, SolveStatus
-from .registry import available, get, register
+from .registry import available, get, register, solves_cones
 
 __all__ = [
     "ConeProgram",
@@ -23,5 +23,6 @@ __all__ = [
     "register",
     "get",
     "available",
+    "solves_cones",
     "bisect",
 ]

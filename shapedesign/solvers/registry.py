@@ -11,18 +11,33 @@ from collections.abc import Callable
 
 from .program import Solution
 
-__all__ = ["register", "get", "available"]
+__all__ = ["register", "get", "available", "solves_cones"]
 
 _REGISTRY: dict[str, Callable[..., Solution]] = {}
+#: Backends that solve linear programs only (no second-order cones, no quadratic term).
+_LINEAR_ONLY: set[str] = set()
 
 
-def register(name: str, solve: Callable[..., Solution]) -> None:
-    """Make ``solve`` available as backend ``name`` (replacing any previous one)."""
+def register(name: str, solve: Callable[..., Solution], *, cones: bool = True) -> None:
+    """Make ``solve`` available as backend ``name`` (replacing any previous one).
+
+    ``cones=False`` declares a linear-programming backend: problems with second-order cones or
+    a quadratic objective are refused before any solve (:func:`solves_cones`).
+    """
     if not isinstance(name, str) or not name:
         raise ValueError(f"name must be a non-empty string, got {name!r}")
     if not callable(solve):
         raise ValueError(f"solve must be callable, got {type(solve).__name__}")
     _REGISTRY[name] = solve
+    if cones:
+        _LINEAR_ONLY.discard(name)
+    else:
+        _LINEAR_ONLY.add(name)
+
+
+def solves_cones(name: str) -> bool:
+    """True unless backend ``name`` was registered as linear-programming only."""
+    return name not in _LINEAR_ONLY
 
 
 def get(name: str) -> Callable[..., Solution]:
@@ -44,7 +59,7 @@ def _register_builtin():
     register("clarabel", clarabel_direct.solve)
     register("cvxpy", cvxpy_backend.solve)
     # Linear programs only (no cones, no quadratic term); vertex solutions.
-    register("highs", highs.solve)
+    register("highs", highs.solve, cones=False)
 
 
 _register_builtin()
