@@ -22,6 +22,7 @@ from shapedesign.cli import app
 from shapedesign.command import _lp, time_optimal
 from shapedesign.command._bounds import (
     LP_MEMORY_BYTES,
+    SampleCapError,
     default_cap,
     lp_bytes,
     memory_samples,
@@ -70,11 +71,13 @@ def test_unreachable_deflection_bound_without_cap_is_infeasible_before_any_lp(lp
 
 def test_explicit_long_cap_stops_at_the_memory_cap_and_says_so(lp_count):
     # 1000 s would be allowed, but the 200 s lower bound needs more samples than the dense LP
-    # may hold: infeasible at once, the cap named.
-    res = time_optimal(PLANT, 1.0, 1.0, deflection_bound=1e-4, max_final_time=1000.0)
-    assert res.status == "infeasible" and lp_count == []
-    assert "memory cap" in res.message and "MiB" in res.message
-    assert "at least 200 s" in res.message
+    # may hold: not an infeasible move but a grid too fine for the cap, said at once, naming
+    # sample_time (a command within 1000 s may well exist).
+    with pytest.raises(SampleCapError, match="^sample_time 0.0740") as info:
+        time_optimal(PLANT, 1.0, 1.0, deflection_bound=1e-4, max_final_time=1000.0)
+    assert lp_count == []
+    assert "memory cap" in str(info.value) and "MiB" in str(info.value)
+    assert "at least 200 s" in str(info.value)
 
 
 def test_rigid_body_bound_beyond_max_final_time_is_infeasible(lp_count):

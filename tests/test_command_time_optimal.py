@@ -13,7 +13,7 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
@@ -263,7 +263,36 @@ def test_bad_arguments_name_themselves(kwargs, name):
         time_optimal(**args)
 
 
-@settings(max_examples=6, deadline=None)
+# Chattering grid optima (the exact optimum has pulses shorter than a sample) that once stopped
+# the switch-time refinement at IPOPT's iteration cap; kept as fixed examples.
+CHATTERING = [
+    (
+        0.9388847836264247,
+        0.3946712935868091,
+        2.3795640734625123,
+        2.860993056558702,
+        0.8393717863344126,
+    ),
+    (
+        0.6680335570086823,
+        0.6056174301115153,
+        2.944911172210457,
+        2.8364556479965697,
+        0.8460007734516536,
+    ),
+    (3.0, 0.3, 2.072065652874276, 2.1892233691028835, 2.0),
+    (2.102177678383874, 0.3, 3.0, 2.88744535345785, 0.5),
+]
+
+
+def _chattering_examples(test):
+    for m1, m2, k, distance, u_max in CHATTERING:
+        test = example(m1=m1, m2=m2, k=k, distance=distance, u_max=u_max)(test)
+    return test
+
+
+@settings(max_examples=16, deadline=None)
+@_chattering_examples
 @given(
     m1=st.floats(0.3, 3.0),
     m2=st.floats(0.3, 3.0),

@@ -42,6 +42,8 @@ __all__ = [
     "LP_MEMORY_BYTES",
     "SEARCH_MARGIN",
     "search_plan",
+    "SampleCapError",
+    "sample_cap_message",
 ]
 
 #: The default final-time cap is this multiple of the rigid-body lower bound ...
@@ -204,10 +206,17 @@ def memory_samples(rank: int, deflection: bool, fuel: bool, budget: int = LP_MEM
 def search_plan(
     plant, d, u_max, deflection_bound, fuel_bound, dt, n_min, max_final_time, max_samples
 ):
-    """``(n_start, n_max, limit)`` of the grid search, or the message of an infeasibility the
-    lower bounds of :mod:`shapedesign.command._bounds` prove before any LP is solved.
+    """``(n_start, n_max, limit, by_samples)`` of the grid search, or the message of an
+    infeasibility the lower bounds of :mod:`shapedesign.command._bounds` prove before any LP.
 
-    ``limit`` says which cap ``n_max`` comes from (final time, ``max_samples`` or memory).
+    ``limit`` says which cap ``n_max`` comes from (final time, ``max_samples`` or memory);
+    ``by_samples`` is true when it is a sample cap, shorter than the final-time cap.
+
+    Raises
+    ------
+    SampleCapError
+        When the move's lower bound needs more samples than ``max_samples`` or the memory cap
+        allow while the final-time cap is longer: the sample grid, not the plant, is the limit.
     """
     bounds = time_bounds(plant, d, u_max, deflection_bound, fuel_bound)
     if max_final_time is None:
@@ -234,13 +243,34 @@ def search_plan(
     limits = [
         (n_cap, cap_text),
         (int(max_samples), f"max_samples {int(max_samples)}"),
-        (n_mem, f"memory cap: {LP_MEMORY_BYTES // 2**20} MiB of dense LP matrix = {n_mem} samples"),
+        (n_mem, f"the memory cap ({LP_MEMORY_BYTES // 2**20} MiB of dense LP matrix)"),
     ]
     n_max, limit = min(limits, key=lambda item: item[0])
     n_start = max(n_min, int(np.floor(SEARCH_MARGIN * bounds.lower / dt)))
     if n_max < n_start:
-        return (
-            f"no command meets the limits within {n_max * dt:.6g} s ({n_max} samples of "
-            f"{dt:.6g} s; {limit}): a move takes at least {bounds.lower:.6g} s"
+        if n_max == n_cap:
+            return (
+                f"no command meets the limits within {n_max * dt:.6g} s ({n_max} samples of "
+                f"{dt:.6g} s; {limit}): a move takes at least {bounds.lower:.6g} s"
+            )
+        # Not a proof of infeasibility: the samples run out before the final time the move
+        # needs, while a longer command within the final-time cap may exist.
+        raise SampleCapError(
+            sample_cap_message(dt, n_max, limit, f"a move takes at least {bounds.lower:.6g} s")
         )
-    return n_start, n_max, limit
+    return n_start, n_max, limit, n_max < n_cap
+
+
+class SampleCapError(ValueError):
+    """The grid's sample cap (``max_samples`` or the LP memory cap), not the final-time cap,
+    stops the search: a question of ``sample_time``, not an infeasible move."""
+
+
+def sample_cap_message(dt: float, n_max: int, limit: str, why: str) -> str:
+    """What stopped the search and what to change: ``sample_time ... is too fine ...``."""
+    more = " or a larger max_samples" if limit.startswith("max_samples") else ""
+    return (
+        f"sample_time {dt:.6g} s is too fine for the sample cap: {why}, beyond the {n_max} "
+        f"samples ({n_max * dt:.6g} s) that {limit} allows; give a larger sample_time (the "
+        f"grid LP's time step; the switch times are refined off the grid afterwards){more}"
+    )

@@ -22,6 +22,14 @@ from ._lp import LiftedModel
 __all__ = ["extract_switches", "terminal_state", "refine_switches"]
 
 _SAT = 1e-6  # a sample within this fraction of u_max of a level is saturated
+#: IPOPT's budget for one switch-time solve. A grid optimum that chatters (the exact optimum
+#: has stretches shorter than a sample, so the LP's vertex alternates between the levels)
+#: starts IPOPT with several spurious stretches; the interior-point method removes each by
+#: driving its duration to the bound ``h >= 0``, which took 50-200 iterations on floating
+#: oscillators where the true optimum has 10 ms pulses between 2 s stretches (a budget of 40
+#: stopped those with Maximum_Iterations_Exceeded). A well-started solve takes under 10.
+MAX_ITERATIONS = 400
+MAX_CPU_SECONDS = 10.0
 
 
 def _nearest(value, levels):
@@ -175,7 +183,9 @@ def refine_switches(
     aug[:size, :size] = model.A
     aug[:size, size] = model.B[:, 0]
     w = _taylor_w(ca, aug, tau_max=2.0 * h0.sum())
-    q = model.basis / row_scale[None, :]
+    # Rows in units of the input level: the LP's row scale is per unit of input, so with a
+    # large u_max the terms of x(T) are u_max times larger than the residual IPOPT must reach.
+    q = model.basis / (row_scale[None, :] * np.abs(levels).max())
     best, message = None, "switch-time refinement failed"
     # IPOPT keeps unneeded stretches at a sliver above zero; drop them (a stretch shorter than
     # 1e-6 of the move) and re-solve with the simpler structure until it stops changing.
@@ -234,7 +244,12 @@ def _solve_durations(ca, w, q, target, levels, h0, fuel_bound):
     opti.solver(
         "ipopt",
         {"ipopt.sb": "yes", "ipopt.print_level": 0, "print_time": 0},
-        {"tol": 1e-12, "constr_viol_tol": 1e-12, "max_iter": 40, "max_cpu_time": 2.0},
+        {
+            "tol": 1e-12,
+            "constr_viol_tol": 1e-12,
+            "max_iter": MAX_ITERATIONS,
+            "max_cpu_time": MAX_CPU_SECONDS,
+        },
     )
     try:
         sol = opti.solve()

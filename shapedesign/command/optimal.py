@@ -35,7 +35,7 @@ import numpy as np
 from .. import _checks
 from .. import solvers as backends
 from ..plants import Plant, simulate, zoh_matrices
-from ._bounds import memory_samples, search_plan
+from ._bounds import SampleCapError, memory_samples, sample_cap_message, search_plan
 from ._lp import DEFAULT_BACKEND, GridProblem, lift, solve_grid, terminal_conditions
 from ._switching import extract_switches, refine_switches
 
@@ -263,6 +263,29 @@ def _shortest_grid(problem: GridProblem, n_min: int, n_max: int):
     return best, None
 
 
+def _resolve_short_move(best, problem, plant, d, r, n_min, samples_per_period, rounds=3):
+    """A finer automatic grid for a move much shorter than a mode period.
+
+    The default time step is a fraction of the mode period; a strong actuator (large
+    ``u_max``) can finish the move in a few such samples, where the grid, not the actuator,
+    would set the final time. While the move spans fewer than ``samples_per_period / 2``
+    samples, divide the step by an integer ``k`` (so the current optimum stays representable
+    and feasible at ``k`` times as many samples) and search again.
+    """
+    for _ in range(rounds):
+        n = best[0]
+        if 2 * n >= samples_per_period:
+            break
+        k = -(-samples_per_period // n)
+        dt = problem.sample_time / k
+        finer = replace(problem, model=lift(plant, d, r, dt), sample_time=dt)
+        found, _ = _shortest_grid(finer, n_min, n * k)
+        if found is None:
+            break
+        best, problem = found, finer
+    return best, problem
+
+
 def _refine_from_grid(model, grid, dt, n, u_max, fuel_bound, folds=0):
     """Switch structure of a grid input, refined by IPOPT: ``(levels, durations)`` or None.
 
@@ -467,7 +490,10 @@ def time_optimal(
     Raises
     ------
     ValueError
-        Bad arguments, naming the argument.
+        Bad arguments, naming the argument; a ``SampleCapError`` (a ``ValueError`` naming
+        ``sample_time``) when ``max_samples`` or the LP memory cap, not the final-time cap,
+        stops the search (the move needs more samples of this ``sample_time`` than allowed: a
+        question of the grid, not an infeasible move).
 
     Examples
     --------
@@ -539,13 +565,17 @@ def time_optimal(
     )
     if isinstance(plan, str):
         return done("infeasible", plan)
-    n_start, n_max, limit = plan
+    n_start, n_max, limit, by_samples = plan
     best, failure = _shortest_grid(problem, n_start, n_max)
     overshoot = ""
     if best is not None and best[0] == n_start > n_min:
         # The search started at a lower bound (with a margin) and found it feasible at once:
         # look below it too, so the result is the shortest grid all the same.
         best, failure = _shortest_grid(problem, n_min, n_start)
+    if best is not None and sample_time is None:
+        best, problem = _resolve_short_move(best, problem, plant, d, r, n_min, samples_per_period)
+        dt = problem.sample_time
+        model = problem.model
     # The deflection bound holds at the samples; between them the deflection can overshoot it
     # slightly. Tighten the bound by the overshoot seen in a dense simulation and re-solve.
     for _ in range(4):
@@ -563,6 +593,9 @@ def time_optimal(
         )
         best, failure = _shortest_grid(problem, best[0], n_max)
     if best is None:
+        if failure.status == "infeasible" and by_samples and not overshoot:
+            why = f"no command meets the limits within {n_max} samples"
+            raise SampleCapError(sample_cap_message(dt, n_max, limit, why))
         if failure.status == "infeasible":
             return done(
                 "infeasible",
@@ -579,6 +612,15 @@ def time_optimal(
         "u_final": model.u_final,
     }
     message = f"grid optimum: {n} samples of {dt:.6g} s"
+    peak = float(np.max(np.abs(grid)))
+    if n == n_min and peak < u_max * (1 - 1e-6):
+        # Feasible at the fewest samples that can reach the goal at all, without saturating:
+        # the sample grid, not u_max, sets this final time.
+        message += (
+            f" (the fewest that can reach the goal; the input peaks at {peak:.4g} < u_max, so "
+            "the sample grid, not the actuator, sets the final time: a smaller sample_time "
+            "moves faster)"
+        )
     if refine and deflection_bound is None:
         refined, note = _refine_from_grid(model, grid, dt, n, u_max, fuel_bound)
         n_finer = memory_samples(model.basis.shape[1], False, fuel_bound is not None)
