@@ -53,23 +53,10 @@ def discretize(
     -------
     Shaper
         Aligned to the grid; impulses on the same sample are merged.
-
-    Raises
-    ------
-    ValueError
-        Naming ``sample_time`` when it is not positive, or longer than an unaligned shaper;
-        naming ``method`` or ``frequency`` when they are unusable.
     """
     dt = _checks.sample_time(sample_time)
     if method not in DISCRETIZE_METHODS:
         raise ValueError(f"method must be one of {DISCRETIZE_METHODS}, got {method!r}")
-    if dt > shaper.duration and not shaper.is_aligned(dt):
-        raise ValueError(
-            f"sample_time = {dt:g} s is longer than the shaper ({shaper.duration:.6g} s): "
-            "every impulse would land on the first two samples, which no longer shape the "
-            "mode; use a shorter sample_time, or design the shaper on this grid "
-            "(sample_time in the problem file)"
-        )
     pos = shaper.times / dt
     below = np.floor(pos + 1e-9)
     frac = np.clip(pos - below, 0.0, 1.0)

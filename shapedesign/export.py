@@ -253,11 +253,25 @@ def export_shaper(shaper: Shaper, fmt: str, sample_time: float | None = None, **
 
     ``sample_time`` (seconds) is passed to the formats that have a sample-index form (csv, c);
     for csv the shaper is first moved onto the grid with :meth:`Shaper.discretize` when needed.
+
+    Raises
+    ------
+    ValueError
+        For an unknown format or option, a ``sample_time`` the format does not use, or one
+        longer than an off-grid shaper: its impulses would all land on the first two samples,
+        a table that no longer shapes the mode it was designed for.
     """
     spec = _format(fmt)
     if sample_time is not None:
         if not spec.sampled:
             raise ValueError(f"sample_time is not used by format {spec.name!r}")
+        if sample_time > shaper.duration and not shaper.is_aligned(sample_time):
+            raise ValueError(
+                f"sample_time = {sample_time:g} s is longer than the shaper "
+                f"({shaper.duration:.6g} s): every impulse would land on the first two "
+                "samples, which no longer shape the mode; use a shorter sample_time, or design "
+                "the shaper on this grid (sample_time in the problem file)"
+            )
         if spec.name == "csv" and not shaper.is_aligned(sample_time):
             shaper = shaper.discretize(sample_time, method=options.pop("method", "linear"))
         return spec.write(shaper, sample_time=sample_time, **options)

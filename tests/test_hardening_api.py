@@ -10,6 +10,7 @@ import pytest
 from cli_helpers import assert_bad_input, run
 
 import shapedesign as sd
+from shapedesign.export import export_shaper
 from shapedesign.realtime import FilterState
 
 
@@ -66,16 +67,14 @@ def test_scheduled_filter_state_refuses_nan():
         ScheduledFilterState(history=[0.0, math.nan], phase=[0.0, 0.0])
 
 
-def test_a_sample_time_longer_than_the_shaper_is_an_error():
+def test_a_sample_time_longer_than_the_shaper_is_refused_by_export():
     zv = sd.library.zv(4.0)  # 0.125 s
-    for method in ("linear", "round"):
+    for fmt in ("csv", "c"):
         with pytest.raises(ValueError, match=r"sample_time = 0\.5 s is longer than the shaper"):
-            zv.discretize(0.5, method)
-    with pytest.raises(ValueError, match="longer than the shaper"):
-        sd.ShaperFilter(zv, sample_time=0.5)
+            export_shaper(zv, fmt, sample_time=0.5)
     # On-grid shapers and single impulses are fine at any sample time.
-    assert sd.Shaper([1.0], [0.0]).discretize(0.5) == sd.Shaper([1.0], [0.0])
-    assert zv.discretize(0.125 / 3).n_impulses >= 2
+    assert "0.5" in export_shaper(sd.Shaper([0.5, 0.5], [0.0, 0.5]), "csv", sample_time=0.5)
+    assert export_shaper(sd.Shaper([1.0], [0.0]), "csv", sample_time=0.5)
 
 
 def test_export_with_a_sample_time_longer_than_the_shaper_exits_2(tmp_path):
