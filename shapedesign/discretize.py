@@ -71,6 +71,11 @@ def discretize(
         lo, hi = _phase_split(shaper.amplitudes, frac, dt, frequency, damping_ratio)
     idx = np.concatenate([below, below + 1.0])
     amps = np.concatenate([lo, hi])
+    if not idx.max() < 2.0**53:  # beyond it sample indices (and times) are no longer exact
+        raise ValueError(
+            f"sample_time = {dt!r} s is too short for a shaper of {shaper.duration:.6g} s: "
+            "its sample indices would exceed 2^53"
+        )
     # Accumulate per occupied sample index (never a whole-grid array: a shaper of 0.1 s on a
     # 1 ns grid would be 10^8 slots), then drop the slots that cancelled.
     slots, inverse = np.unique(idx.astype(np.int64), return_inverse=True)

@@ -45,6 +45,10 @@ __all__ = ["ShaperFilter", "MultiAxisShaperFilter", "FilterState", "DEFAULT_DISC
 #: (Murphy & Watanabe 1992), or design the shaper on the sample grid in the first place.
 DEFAULT_DISCRETIZE_METHOD = "linear"
 
+#: Longest delay (samples) a :class:`ShaperFilter` buffers: 2^24 slots, 128 MiB of float64
+#: (a 1 s shaper at 16 MHz); beyond it a too-fine sample_time would exhaust memory instead.
+MAX_DELAY_SAMPLES = 2**24
+
 
 @dataclass(frozen=True, eq=False)
 class FilterState:
@@ -171,6 +175,12 @@ class ShaperFilter:
         self.shaper = aligned
         self.sample_time = dt
         self.delays = aligned.sample_indices(dt)
+        if self.delays[-1] > MAX_DELAY_SAMPLES:
+            raise ValueError(
+                f"sample_time = {dt!r} s makes the shaper's delay {int(self.delays[-1])} "
+                f"samples, more than the {MAX_DELAY_SAMPLES} a filter buffers "
+                f"({8 * MAX_DELAY_SAMPLES // 2**20} MiB); use a longer sample_time"
+            )
         self.delays.setflags(write=False)
         self.amplitudes = aligned.amplitudes
         self.delay_samples = int(self.delays[-1])
