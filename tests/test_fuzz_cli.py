@@ -36,6 +36,8 @@ from hypothesis import strategies as st
 ADDRESS_SPACE = 3 * 2**30
 #: Seconds one fuzzed run may take (a hang fails the test).
 RUN_SECONDS = 120
+#: Examples per run: about 30 s in CI; set SHAPEDESIGN_FUZZ_EXAMPLES for a deeper local search.
+EXAMPLES = int(os.environ.get("SHAPEDESIGN_FUZZ_EXAMPLES", "50"))
 
 # -- documents -------------------------------------------------------------------------------
 # A document is a list of (key, value) pairs (so a key can be given twice); a value is a
@@ -279,7 +281,7 @@ def keys_of(doc) -> set[str]:
     return {str(part[2]) for path, _ in paths(doc) for part in path if part[0] == "key"}
 
 
-@settings(max_examples=50, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=EXAMPLES, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(doc=documents())
 def test_fuzzed_problem_files_keep_the_cli_contract(worker, tmp_path_factory, doc):
     folder = tmp_path_factory.mktemp("fuzz")
