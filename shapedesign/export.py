@@ -265,6 +265,9 @@ def export_shaper(shaper: Shaper, fmt: str, sample_time: float | None = None, **
     if sample_time is not None:
         if not spec.sampled:
             raise ValueError(f"sample_time is not used by format {spec.name!r}")
+        method = options.get("method", "linear")
+        if method not in DISCRETIZE_METHODS:
+            raise ValueError(f"method must be one of {DISCRETIZE_METHODS}, got {method!r}")
         if sample_time > shaper.duration and not shaper.is_aligned(sample_time):
             raise ValueError(
                 f"sample_time = {sample_time:g} s is longer than the shaper "

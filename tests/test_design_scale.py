@@ -23,15 +23,22 @@ def _peak_mb(fn):
 
 
 def test_zero_vibration_rows_are_the_moments_coefficients():
-    # Row k applied to any amplitudes gives mode_moments' M_k (no identity pushed through).
+    # Row k applied to any amplitudes gives the Chebyshev combination sum_j c_kj M_j of
+    # mode_moments' M_j, T_k(2x - 1) = sum_j c_kj x^j (no identity pushed through).
     rng = np.random.default_rng(3)
     t = np.sort(rng.uniform(0, 2.0, 40))
     t[0] = 0.0
     a = rng.normal(size=40)
     rows = zero_vibration_rows(t, 1.3, 0.07, 3)
     moments = mode_moments(a, t, 1.3, 0.07, 3)
-    np.testing.assert_allclose(rows[:4] @ a, moments.real, atol=1e-12)
-    np.testing.assert_allclose(rows[4:] @ a, moments.imag, atol=1e-12)
+    basis = np.polynomial.Chebyshev.basis
+    power = np.polynomial.Polynomial
+    coef = np.zeros((4, 4))
+    for k in range(4):
+        c = basis(k, domain=[0.0, 1.0]).convert(kind=power).coef
+        coef[k, : c.size] = c
+    np.testing.assert_allclose(rows[:4] @ a, (coef @ moments).real, atol=1e-12)
+    np.testing.assert_allclose(rows[4:] @ a, (coef @ moments).imag, atol=1e-12)
 
 
 @pytest.mark.parametrize(
