@@ -91,6 +91,7 @@ CASES = [
     ("switchwire_y", "zv"),
     ("switchwire_y", "mzv"),
     ("voron24_x", "zv"),
+    ("voron24_x", "mzv"),
 ]
 
 

@@ -35,6 +35,10 @@ __all__ = ["LAST_AMPLITUDE", "GridDesign", "solve_grid"]
 #: and flatter a shaper whose print still rings; the last impulse must be a real one.
 LAST_AMPLITUDE = 0.05
 _TIE_BREAK = 1e-4
+#: At a score of zero every bin must stay this fraction of the threshold under it, so that a
+#: firmware's clock rounding of the times (a relative change of V near 1e-3 at the peak bins,
+#: which hold up to 20 thresholds) cannot lift a bin back over.
+ZERO_MARGIN = 0.95
 
 
 @dataclass(frozen=True)
@@ -63,11 +67,15 @@ def build(
     max_smoothing,
     scv=5.0,
     last_amplitude=LAST_AMPLITUDE,
+    objective="vibrations",
 ):
     """The :class:`ConeProgram` over grid ``times`` with the centroid at ``times[centroid_index]``.
 
     Variables ``x = [A (n), u (Z * K), w]``; bins below the threshold leave nothing whatever
     the shaper, so only the K bins above it get cones (a 0 Hz bin above it adds a constant).
+    ``objective="vibrations"``: ``w`` is the score, minimised at smoothing <= ``max_smoothing``.
+    ``objective="smoothing"``: every ``u`` is 0 (a score of zero) and ``w`` is the smoothing,
+    minimised — the sparse answer when zero is reachable, where the first has many optima.
     """
     t = np.asarray(times, dtype=float)
     n = t.size
@@ -82,7 +90,7 @@ def build(
     head[np.arange(n_u), n + np.arange(n_u)] = 1.0
     body = np.zeros((n_u, 2, n_x))
     body[:, :, :n] = body_w.reshape(n_u, 2, n)
-    offset = np.full(n_u, spectrum.threshold)
+    offset = np.full(n_u, spectrum.threshold * (ZERO_MARGIN if objective == "smoothing" else 1.0))
     # sum_k u_kz / total <= w for every damping ratio z.
     a_ub = np.zeros((n_z + 2, n_x))
     b_ub = np.zeros(n_z + 2)
@@ -93,6 +101,9 @@ def build(
     r90, r180 = smoothing_rows(t, t[centroid_index], SMOOTHING_ACCEL, scv)
     a_ub[n_z, :n], a_ub[n_z + 1, :n] = r90, r180
     b_ub[n_z:] = max_smoothing
+    if objective == "smoothing":
+        a_ub, b_ub = a_ub[n_z:], np.zeros(2)
+        a_ub[:, -1] = -1.0
     a_eq = np.zeros((2, n_x))
     a_eq[0, :n] = 1.0
     a_eq[1, :n] = t - t[centroid_index]
@@ -101,9 +112,12 @@ def build(
     lower[n - 1] = last_amplitude
     q = np.zeros(n_x)
     q[-1] = 1.0
-    # A faint pull towards less smoothing: a unique, sparse optimum when many shapers tie (a
-    # score of zero is often reachable), without moving the score measurably.
-    q[:n] = _TIE_BREAK * r180 / max_smoothing
+    if objective == "smoothing":
+        upper[n : n + n_u] = 0.0
+    else:
+        # A faint pull towards less smoothing: a unique, sparser optimum when shapers tie,
+        # without moving the score measurably.
+        q[:n] = _TIE_BREAK * r180 / max_smoothing
     return ConeProgram(
         q=q,
         A_eq=a_eq,
@@ -128,6 +142,7 @@ def solve_grid(
     scv=5.0,
     last_amplitude=LAST_AMPLITUDE,
     backend="clarabel",
+    objective="vibrations",
 ):
     """Solve :func:`build`'s program; ``None`` when infeasible (smoothing too tight).
 
@@ -144,12 +159,14 @@ def solve_grid(
         Square-corner velocity, mm/s.
     backend : str
         Cone backend name (:mod:`shapedesign.solvers`).
+    objective : {"vibrations", "smoothing"}
+        See :func:`build`; ``level`` is then the score or the smoothing (mm).
 
     Returns
     -------
     GridDesign or None
     """
-    program = build(spectrum, times, centroid_index, max_smoothing, scv, last_amplitude)
+    program = build(spectrum, times, centroid_index, max_smoothing, scv, last_amplitude, objective)
     sol = solvers.get(backend)(program)
     if not sol.ok:
         return None

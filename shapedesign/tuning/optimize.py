@@ -36,8 +36,12 @@ _EXTENTS = (0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.5)
 _LEFT = 3.0
 # Grid optima polished (best first).
 _POLISH_GRIDS = 2
-# Scores below this count as zero (every bin under the threshold).
+# Scores below this count as zero (every bin under the threshold); a grid level below
+# _ZERO_GRID (solver tolerance) means zero is reachable on the grid.
 _ZERO = 1e-9
+_ZERO_GRID = 1e-5
+# Grid amplitudes below this fraction of the largest are solver noise, not impulses.
+_MERGE_ZERO = 1e-3
 _SLACK = 1e-9
 
 
@@ -85,18 +89,58 @@ def reduce_impulses(shaper: Shaper, count: int) -> Shaper:
 
 
 def _grid_starts(spectrum, max_smoothing, scv, backend):
-    """Merged grid optima over the extent scan, best first."""
+    """Merged grid optima over the extent scan, best first.
+
+    When a score of zero is reachable the least-score program has a whole face of optima (the
+    interior-point answer spreads over every slot); the least-smoothing program at zero score
+    then gives the sparse starts.
+    """
     h = np.sqrt(2.0 * max_smoothing / SMOOTHING_ACCEL)
     left = int(round(_LEFT * h / _GRID_STEP))
-    found = []
-    for extent in _EXTENTS:
-        right = max(1, int(round(extent * h / _GRID_STEP)))
-        times = np.arange(left + right + 1) * _GRID_STEP
-        grid = cone.solve_grid(spectrum, times, left, max_smoothing, scv, backend=backend)
-        if grid is not None:
-            found.append((grid.level, merge_runs(grid.amplitudes, grid.times)))
-    found.sort(key=lambda item: item[0])
+    grids = [
+        np.arange(left + max(1, int(round(e * h / _GRID_STEP))) + 1) * _GRID_STEP for e in _EXTENTS
+    ]
+
+    def scan(objective):
+        found = []
+        for times in grids:
+            g = cone.solve_grid(
+                spectrum, times, left, max_smoothing, scv, backend=backend, objective=objective
+            )
+            if g is not None:
+                found.append((g.level, merge_runs(g.amplitudes, g.times, zero=_MERGE_ZERO)))
+        return sorted(found, key=lambda item: item[0])
+
+    found = scan("vibrations")
+    if found and found[0][0] <= _ZERO_GRID:
+        found = scan("smoothing") or found
     return [shaper for _, shaper in found[:_POLISH_GRIDS]]
+
+
+def _family_seeds(max_smoothing, scv, limits):
+    """Closed-form shapers (zv, mzv, ei, ei2 at damping 0.1) moved to the smoothing bound.
+
+    A shaper's smoothing falls as its frequency rises, so each family meets the bound at one
+    frequency (found by root bracketing); as seeds they make the design never worse than the
+    closed forms at the same smoothing.
+    """
+    from scipy.optimize import brentq
+
+    from .. import library
+
+    seeds = []
+    for family in (library.zv, library.mzv, library.ei, library.ei2):
+
+        def gap(log_f, family=family):
+            return smoothing(family(float(np.exp(log_f)), 0.1), scv=scv) - max_smoothing
+
+        lo, hi = np.log(1.0), np.log(2000.0)
+        if gap(lo) < 0 or gap(hi) > 0:
+            continue
+        shaper = family(float(np.exp(brentq(gap, lo, hi, xtol=1e-10))), 0.1)
+        if shaper.n_impulses <= limits.max_impulses:
+            seeds.append(shaper)
+    return seeds
 
 
 def _evaluate(shaper, spectrum, max_smoothing, scv, limits):
@@ -149,6 +193,7 @@ def design_shaper(
     for grid in grids:
         count = min(grid.n_impulses, limits.max_impulses)
         seeds += [reduce_impulses(grid, c) for c in sorted({count, max(count - 1, 2)})]
+    seeds += _family_seeds(max_smoothing * (1.0 - 1e-9), scv, limits)
     seeds += [s.normalized() for s in starts if s.n_impulses <= limits.max_impulses]
     best = None
     for i, seed in enumerate(seeds):
@@ -161,10 +206,12 @@ def design_shaper(
         return None
     (score, _), shaper = best
     if score <= _ZERO:
+        # Least smoothing at zero score, every bin a margin under the threshold (so the
+        # firmware's clock cannot undo the zero): preferred whenever it keeps the zero.
         say("zero vibrations reached: least smoothing at zero")
         tighter = _polish(spectrum, shaper, max_smoothing, scv, limits, "smoothing")
         again = _evaluate(tighter, spectrum, max_smoothing, scv, limits)
-        if again is not None and again[0] <= _ZERO and again[1] < best[0][1]:
+        if again is not None and again[0] <= _ZERO:
             shaper = tighter
     return Shaper(shaper.amplitudes, shaper.times, name="designed")
 

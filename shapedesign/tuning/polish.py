@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..shaper import Shaper
-from .cone import LAST_AMPLITUDE
+from .cone import LAST_AMPLITUDE, ZERO_MARGIN
 from .score import SMOOTHING_ACCEL, PrinterSpectrum, vibration_curve, vibrations
 
 __all__ = ["polish"]
@@ -115,9 +115,11 @@ def polish(
         lbg.extend(np.broadcast_to(lo, expr.shape[0]).tolist())
         ubg.extend(np.broadcast_to(hi, expr.shape[0]).tolist())
 
+    # At zero score, every bin keeps the cone program's margin under the threshold.
+    level_one = ZERO_MARGIN if objective == "smoothing" else 1.0
     for i, term in enumerate(terms):
         ui = u[i * n_k : (i + 1) * n_k]
-        add(term - (ui + 1.0) ** 2, -np.inf, 0.0)
+        add(term - (ui + level_one) ** 2, -np.inf, 0.0)
         add(ca.sum1(ui) * (thr / total) + constant - w, -np.inf, 0.0)
     add(ca.sum1(a), 1.0, 1.0)
     d = t - centroid
