@@ -68,13 +68,14 @@ def main() -> None:
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
     counts = [int(w) for w in args.workers.split(",")]
-    print(f"cores: {engine.machine_cores()}, load average before: {os.getloadavg()}")
+    print(f"cores: {engine.machine_cores()}, load average before: {os.getloadavg()}", flush=True)
     warm_up()
     rows = []
     for n in sizes:
         specs = crane_specs(n)
         base_time, base = timed("in-process", lambda s=specs: run(s, workers=0))
         rows.append((n, "in-process", 0, base_time, True))
+        print(f"  {n} designs in-process: {base_time:.2f} s", flush=True)
         for w in counts:
             cold, table = timed("cold", lambda s=specs, w=w: run(s, workers=w))
             rows.append((n, "cluster, cold (start-up included)", w, cold, same(table, base)))
@@ -82,6 +83,7 @@ def main() -> None:
                 run(specs[:w], client=client)  # registers the warm-up plugin, as a session would
                 warm, table = timed("warm", lambda s=specs, c=client: run(s, client=c))
             rows.append((n, "cluster, warm", w, warm, same(table, base)))
+            print(f"  {n} designs, {w} workers: cold {cold:.2f} s, warm {warm:.2f} s", flush=True)
     print(f"load average after: {os.getloadavg()}\n")
     print(
         f"{'designs':>7}  {'engine':<34} {'workers':>7} {'time (s)':>9} {'designs/s':>10} "

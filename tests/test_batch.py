@@ -15,7 +15,7 @@ pq = pytest.importorskip("pyarrow.parquet")
 import shapedesign as sd  # noqa: E402
 from shapedesign.batch import ERROR, INVALID, ROW_COLUMNS, engine, plugin, rows, run, spec_key  # noqa: E402
 
-TIMING = ["solve_time", "wall_time"]
+TIMING = ["solve_time", "wall_time", "cpu_time"]
 
 
 def band(f, width=0.2, tolerance=0.05, **extra):
@@ -211,3 +211,24 @@ def test_design_chunk_is_plain_data():
     assert isinstance(row["shaper"]["times"], list)
     functools.reduce(lambda a, b: a, [row])  # picklable data only: no numpy scalars
     assert all(type(v) in (str, bool, int, float, dict, type(None)) for v in row.values())
+
+
+def test_a_busy_machine_keeps_the_batch_in_process(monkeypatch):
+    # The first item waits instead of computing (a core taken by other work looks the same
+    # from here: little CPU time per wall second), so however long the batch, no cluster.
+    import time
+
+    monkeypatch.setattr(engine, "machine_cores", lambda: 2)
+
+    def work(chunk):
+        if 0 in chunk:
+            time.sleep(0.2)
+        return [x * 2 for x in chunk]
+
+    results = {}
+
+    def done(chunk, rows):
+        results.update(zip(chunk, rows, strict=True))
+
+    rest = engine._probe(list(range(100)), work, done, None)
+    assert rest is None and results == {x: 2 * x for x in range(100)}

@@ -76,6 +76,7 @@ _DTYPES = {
     "insensitivity": float,
     "solve_time": float,
     "wall_time": float,
+    "cpu_time": float,
     "message": "string",
     "error": "string",
 }
@@ -133,8 +134,9 @@ def run(
     workers : int, optional
         Without a client: 0 designs in this process, ``n`` starts a local cluster of ``n``
         worker processes (one thread each); None chooses — in-process when the first design
-        suggests the batch takes less than :data:`IN_PROCESS_SECONDS`, else one worker per
-        core (:func:`machine_cores`).
+        suggests the batch takes less than :data:`IN_PROCESS_SECONDS` or the machine has no
+        idle core (:data:`~shapedesign.batch.engine.BUSY_SHARE`), else one worker per core
+        (:func:`machine_cores`).
     chunk_size : int, optional
         Specs per task (default: about four tasks per worker thread).
     out : str or os.PathLike, optional
@@ -162,7 +164,8 @@ def run(
         ``key``, ``status`` (a :class:`~shapedesign.DesignStatus` value, ``"invalid"`` or
         ``"error"``), ``success``, ``passed``, ``duration`` (s), ``n_impulses``,
         ``worst_vibration``, ``insensitivity``, ``solve_time`` (s, the designer's),
-        ``wall_time`` (s, on the worker), ``message``, ``error`` and ``shaper``
+        ``wall_time`` (s, on the worker), ``cpu_time`` (CPU s of the design), ``message``,
+        ``error`` and ``shaper``
         (``{"amplitudes": [...], "times": [...]}`` or None). ``df.attrs["engine"]`` says where
         it ran, ``df.attrs["designed"]`` how many rows this call designed.
 

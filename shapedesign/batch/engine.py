@@ -19,7 +19,13 @@ soon as it finishes (``distributed.as_completed``). Choices and the measurements
   :data:`CLUSTER_START_SECONDS` seconds. With no client and no worker count, the engine designs
   the first spec here, estimates the batch's work from it, and keeps going here unless the
   estimate exceeds :data:`IN_PROCESS_SECONDS` (where ``n`` workers break even: the work ``W``
-  satisfies ``W / n + start = W``, i.e. ``W = 2 start`` for two workers).
+  satisfies ``W / n + start = W``, i.e. ``W = 2 start`` for two workers). It also stays here
+  when that first design got less than :data:`BUSY_SHARE` of a core (its CPU time over its
+  wall time): the cores are taken by other work, and more local processes cannot design
+  faster. On a shared machine whose kernel groups CPU time by session
+  (``/proc/sys/kernel/sched_autogroup_enabled``) a session gets its share whatever number of
+  processes it runs: measured there, the workers' CPU time per design equals this process's
+  while their wall time only adds the cluster's overhead (``benchmarks/batch.py``).
 """
 
 from __future__ import annotations
@@ -36,6 +42,7 @@ __all__ = [
     "CHUNKS_PER_THREAD",
     "CLUSTER_START_SECONDS",
     "IN_PROCESS_SECONDS",
+    "BUSY_SHARE",
     "machine_cores",
     "local_client",
     "chunked",
@@ -48,6 +55,9 @@ CHUNKS_PER_THREAD = 4
 CLUSTER_START_SECONDS = 2.0
 #: Estimated work (seconds, in this process) below which a batch stays in-process.
 IN_PROCESS_SECONDS = 2 * CLUSTER_START_SECONDS
+#: Share of a core (CPU time / wall time of the first design) below which the machine counts
+#: as busy and the batch stays in-process.
+BUSY_SHARE = 0.5
 
 
 def machine_cores() -> int:
@@ -216,11 +226,12 @@ def _probe(items, work, done, warm) -> list | None:
         return None
     if warm is not None:
         warm()
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.thread_time()
     _run_in_process([items[:1]], work, done)
-    estimate = (time.perf_counter() - start) * (len(items) - 1)
+    wall = time.perf_counter() - start
+    estimate, share = wall * (len(items) - 1), (time.thread_time() - cpu) / max(wall, 1e-9)
     rest = items[1:]
-    if estimate < IN_PROCESS_SECONDS or not rest:
+    if estimate < IN_PROCESS_SECONDS or share < BUSY_SHARE or not rest:
         _run_in_process(chunked(rest, 1), work, done)
         return None
     return rest

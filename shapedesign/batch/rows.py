@@ -27,6 +27,7 @@ ROW_COLUMNS = (
     "insensitivity",
     "solve_time",
     "wall_time",
+    "cpu_time",
     "message",
     "error",
     "shaper",
@@ -76,12 +77,14 @@ def design_row(key: str, data: dict, label: str | None = None, insensitivity=Fal
     dict
         The :data:`ROW_COLUMNS`. ``insensitivity`` is the verifier's ``I(Vtol)`` of the first
         mode that has one (None without a band mode or when not asked for); ``shaper`` is
-        ``{"amplitudes": [...], "times": [...]}``; ``wall_time`` the seconds this row took.
+        ``{"amplitudes": [...], "times": [...]}``; ``wall_time`` the seconds this row took,
+        ``cpu_time`` the CPU seconds of its thread (less than ``wall_time`` on a machine busy
+        with other work).
     """
     from ..design import design
     from ..spec import ProblemError, parse_problem
 
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.thread_time()
     if set(data) == {UNBUILT}:
         return failure_row(key, INVALID, str(data[UNBUILT]))
     try:
@@ -94,6 +97,7 @@ def design_row(key: str, data: dict, label: str | None = None, insensitivity=Fal
         row = failure_row(key, ERROR, f"{type(exc).__name__}: {exc}")
         row["message"] = traceback.format_exc(limit=-3)
         row["wall_time"] = time.perf_counter() - start
+        row["cpu_time"] = time.thread_time() - cpu
         return row
     report, shaper = result.verification, result.shaper
     measured = {}
@@ -112,6 +116,7 @@ def design_row(key: str, data: dict, label: str | None = None, insensitivity=Fal
         "insensitivity": float(measured[min(measured)]) if measured else None,
         "solve_time": float(result.solve_time),
         "wall_time": time.perf_counter() - start,
+        "cpu_time": time.thread_time() - cpu,
         "message": str(result.message or ""),
         "error": None,
         "shaper": None if shaper is None else _shaper_dict(shaper),

@@ -37,6 +37,7 @@ def result_schema():
         "insensitivity": pa.float64(),
         "solve_time": pa.float64(),
         "wall_time": pa.float64(),
+        "cpu_time": pa.float64(),
         "message": pa.string(),
         "error": pa.string(),
         "shaper": pa.struct([("amplitudes", floats), ("times", floats)]),
