@@ -17,6 +17,8 @@ it prints, side by side from the same run:
   rate, e.g. a long-lived ``distributed.Client``), for each worker count.
 
 Every table is checked row for row against the in-process one (statuses and durations).
+Beside the wall-clock rate it prints the CPU seconds per design (the ``cpu_time`` column: the
+workers' own thread time) and the cores the run actually got (CPU seconds / wall seconds).
 The machine's other load goes straight into these figures: the script prints the load average
 before and after.
 """
@@ -61,6 +63,18 @@ def same(a, b) -> bool:
     )
 
 
+def cpu(table) -> float:
+    """CPU seconds the designs of a table used (their threads' time, on whichever worker)."""
+    return float(table["cpu_time"].sum())
+
+
+def _autogroup() -> str:
+    try:
+        return Path("/proc/sys/kernel/sched_autogroup_enabled").read_text().strip()
+    except OSError:
+        return "unknown"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="50,200", help="batch sizes, comma separated")
@@ -74,27 +88,36 @@ def main() -> None:
     for n in sizes:
         specs = crane_specs(n)
         base_time, base = timed("in-process", lambda s=specs: run(s, workers=0))
-        rows.append((n, "in-process", 0, base_time, True))
+        rows.append((n, "in-process", 0, base_time, True, cpu(base)))
         print(f"  {n} designs in-process: {base_time:.2f} s", flush=True)
         for w in counts:
             cold, table = timed("cold", lambda s=specs, w=w: run(s, workers=w))
-            rows.append((n, "cluster, cold (start-up included)", w, cold, same(table, base)))
+            rows.append(
+                (n, "cluster, cold (start-up included)", w, cold, same(table, base), cpu(table))
+            )
             with engine.local_client(w) as client:
                 run(specs[:w], client=client)  # registers the warm-up plugin, as a session would
                 warm, table = timed("warm", lambda s=specs, c=client: run(s, client=c))
-            rows.append((n, "cluster, warm", w, warm, same(table, base)))
+            rows.append((n, "cluster, warm", w, warm, same(table, base), cpu(table)))
             print(f"  {n} designs, {w} workers: cold {cold:.2f} s, warm {warm:.2f} s", flush=True)
     print(f"load average after: {os.getloadavg()}\n")
     print(
         f"{'designs':>7}  {'engine':<34} {'workers':>7} {'time (s)':>9} {'designs/s':>10} "
-        f"{'vs in-process':>13}  same rows"
+        f"{'vs in-process':>13} {'CPU s/design':>12} {'cores got':>9}  same rows"
     )
-    for n, label, w, seconds, ok in rows:
+    for n, label, w, seconds, ok, cpu_s in rows:
         base = next(r[3] for r in rows if r[0] == n and r[1] == "in-process")
         print(
             f"{n:>7}  {label:<34} {w or '-':>7} {seconds:>9.2f} {n / seconds:>10.2f} "
-            f"{base / seconds:>12.2f}x  {'yes' if ok else 'NO'}"
+            f"{base / seconds:>12.2f}x {cpu_s / n:>12.3f} {cpu_s / seconds:>9.2f}  "
+            f"{'yes' if ok else 'NO'}"
         )
+    print(
+        "\ncores got = CPU seconds of the designs / wall seconds: how much of the machine the "
+        "run had.\nWith session autogroups (kernel.sched_autogroup_enabled = "
+        f"{_autogroup()}) a busy machine gives a session its share whatever number of "
+        "processes it runs."
+    )
 
 
 if __name__ == "__main__":
