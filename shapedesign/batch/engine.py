@@ -106,11 +106,22 @@ def _client(client, workers: int):
         yield own
 
 
+# Dask settings of the local clusters this module starts (nannies pass them to their workers):
+# no statistical profiler (it samples the task thread every 10 ms for a dashboard that is
+# off) and a slower system monitor, so the workers' own bookkeeping takes less CPU.
+_QUIET_WORKERS = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.interval": "2s",
+}
+
+
 @contextlib.contextmanager
 def local_client(workers: int):
     """A client of a new ``distributed.LocalCluster``: ``workers`` processes, 1 thread each."""
     distributed = _require_distributed()
-    with warnings.catch_warnings():
+    import dask
+
+    with warnings.catch_warnings(), dask.config.set(_QUIET_WORKERS):
         # With the dashboard off the scheduler still serves /health on a port; another
         # cluster on the machine makes it pick a free one, which is fine.
         warnings.filterwarnings("ignore", message="Port .* is already in use")
