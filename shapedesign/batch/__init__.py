@@ -19,6 +19,19 @@ from collections.abc import Sequence
 from .engine import CLUSTER_START_SECONDS, IN_PROCESS_SECONDS, machine_cores
 from .rows import ERROR, INVALID, ROW_COLUMNS, design_chunk, failure_row, spec_key, warm_up
 
+# Names of the submodules, loaded on first use (small robustness studies need no Dask).
+_LAZY = {
+    "robustness": "montecarlo",
+    "PlantDistribution": "montecarlo",
+    "RobustnessResult": "montecarlo",
+    "load_sweep": "sweeps",
+    "parse_sweep": "sweeps",
+    "Sweep": "sweeps",
+    "schedule_from_table": "schedule",
+    "check_schedule": "schedule",
+    "ScheduleCheck": "schedule",
+}
+
 __all__ = [
     "run",
     "design_rows",
@@ -30,6 +43,7 @@ __all__ = [
     "CLUSTER_START_SECONDS",
     "IN_PROCESS_SECONDS",
     "read_table",
+    *_LAZY,
 ]
 
 
@@ -270,9 +284,8 @@ def design_rows(
 
 
 def __getattr__(name: str):
-    # robustness and schedules load on first use (they need no Dask for small runs).
-    if name in ("robustness", "PlantDistribution", "RobustnessResult"):
+    if name in _LAZY:
         import importlib
 
-        return getattr(importlib.import_module(".montecarlo", __name__), name)
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
     raise AttributeError(f"module 'shapedesign.batch' has no attribute {name!r}")
