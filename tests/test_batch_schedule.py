@@ -151,3 +151,11 @@ def test_c_table_lookup_matches_the_schedule(tmp_path, interpolation):
 def test_c_table_refuses_a_single_entry():
     with pytest.raises(ValueError, match="at least two entries"):
         generate_schedule_c(ShaperSchedule([1.0], [library.zv(1.0)]))
+
+
+def test_c_table_without_frequencies_has_no_frequency_function():
+    lengths = [2.0, 4.0]
+    schedule = ShaperSchedule(lengths, [library.zv(crane_hz(L)) for L in lengths])
+    code = generate_schedule_c(schedule, "plain", real="float")
+    assert "frequency" not in code.header + code.source
+    assert "static const float plain_times[PLAIN_N_ENTRIES][2]" in code.source

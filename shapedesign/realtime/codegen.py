@@ -244,6 +244,111 @@ def _c_rows(table, suffix: str) -> str:
     )
 
 
+def _schedule_interpolation(interpolation: str, name: str, real: str, m: int) -> str:
+    """C body of the lookup after bracketing: row ``j``, weight ``w`` of row ``j + 1``.
+
+    The same operations, in the same order, as ``ShaperSchedule._interpolate``.
+    """
+    return {
+        "impulse": f"""    for (i = 0; i < {m}u; ++i) {{
+        amplitudes[i] = (one - w) * {name}_amplitudes[j][i] + w * {name}_amplitudes[j + 1][i];
+        times[i] = (one - w) * {name}_times[j][i] + w * {name}_times[j + 1][i];
+    }}""",
+        "blend": f"""    for (i = 0; i < {m}u; ++i) {{
+        amplitudes[i] = (one - w) * {name}_amplitudes[j][i];
+        amplitudes[i + {m}u] = w * {name}_amplitudes[j + 1][i];
+        times[i] = {name}_times[j][i];
+        times[i + {m}u] = {name}_times[j + 1][i];
+    }}""",
+        "nearest": f"""    if (w >= (({real})0.5)) {{
+        j += 1u;
+    }}
+    for (i = 0; i < {m}u; ++i) {{
+        amplitudes[i] = {name}_amplitudes[j][i];
+        times[i] = {name}_times[j][i];
+    }}""",
+    }[interpolation]
+
+
+def _schedule_bracket(name: str, real: str, macro: str) -> str:
+    """C function bracketing a parameter in the table (bisection), as ``ShaperSchedule``."""
+    return f"""/* Lower entry j of the interval holding p (clipped), weight w of entry j + 1. */
+static size_t {name}_bracket({real} p, {real} *w)
+{{
+    size_t lo = 0u, hi = {macro}_N_ENTRIES - 1u;
+    if (!(p > {name}_parameters[0])) {{
+        *w = ({real})0;
+        return 0u;
+    }}
+    if (p >= {name}_parameters[hi]) {{
+        *w = ({real})1;
+        return hi - 1u;
+    }}
+    while (hi - lo > 1u) {{
+        const size_t mid = lo + (hi - lo) / 2u;
+        if ({name}_parameters[mid] <= p) {{
+            lo = mid;
+        }} else {{
+            hi = mid;
+        }}
+    }}
+    *w = (p - {name}_parameters[lo]) / ({name}_parameters[lo + 1u] - {name}_parameters[lo]);
+    return lo;
+}}
+"""
+
+
+def _schedule_frequency(schedule, name: str, real: str, suffix: str) -> tuple[str, str, str]:
+    """Declaration, table and function of the mode frequency (empty without frequencies)."""
+    if schedule.frequencies is None:
+        return "", "", ""
+    macro = name.upper()
+    f_decl = (
+        f"\n/* Mode frequency in Hz at `parameter` (linear between entries, clipped). */\n"
+        f"{real} {name}_frequency({real} parameter);\n"
+    )
+    frequency_table = (
+        f"\nstatic const {real} {name}_frequencies[{macro}_N_ENTRIES] = {{\n    "
+        + ",\n    ".join(_literal(f, suffix) for f in schedule.frequencies)
+        + "\n};\n"
+    )
+    frequency_fn = f"""
+{real} {name}_frequency({real} parameter)
+{{
+    {real} w;
+    const size_t j = {name}_bracket(parameter, &w);
+    return {name}_frequencies[j] + w * ({name}_frequencies[j + 1] - {name}_frequencies[j]);
+}}
+"""
+    return f_decl, frequency_table, frequency_fn
+
+
+def _schedule_header(banner: str, name: str, real: str, entries: int, width: int, f_decl: str):
+    """Header text of :func:`generate_schedule_c`."""
+    macro = name.upper()
+    return f"""{banner}#ifndef {macro}_H
+#define {macro}_H
+
+#ifdef __cplusplus
+extern "C" {{
+#endif
+
+#define {macro}_N_ENTRIES {entries}u
+#define {macro}_N_IMPULSES {width}u
+
+/* Impulses of the scheduled shaper at `parameter` (clipped to the table): amplitudes and
+ * times in seconds, {macro}_N_IMPULSES each; padding impulses have amplitude 0. */
+void {name}_lookup({real} parameter, {real} amplitudes[{macro}_N_IMPULSES],
+    {real} times[{macro}_N_IMPULSES]);
+{f_decl}
+#ifdef __cplusplus
+}}
+#endif
+
+#endif /* {macro}_H */
+"""
+
+
 def generate_schedule_c(schedule, name: str = "shaper_schedule", real: str = "double"):
     """C99 table and lookup of a :class:`~shapedesign.realtime.ShaperSchedule`.
 
@@ -288,78 +393,15 @@ def generate_schedule_c(schedule, name: str = "shaper_schedule", real: str = "do
     amps, times = schedule._amps, schedule._times
     m = amps.shape[1]
     width = 2 * m if schedule.interpolation == "blend" else m
-    interp = {
-        "impulse": f"""    for (i = 0; i < {m}u; ++i) {{
-        amplitudes[i] = (one - w) * {name}_amplitudes[j][i] + w * {name}_amplitudes[j + 1][i];
-        times[i] = (one - w) * {name}_times[j][i] + w * {name}_times[j + 1][i];
-    }}""",
-        "blend": f"""    for (i = 0; i < {m}u; ++i) {{
-        amplitudes[i] = (one - w) * {name}_amplitudes[j][i];
-        amplitudes[i + {m}u] = w * {name}_amplitudes[j + 1][i];
-        times[i] = {name}_times[j][i];
-        times[i + {m}u] = {name}_times[j + 1][i];
-    }}""",
-        "nearest": f"""    if (w >= (({real})0.5)) {{
-        j += 1u;
-    }}
-    for (i = 0; i < {m}u; ++i) {{
-        amplitudes[i] = {name}_amplitudes[j][i];
-        times[i] = {name}_times[j][i];
-    }}""",
-    }[schedule.interpolation]
-    has_f = schedule.frequencies is not None
+    interp = _schedule_interpolation(schedule.interpolation, name, real, m)
     one = "" if schedule.interpolation == "nearest" else f"    const {real} one = ({real})1;\n"
-    f_decl = (
-        f"\n/* Mode frequency in Hz at `parameter` (linear between entries, clipped). */\n"
-        f"{real} {name}_frequency({real} parameter);\n"
-        if has_f
-        else ""
-    )
+    f_decl, frequency_table, frequency_fn = _schedule_frequency(schedule, name, real, suffix)
     banner = (
         f"/* Shaper schedule '{name}': {p.size} entries on [{float(p[0])!r}, {float(p[-1])!r}], "
         f"interpolation '{schedule.interpolation}'.\n"
         " * Generated by shapedesign from a sweep table; do not edit.\n */\n"
     )
-    header = f"""{banner}#ifndef {macro}_H
-#define {macro}_H
-
-#ifdef __cplusplus
-extern "C" {{
-#endif
-
-#define {macro}_N_ENTRIES {p.size}u
-#define {macro}_N_IMPULSES {width}u
-
-/* Impulses of the scheduled shaper at `parameter` (clipped to the table): amplitudes and
- * times in seconds, {macro}_N_IMPULSES each; padding impulses have amplitude 0. */
-void {name}_lookup({real} parameter, {real} amplitudes[{macro}_N_IMPULSES],
-    {real} times[{macro}_N_IMPULSES]);
-{f_decl}
-#ifdef __cplusplus
-}}
-#endif
-
-#endif /* {macro}_H */
-"""
-    frequency_table = (
-        f"\nstatic const {real} {name}_frequencies[{macro}_N_ENTRIES] = {{\n    "
-        + ",\n    ".join(_literal(f, suffix) for f in schedule.frequencies)
-        + "\n};\n"
-        if has_f
-        else ""
-    )
-    frequency_fn = (
-        f"""
-{real} {name}_frequency({real} parameter)
-{{
-    {real} w;
-    const size_t j = {name}_bracket(parameter, &w);
-    return {name}_frequencies[j] + w * ({name}_frequencies[j + 1] - {name}_frequencies[j]);
-}}
-"""
-        if has_f
-        else ""
-    )
+    header = _schedule_header(banner, name, real, p.size, width, f_decl)
     source = f"""{banner}#include <stddef.h>
 #include "{name}.h"
 
@@ -375,30 +417,7 @@ static const {real} {name}_times[{macro}_N_ENTRIES][{m}] = {{
     {_c_rows(times, suffix)}
 }};
 {frequency_table}
-/* Lower entry j of the interval holding p (clipped) and the weight w of entry j + 1. */
-static size_t {name}_bracket({real} p, {real} *w)
-{{
-    size_t lo = 0u, hi = {macro}_N_ENTRIES - 1u;
-    if (!(p > {name}_parameters[0])) {{
-        *w = ({real})0;
-        return 0u;
-    }}
-    if (p >= {name}_parameters[hi]) {{
-        *w = ({real})1;
-        return hi - 1u;
-    }}
-    while (hi - lo > 1u) {{
-        const size_t mid = lo + (hi - lo) / 2u;
-        if ({name}_parameters[mid] <= p) {{
-            lo = mid;
-        }} else {{
-            hi = mid;
-        }}
-    }}
-    *w = (p - {name}_parameters[lo]) / ({name}_parameters[lo + 1u] - {name}_parameters[lo]);
-    return lo;
-}}
-
+{_schedule_bracket(name, real, macro)}
 void {name}_lookup({real} parameter, {real} amplitudes[{macro}_N_IMPULSES],
     {real} times[{macro}_N_IMPULSES])
 {{
