@@ -9,50 +9,23 @@ numbers come from :mod:`shapedesign.sensitivity`; nothing here re-derives them.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-
 import numpy as np
 
-from .sensitivity import (
-    check_damping_ratio,
-    check_frequency,
-    sensitivity_curve,
-    sensitivity_surface,
-)
-from .shaper import Shaper
+from ._checks import check_frequency
+from .responses import ShapedResponse, as_shaper, as_shapers, shaped_response, shaper_labels
+from .sensitivity import sensitivity_curve, sensitivity_surface
 
-__all__ = ["plot_sensitivity", "plot_sensitivity_surface", "plot_shaped_response"]
+__all__ = [
+    "plot_sensitivity",
+    "plot_sensitivity_surface",
+    "plot_shaped_response",
+    "plot_response",
+    "plot_design",
+    "plot_command",
+    "plot_inputs",
+]
 
 SURFACE_KINDS = ("heatmap", "surface")
-
-
-def _as_shaper(obj, name: str = "shaper") -> Shaper:
-    if isinstance(obj, Shaper):
-        return obj
-    inner = getattr(obj, "shaper", None)
-    if isinstance(inner, Shaper):
-        return inner
-    raise TypeError(f"{name} must be a Shaper or have a .shaper attribute, got {obj!r}")
-
-
-def _as_shapers(shapers) -> list[Shaper]:
-    if isinstance(shapers, Shaper) or hasattr(shapers, "shaper"):
-        return [_as_shaper(shapers)]
-    if not isinstance(shapers, Iterable):
-        raise TypeError(f"shapers must be a Shaper or a sequence of them, got {shapers!r}")
-    out = [_as_shaper(s, f"shapers[{i}]") for i, s in enumerate(shapers)]
-    if not out:
-        raise ValueError("shapers must not be empty")
-    return out
-
-
-def _labels(shapers, labels):
-    if labels is None:
-        return [s.name or f"shaper {i + 1}" for i, s in enumerate(shapers)]
-    labels = list(labels)
-    if len(labels) != len(shapers):
-        raise ValueError(f"labels must have one entry per shaper, got {len(labels)}")
-    return labels
 
 
 def _axes(ax, **subplot_kw):
@@ -114,8 +87,8 @@ def plot_sensitivity(
     matplotlib.figure.Figure
         One line per shaper, plus one for ``tolerance`` when given.
     """
-    items = _as_shapers(shapers)
-    names = _labels(items, labels)
+    items = as_shapers(shapers)
+    names = shaper_labels(items, labels)
     f = _frequency_grid(frequencies, frequency_range, n_points)
     scale = 100.0 if percent else 1.0
     if design_frequency is not None:
@@ -170,7 +143,7 @@ def plot_sensitivity_surface(
     """
     if kind not in SURFACE_KINDS:
         raise ValueError(f"kind must be one of {SURFACE_KINDS}, got {kind!r}")
-    s = _as_shaper(shaper)
+    s = as_shaper(shaper)
     f, z, v = sensitivity_surface(s, frequencies, damping_ratios)
     scale = 100.0 if percent else 1.0
     vlabel = "Residual vibration (%)" if percent else "Residual vibration V"
@@ -195,49 +168,27 @@ def plot_sensitivity_surface(
 
 
 def plot_shaped_response(
-    shapers,
-    frequency: float,
-    damping_ratio: float = 0.0,
-    *,
-    plant_frequency: float | None = None,
-    plant_damping_ratio: float | None = None,
-    command=None,
-    sample_time: float | None = None,
-    duration: float | None = None,
-    show_unshaped: bool = True,
-    plant=None,
-    labels=None,
-    axes=None,
+    shapers, frequency: float, damping_ratio: float = 0.0, *, axes=None, **options
 ):
     """Shaped commands and a damped second-order plant's responses (seed Fig. 9.11, 9.15).
+
+    Computes :func:`shapedesign.responses.shaped_response` and draws it with
+    :func:`plot_response`.
 
     Parameters
     ----------
     shapers : Shaper, result with ``.shaper``, or sequence of them
+        The shapers to compare.
     frequency : float
-        Plant natural frequency in Hz (the model the shapers were designed for); sets the
-        default sample time and duration.
+        Plant natural frequency in Hz (the model the shapers were designed for).
     damping_ratio : float
         Plant damping ratio.
-    plant_frequency, plant_damping_ratio : float, optional
-        The real plant, when it differs from the model (Fig. 9.15 b: a 30 % frequency error).
-    command : array_like, shape (n,), optional
-        Baseline command sampled at ``sample_time``, held at its last value; default a unit
-        step.
-    sample_time : float, optional
-        Seconds; default 1/500 of the plant period.
-    duration : float, optional
-        Length of the plot in seconds; default the command, the longest shaper and four plant
-        periods.
-    show_unshaped : bool
-        Also draw the unshaped command and its response.
-    plant : shapedesign.plants.Plant, optional
-        A single-input plant to drive instead of the spring-mass
-        :class:`~shapedesign.plants.SpringMass` of ``plant_frequency`` and
-        ``plant_damping_ratio``; its first output is drawn.
-    labels : sequence of str, optional
     axes : (Axes, Axes), optional
         Axes for the commands and for the responses.
+    **options
+        The keyword arguments of :func:`~shapedesign.responses.shaped_response`:
+        ``plant_frequency``, ``plant_damping_ratio``, ``command``, ``sample_time``,
+        ``duration``, ``show_unshaped``, ``plant``, ``labels``.
 
     Returns
     -------
@@ -245,57 +196,179 @@ def plot_shaped_response(
         Top axes: the commands; bottom axes: the plant positions. One line per shaper on each
         (plus the unshaped case when ``show_unshaped``).
     """
+    return plot_response(shaped_response(shapers, frequency, damping_ratio, **options), axes)
+
+
+def plot_response(data: ShapedResponse, axes=None):
+    """Draw shaped commands (top) and the plant's responses (bottom).
+
+    Parameters
+    ----------
+    data : ShapedResponse
+        From :func:`shapedesign.responses.shaped_response`.
+    axes : (Axes, Axes), optional
+        Axes for the commands and for the responses.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     import matplotlib.pyplot as plt
 
-    from .plants import SpringMass, simulate
-
-    items = _as_shapers(shapers)
-    names = _labels(items, labels)
-    f_plant = float(check_frequency(frequency if plant_frequency is None else plant_frequency))
-    z_plant = float(
-        check_damping_ratio(damping_ratio if plant_damping_ratio is None else plant_damping_ratio)
-    )
-    check_frequency(frequency)
-    check_damping_ratio(damping_ratio)
-    if plant is None:
-        plant = SpringMass(f_plant, z_plant)
-        title = f"Spring-mass plant {f_plant:g} Hz, ζ = {z_plant:g}"
-    else:
-        title = type(plant).__name__
-    dt = 1.0 / (500.0 * f_plant) if sample_time is None else float(sample_time)
-    if not np.isfinite(dt) or dt <= 0:
-        raise ValueError(f"sample_time must be finite and > 0 s, got {sample_time!r}")
-    u = np.ones(1) if command is None else np.asarray(command, dtype=float).ravel()
-    if u.size == 0:
-        raise ValueError("command must not be empty")
-    if duration is None:
-        duration = u.size * dt + max(s.duration for s in items) + 4.0 / f_plant
-    n = int(np.ceil(float(duration) / dt)) + 1
-    t = np.arange(n) * dt
-
-    def padded(x):
-        x = x[:n]
-        return np.concatenate([x, np.full(n - x.size, x[-1])])
-
-    cases = [(padded(s.shape(u, dt)), name) for s, name in zip(items, names, strict=True)]
-    if show_unshaped:
-        cases.insert(0, (padded(u), "unshaped"))
     if axes is None:
         fig, (ax_u, ax_y) = plt.subplots(2, 1, sharex=True)
     else:
         ax_u, ax_y = axes
         fig = ax_u.figure
-    for shaped, name in cases:
+    t = data.time
+    for shaped, response, name in zip(data.commands, data.outputs, data.labels, strict=True):
         style = {"color": "0.5", "linestyle": ":"} if name == "unshaped" else {}
         ax_u.step(t, shaped, where="post", label=name, **style)
-        # Exact zero-order-hold response of the linear plant to the sampled command.
-        response = simulate(plant, shaped, t).outputs[:, 0]
         ax_y.plot(t, response, label=name, **style)
     ax_u.set_ylabel("Command")
     ax_u.legend()
     ax_y.set_ylabel("Position (command units)")
     ax_y.set_xlabel("Time (s)")
-    ax_y.set_title(title, fontsize="medium")
+    ax_y.set_title(data.title, fontsize="medium")
     for ax in (ax_u, ax_y):
         ax.grid(True, alpha=0.3)
+    return fig
+
+
+def plot_design(shaper, spec, response: ShapedResponse):
+    """Sensitivity over each mode's band (top) and the shaped step response (bottom).
+
+    Each mode's curve is drawn at its highest damping ratio, its band shaded (a single
+    frequency marked by a dotted line); a measured spectrum is drawn, scaled, behind the curves.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The designed shaper.
+    spec : ShaperSpec
+        The problem it was designed for (modes, bands, spectrum, name).
+    response : ShapedResponse
+        The step response to draw below, e.g. :func:`shapedesign.responses.design_response`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(8, 9))
+    grid = fig.add_gridspec(3, 1, height_ratios=[1.2, 1, 1])
+    ax_v = fig.add_subplot(grid[0])
+    lo, hi = spec.lowest_frequency, spec.highest_frequency
+    f = np.linspace(0.5 * lo, 1.5 * hi, 1500)
+    if spec.spectrum is not None and spec.spectrum.frequencies:
+        sf = np.asarray(spec.spectrum.frequencies)
+        w = np.asarray(spec.spectrum.weights)
+        ax_v.fill_between(sf, 100.0 * w / w.max(), color="0.85", label="spectrum (scaled)")
+    for i, mode in enumerate(spec.modes):
+        z = mode.damping_range[1]
+        label = f"mode {i} (ζ = {z:g})"
+        plot_sensitivity(
+            shaper, f, damping_ratio=z, tolerance=mode.tolerance, labels=[label], ax=ax_v
+        )
+        f_lo, f_hi = mode.frequency_range
+        if f_hi > f_lo:
+            ax_v.axvspan(f_lo, f_hi, color=f"C{i}", alpha=0.12)
+        else:
+            ax_v.axvline(f_lo, color=f"C{i}", linestyle=":")
+    if not spec.modes:
+        plot_sensitivity(shaper, f, labels=["undamped"], ax=ax_v)
+    shaded = " (shaded: each mode's band)" if spec.modes else " against the measured spectrum"
+    ax_v.set_title(f"{spec.name or 'shaper'}: residual vibration{shaded}")
+    plot_response(response, axes=(fig.add_subplot(grid[1]), fig.add_subplot(grid[2])))
+    fig.tight_layout()
+    return fig
+
+
+def plot_command(time, command, outputs, output_names, *, target, input_name, title):
+    """A command ``u(t)`` (top) and the simulated plant outputs (bottom).
+
+    Parameters
+    ----------
+    time : ndarray, shape (n,)
+        Seconds.
+    command : ndarray, shape (n,)
+        The input at those times (drawn held between them).
+    outputs : ndarray, shape (n, n_outputs)
+        The simulated outputs.
+    output_names : sequence of str
+        One legend entry per output.
+    target : float
+        The move's goal, drawn dashed.
+    input_name : str
+        The input's name, for the top axis.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    fig, (ax_u, ax_y) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+    ax_u.plot(time, command, drawstyle="steps-post")
+    ax_u.set_ylabel(f"input {input_name}")
+    ax_u.set_title(title)
+    for k, name in enumerate(output_names):
+        ax_y.plot(time, outputs[:, k], label=name)
+    ax_y.axhline(target, color="0.5", linestyle="--", label="target")
+    ax_y.set_xlabel("Time (s)")
+    ax_y.legend()
+    for ax in (ax_u, ax_y):
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def plot_inputs(shapers, spec, frequencies, curves):
+    """A multi-input design: each mode's joint vibration (top), each input's impulses (bottom).
+
+    Each mode's band is shaded (a single frequency marked by a dotted line); the impulses of
+    input ``j`` are drawn as stems, slightly offset so that shared times stay visible.
+
+    Parameters
+    ----------
+    shapers : sequence of Shaper
+        One per input.
+    spec : ShaperSpec
+        The problem (modes, bands, tolerances, name).
+    frequencies : ndarray, shape (n,)
+        Hz, from :func:`shapedesign.responses.input_curves`.
+    curves : sequence of ndarray, shape (n,)
+        Each mode's joint ``V`` at its highest damping ratio.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    fig, (ax_v, ax_a) = plt.subplots(2, 1, figsize=(8, 7), height_ratios=[1.3, 1])
+    for i, (mode, v) in enumerate(zip(spec.modes, curves, strict=True)):
+        z = mode.damping_range[1]
+        ax_v.plot(frequencies, 100.0 * v, color=f"C{i}", label=f"mode {i} (ζ = {z:g})")
+        f_lo, f_hi = mode.frequency_range
+        if f_hi > f_lo:
+            ax_v.axvspan(f_lo, f_hi, color=f"C{i}", alpha=0.12)
+        else:
+            ax_v.axvline(f_lo, color=f"C{i}", linestyle=":")
+        if mode.tolerance is not None:
+            ax_v.axhline(100.0 * mode.tolerance, color=f"C{i}", linestyle="--", linewidth=0.8)
+    ax_v.set(xlabel="Frequency (Hz)", ylabel="Residual vibration (%)", ylim=(0, None))
+    ax_v.set_title(f"{spec.name or 'shapers'}: joint residual vibration of {len(shapers)} inputs")
+    ax_v.legend()
+    span = max(max(s.duration for s in shapers), 1e-9)
+    for j, s in enumerate(shapers):
+        t = s.times + (j - (len(shapers) - 1) / 2) * 0.006 * span
+        ax_a.stem(t, s.amplitudes, linefmt=f"C{j}-", markerfmt=f"C{j}o", label=f"input {j}")
+    ax_a.axhline(0.0, color="0.5", linewidth=0.6)
+    ax_a.set(xlabel="Time (s)", ylabel="Amplitude")
+    ax_a.legend()
+    fig.tight_layout()
     return fig

@@ -361,12 +361,12 @@ def test_solve_plot_is_a_png_and_a_failed_plot_leaves_no_files(tmp_path, monkeyp
     png.unlink()
     out.unlink()
 
-    import shapedesign.cli as cli
+    from shapedesign.cli.kinds import KINDS
 
-    def broken(shaper, spec):
+    def broken(result, spec):
         raise RuntimeError("figure failed")
 
-    monkeypatch.setattr(cli, "solution_figure", broken)
+    monkeypatch.setattr(KINDS["shaper"], "figure", broken)
     failed = run("solve", problem, "--plot", png, "--json", out)
     assert failed.exit_code == 3
     assert "internal error: RuntimeError: figure failed" in failed.stderr

@@ -89,8 +89,18 @@ class DesignResult:
         return max(s.duration for s in self.shapers)
 
     def to_dict(self) -> dict:
-        """Plain data for JSON: status, success, shaper, duration, verification, timings."""
-        ver = self.verification
+        """The JSON form of a design result (design.md §3; ``solve --json`` writes it).
+
+        Keys: ``status``, ``success``, ``message``, ``shaper`` ({amplitudes, times} or
+        ``None``), ``shapers`` (one per input; ``[shaper]`` for a single input), ``duration``
+        (s, the longest input's, or ``None``), ``objective_value``, ``verification`` ({passed,
+        worst_vibration, checks, ...} without the shapers, or ``None``), ``solve_time`` (s),
+        ``backend`` and ``statistics``.
+        """
+        ver = None if self.verification is None else self.verification.to_dict()
+        if ver is not None:
+            ver.pop("shaper", None)  # the result's own "shaper" entry holds it
+            ver.pop("shapers", None)  # ... and its "shapers" entry (multi-input)
         return {
             "status": self.status.value,
             "success": self.success,
@@ -98,9 +108,9 @@ class DesignResult:
             "shaper": None if self.shaper is None else self.shaper.to_dict(),
             "shapers": [s.to_dict() for s in self.shapers],
             "duration": None if self.shaper is None else self.duration,
-            "objective_value": self.objective_value,
-            "verification": None if ver is None else ver.to_dict(),
-            "solve_time": self.solve_time,
+            "objective_value": float(self.objective_value),
+            "verification": ver,
+            "solve_time": float(self.solve_time),
             "backend": self.backend,
             "statistics": dict(self.statistics),
         }

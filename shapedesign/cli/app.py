@@ -1,4 +1,7 @@
-"""The ``shapedesign`` command line: thin glue around load -> design -> verify -> report / write.
+"""The ``shapedesign`` commands: thin glue around load -> solve -> report / write.
+
+Each problem kind's handler (:mod:`.kinds`) does the work; this module declares the commands and
+their options.
 
 Exit codes (design.md §3): 0 success; 1 infeasible, solver failure or verification failed;
 2 bad input, with one message naming the file, the field (and its line when known) and what was
@@ -19,31 +22,12 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from . import __version__
-from .cli_support import (
-    EXIT_FAILED,
-    EXIT_OK,
-    InputError,
-    err,
-    find_problems_dir,
-    guard,
-    impulse_table,
-    inputs_figure,
-    load_input_shapers,
-    load_shaper_file,
-    load_spec,
-    out,
-    output_plan,
-    plot_formats,
-    print_shapers,
-    print_verification,
-    result_to_dict,
-    solution_figure,
-    status_text,
-    use_agg,
-    verification_json,
-    write_outputs,
-)
+from .. import __version__
+from .errors import EXIT_FAILED, EXIT_OK, InputError, guard
+from .inputs import find_problems_dir, load_input_shapers, load_shaper_file, shaper_format
+from .kinds import KINDS, load_problem_file, load_shaper_problem, solve_with_progress
+from .output import emit, err, out, output_plan, plot_formats, use_agg, write_outputs
+from .reports import impulse_table, print_shapers, print_verification
 
 __all__ = ["app", "main", "InputError", "find_problems_dir"]
 
@@ -83,73 +67,28 @@ def solve(
     ] = None,
     debug: Debug = False,
 ):
-    """Design the shaper a problem file asks for, verify it and report."""
+    """Solve the problem a file describes (a shaper, or a command), verify it and report."""
     with guard(debug):
         plan, to = output_plan(
             [problem], json=("--json", json_out), plot=("--plot", plot, plot_formats())
         )
-        spec = load_spec(problem, allow_command=True, plan=plan)
+        kind, spec = load_problem_file(problem, plan)
         if backend is not None:
-            from . import solvers as backends
-
-            if backend not in backends.available():
-                names = ", ".join(backends.available())
-                raise InputError(f"--backend {backend}: expected one of {names}")
-            spec = spec.model_copy(
-                update={"solver": spec.solver.model_copy(update={"backend": backend})}
-            )
-        if memory_limit is not None and spec.kind != "command":
+            spec = kind.with_backend(spec, _known_backend(backend))
+        if memory_limit is not None and kind.name != "command":
             spec = _with_memory_limit(spec, memory_limit)
-        if spec.kind == "command":
-            raise typer.Exit(_solve_command(spec, problem, plan, to))
-        result = _design(spec, problem, backend)
-        report = result.verification  # design() attaches it whenever there is a shaper
-        out.print(f"problem {problem} ({spec.name or 'unnamed'}): objective {spec.objective}")
-        if spec.description:
-            out.print(f"  {spec.description}", markup=False)
-        line = f"status {status_text(result.status)}"
-        line += f", backend {result.backend}, solve time {result.solve_time:.3f} s"
-        out.print(line, markup=False)
-        if result.message:
-            out.print(f"  {result.message}", markup=False)
-        if result.shaper is not None:
-            print_shapers(result.shapers, spec.sample_time)  # titles: count, duration
-        if report is not None:
-            print_verification(spec, report)
+        result = solve_with_progress(kind, spec, problem, backend)
+        kind.report(result, spec, problem)
         # Build everything first, then write all or nothing: a plot that fails leaves no JSON.
-        data = figure = None
-        if json_out is not None:
-            data = result_to_dict(result, spec, problem)
-        if plot is not None and result.shaper is not None and spec.inputs > 1:
-            figure = inputs_figure(result.shapers, spec)
-        elif plot is not None and result.shaper is not None:
-            figure = solution_figure(result.shaper, spec)
+        data = None if json_out is None else kind.to_dict(result, spec, problem)
+        figure = None
+        if plot is not None:
+            use_agg()
+            figure = kind.figure(result, spec)
         write_outputs(plan, (to["json"], data), (to["plot"], figure))
         if plot is not None and figure is None:
-            err.print(f"no shaper to plot; {plot} not written")
-        ok = bool(result.success) and report is not None and report.passed
-        raise typer.Exit(EXIT_OK if ok else EXIT_FAILED)
-
-
-def _solve_command(spec, problem: Path, plan, to) -> int:
-    from .cli_support import command_figure, command_result_to_dict, print_command
-    from .command_spec import solve_command
-
-    with err.status(f"solving {problem.name} ...", spinner="dots"):
-        try:
-            result = solve_command(spec)
-        except ValueError as exc:
-            # time_optimal raises for arguments it cannot use: an unknown solver.backend (a
-            # --backend option was checked above).
-            where = "field solver.backend: " if str(exc).startswith("backend") else ""
-            raise InputError(f"{problem}: {where}{exc}") from exc
-    print_command(result, spec, problem)
-    data = command_result_to_dict(result, spec, problem) if to["json"] is not None else None
-    figure = command_figure(result, spec) if to["plot"] is not None and result.success else None
-    write_outputs(plan, (to["json"], data), (to["plot"], figure))
-    if to["plot"] is not None and figure is None:
-        err.print(f"no command to plot; {to['plot'].path} not written")
-    return EXIT_OK if result.success else EXIT_FAILED
+            err.print(f"no {kind.name} to plot; {plot} not written")
+        raise typer.Exit(EXIT_OK if kind.succeeded(result) else EXIT_FAILED)
 
 
 def _with_memory_limit(spec, memory_limit: float):
@@ -161,20 +100,12 @@ def _with_memory_limit(spec, memory_limit: float):
     return spec.model_copy(update={"resources": limited})
 
 
-def _design(spec, problem: Path, backend: str | None = None):
-    from .design import design
+def _known_backend(name: str) -> str:
+    from .. import solvers
 
-    with err.status(f"designing {problem.name} ...", spinner="dots"):
-        try:
-            return design(spec)
-        except (KeyError, ValueError) as exc:
-            # The designer raises for a spec it cannot use (e.g. a linear-only backend for a
-            # problem with cones): name the option or field that chose the backend.
-            if not str(exc).startswith("backend"):
-                raise InputError(f"{problem}: {exc}") from exc
-            if backend is not None:
-                raise InputError(f"--backend {backend}: {problem}: {exc}") from exc
-            raise InputError(f"{problem}: field solver.backend: {exc}") from exc
+    if name not in solvers.available():
+        raise InputError(f"--backend {name}: expected one of {', '.join(solvers.available())}")
+    return name
 
 
 @app.command()
@@ -204,24 +135,23 @@ def verify(
         if firmware is not None and fmt is not None:
             raise InputError("--firmware and --format: give one of them")
         if firmware is not None:
-            from .cli_support import shaper_format
-            from .firmware import TARGETS
+            from ..firmware import TARGETS
 
             fmt = shaper_format(firmware, "--firmware")
             if fmt not in TARGETS:
                 raise InputError(f"--firmware {firmware}: expected one of {', '.join(TARGETS)}")
         shaper, data = load_shaper_file(shaper_file, fmt, axis)
         if problem is not None:
-            spec = load_spec(problem, plan=plan)
+            spec = load_shaper_problem(problem, plan)
         else:
             echoed = (data or {}).get("problem")
             echoed = echoed.get("spec") if isinstance(echoed, dict) else None
             if not isinstance(echoed, dict):
                 raise InputError(f"{shaper_file}: no problem given and none echoed in the file")
-            from .spec import parse_problem
+            from ..spec import parse_problem
 
             spec = parse_problem(echoed, path=f"{shaper_file} (field problem.spec)")
-        from .verify import verify as run_verify
+        from ..verify import verify as run_verify
 
         shapers = [shaper]
         if spec.inputs > 1:
@@ -232,7 +162,9 @@ def verify(
         print_verification(spec, report)
         data = None
         if json_out is not None:
-            data = {"verification": verification_json(report), "shaper": shaper.to_dict()}
+            data = {"verification": report.to_dict(), "shaper": shaper.to_dict()}
+            data["verification"].pop("shaper", None)  # the file's own entries hold them
+            data["verification"].pop("shapers", None)
             data["shapers"] = [s.to_dict() for s in shapers]
             data["duration"] = max(s.duration for s in shapers)
         write_outputs(plan, (to["json"], data))
@@ -255,8 +187,8 @@ def library_shaper(
     """Print a closed-form library shaper (and write it with --json)."""
     with guard(debug):
         plan, to = output_plan(json=("--json", json_out))
-        from .library import get_shaper
-        from .sensitivity import insensitivity, residual_vibration
+        from ..library import get_shaper
+        from ..sensitivity import insensitivity, residual_vibration
 
         params = {"frequency": frequency, "damping_ratio": damping_ratio}
         extra = {"tolerance": tolerance, "negative": negative, "n": n}
@@ -271,7 +203,8 @@ def library_shaper(
         out.print(impulse_table(s))
         out.print(
             f"{s.name or name} at {frequency:g} Hz, damping ratio {damping_ratio:g}: duration "
-            f"{s.duration:.6g} s, V(f) = {v0:.3g}, I({vtol:g}) = {ins:.4f}"
+            f"{s.duration:.6g} s, V(f) = {v0:.3g}, I({vtol:g}) = {ins:.4f}",
+            markup=False,
         )
         if ins == 0.0:
             out.print(
@@ -290,7 +223,7 @@ def list_all(debug: Debug = False):
         if folder is None:
             out.print("no problems/ folder found (looked in $SHAPEDESIGN_PROBLEMS, ./problems)")
         else:
-            from .spec import ProblemError
+            from ..spec import ProblemError
 
             table = Table(title=f"Problems in {folder}")
             for col in ("file", "name", "objective", "modes (Hz)"):
@@ -299,22 +232,14 @@ def list_all(debug: Debug = False):
             for path in paths:
                 shown = str(path.relative_to(folder))
                 try:
-                    spec = load_spec(path, allow_command=True)
+                    kind, spec = load_problem_file(path)
                 except ProblemError as exc:
                     table.add_row(shown, "-", "INVALID", str(exc))
                     continue
-                if spec.kind == "command":
-                    plant = spec.plant.type.replace("_", "-")
-                    table.add_row(shown, spec.name, "time-optimal command", f"plant {plant}")
-                    continue
-                bands = ", ".join(
-                    f"{lo:g}" if lo == hi else f"{lo:g}-{hi:g}"
-                    for lo, hi in (m.frequency_range for m in spec.modes)
-                )
-                table.add_row(shown, spec.name, spec.objective, bands or "spectrum")
+                table.add_row(shown, spec.name, *kind.describe(spec))
             out.print(table)
-        from .library import SHAPERS
-        from .sensitivity import insensitivity
+        from ..library import SHAPERS
+        from ..sensitivity import insensitivity
 
         table = Table(title="Library shapers at 1 Hz, damping ratio 0")
         for col in ("name", "impulses", "duration (s)", "I(5%)", "positive", "source"):
@@ -344,26 +269,11 @@ def schema(
     """Print the JSON Schema of a problem file (for editor completion)."""
     with guard(debug):
         plan, to = output_plan(output=("--output", output))
-        if kind == "shaper":
-            from .spec import problem_schema
-
-            data = problem_schema()
-        elif kind == "command":
-            from .command_spec import CommandSpec
-
-            data = CommandSpec.model_json_schema()
-        else:
-            raise InputError(f"--kind {kind}: expected shaper or command")
+        if kind not in KINDS:
+            raise InputError(f"--kind {kind}: expected {' or '.join(KINDS)}")
+        data = KINDS[kind].schema()
         text = json.dumps(data, indent=2) + "\n"
-        _emit(text, plan, to["output"])
-
-
-def _emit(text: str, plan, target) -> None:
-    """Print ``text`` to standard output, or write it atomically to ``target``."""
-    if target is None:
-        typer.echo(text, nl=False)
-        return
-    write_outputs(plan, (target, text))
+        emit(text, plan, to["output"])
 
 
 @app.command()
@@ -392,8 +302,7 @@ def export(
     executes the shaper as designed; otherwise exit 1 with the reason and nothing written.
     """
     with guard(debug):
-        from .cli_support import shaper_format
-        from .export import FORMATS, export_shaper
+        from ..export import FORMATS, export_shaper
 
         key = shaper_format(fmt)
         if sample_time is not None and (key not in FORMATS or not FORMATS[key].sampled):
@@ -406,7 +315,7 @@ def export(
             text = _firmware_text(shaper, key, axis, shaper_file)
             if text is None:
                 raise typer.Exit(EXIT_FAILED)
-            _emit(text, plan, to["output"])
+            emit(text, plan, to["output"])
             return
         options = {"prefix": prefix, "method": method} if key == "c" else {}
         if key == "csv" and sample_time is not None:
@@ -421,15 +330,16 @@ def export(
                 "check the result with shapedesign verify",
                 markup=False,
             )
-        _emit(text, plan, to["output"])
+        emit(text, plan, to["output"])
 
 
 def _firmware_text(shaper, target: str, axis: str, source: Path) -> str | None:
     """The verified config text, or ``None`` after printing why the firmware cannot carry it."""
-    from .firmware import FirmwareLimitError, emit
+    from ..firmware import FirmwareLimitError
+    from ..firmware import emit as firmware_emit
 
     try:
-        return emit(shaper, target, axis=axis)
+        return firmware_emit(shaper, target, axis=axis)
     except FirmwareLimitError as exc:
         err.print(f"{source}: not exported: {exc}", markup=False)
         return None
@@ -480,7 +390,7 @@ def sweep(
 ):
     """Many designs: a sweep: section of the problem file, or one parameter of it."""
     with guard(debug):
-        from .sweep import PARAMETERS, SweepError, parse_range, plot_sweep, run_sweep
+        from ..sweep import PARAMETERS, SweepError, parse_range, plot_sweep, run_sweep
 
         given = {
             "insensitivity": insensitivity,
@@ -496,12 +406,12 @@ def sweep(
         if not chosen:
             if plot is not None:
                 raise InputError("--plot: only for one-parameter sweeps")
-            from .batch.command import sweep_file
+            from ..batch.command import sweep_file
 
             plan, to = output_plan(
                 [problem], json=("--json", json_out), out=("--out", out_table, ("parquet",))
             )
-            from .batch.sweeps import has_sweep_section
+            from ..batch.sweeps import has_sweep_section
 
             if not has_sweep_section(problem):
                 names = ", ".join(f"--{k.replace('_', '-')}" for k in PARAMETERS)
@@ -536,7 +446,7 @@ def sweep(
         plan, to = output_plan(
             [problem], json=("--json", json_out), plot=("--plot", plot, plot_formats())
         )
-        spec = load_spec(problem, plan=plan)
+        spec = load_shaper_problem(problem, plan)
         try:
             result = run_sweep(
                 spec,
@@ -581,9 +491,9 @@ def tune(
 ):
     """The best shaper a printer firmware can load for a measured spectrum, vs its built-ins."""
     with guard(debug):
-        from .measure import MeasurementError
-        from .tuning import TuneError
-        from .tuning.report import run_tune
+        from ..measure import MeasurementError
+        from ..tuning import TuneError
+        from ..tuning.report import run_tune
 
         try:
             ok = run_tune(data, firmware, max_smoothing, scv, axis, json_out, plot, out, err)
@@ -605,8 +515,8 @@ def identify(
 ):
     """Vibration modes of a measurement, with ranges, written as a problem ready to solve."""
     with guard(debug):
-        from .measure import MeasurementError
-        from .measure.problem import run_identify
+        from ..measure import MeasurementError
+        from ..measure.problem import run_identify
 
         try:
             ok = run_identify(data, output, axis, out, err)
@@ -625,7 +535,7 @@ def _root(
         raise typer.Exit(0)
     # One BLAS thread: these dense problems are small, and extra threads only fight the solver
     # (measured 2-3x slower designs on a busy 2-core machine). OPENBLAS_NUM_THREADS overrides.
-    from ._blas import limit_blas_threads
+    from .._blas import limit_blas_threads
 
     limit_blas_threads(1)
 

@@ -1,0 +1,12 @@
+"""The ``shapedesign`` command line (:mod:`.app` declares the commands).
+
+The parts, one job each: :mod:`.errors` (exit codes, bad input), :mod:`.inputs` (shaper files,
+the shipped problems), :mod:`.kinds` (one handler per problem kind), :mod:`.reports` (console
+tables), :mod:`.output` (consoles, atomic JSON and figures).
+"""
+
+from .app import app, main
+from .errors import InputError
+from .inputs import find_problems_dir
+
+__all__ = ["app", "main", "InputError", "find_problems_dir"]

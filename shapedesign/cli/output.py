@@ -1,0 +1,143 @@
+"""Where the command line writes: the two consoles, and output files checked before any work
+and written all together or not at all (:mod:`shapedesign.atomic`)."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import typer
+from rich.console import Console
+
+__all__ = [
+    "out",
+    "err",
+    "plain_json",
+    "output_plan",
+    "plot_formats",
+    "write_outputs",
+    "use_agg",
+    "emit",
+]
+
+# Standard output (reports) and standard error (progress, notes, "wrote ..."). No markup and no
+# emoji codes: problem names, file names and messages are user text, and "a:b:c" must print as
+# typed, not as an emoji (nor "[bold]" as a style).
+out = Console(highlight=False, soft_wrap=True, markup=False, emoji=False)
+err = Console(stderr=True, highlight=False, soft_wrap=True, markup=False, emoji=False)
+
+
+def plain_json(value):
+    """``value`` with NaN and infinities replaced by ``None`` (JSON has no such numbers).
+
+    Parameters
+    ----------
+    value : dict, list, tuple, float or any JSON value
+        Nested plain data.
+    """
+    if isinstance(value, dict):
+        return {k: plain_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain_json(v) for v in value]
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
+def output_plan(inputs=(), **outputs):
+    """Check every output file before any work: ``(plan, targets)``.
+
+    Parameters
+    ----------
+    inputs : iterable of path-like
+        The files the command reads; no output may be one of them.
+    **outputs : (option, path) or (option, path, formats)
+        One entry per output, e.g. ``json=("--json", json_out)``; ``path`` may be ``None``.
+
+    Returns
+    -------
+    plan : shapedesign.atomic.OutputPlan
+    targets : dict
+        The same keys, each an :class:`~shapedesign.atomic.OutputTarget` or ``None``.
+
+    Raises
+    ------
+    shapedesign.atomic.OutputError
+        Naming the option, the path and why it cannot be written (exit 2).
+    """
+    from ..atomic import OutputPlan
+
+    plan = OutputPlan(inputs)
+    return plan, {
+        key: plan.claim(path, option, *rest) for key, (option, path, *rest) in outputs.items()
+    }
+
+
+def plot_formats() -> tuple[str, ...]:
+    """Extensions ``--plot`` accepts (those matplotlib can write)."""
+    from ..atomic import figure_formats
+
+    return figure_formats()
+
+
+def write_outputs(plan, *items) -> None:
+    """Write ``(target, payload)`` pairs all together or not at all, then say what was written.
+
+    Parameters
+    ----------
+    plan : shapedesign.atomic.OutputPlan
+        From :func:`output_plan`.
+    *items : (OutputTarget or None, payload or None)
+        A payload is a ``dict`` (written as JSON, NaN as ``null``), a ``str`` (written as is)
+        or a matplotlib figure (saved at 120 dpi, then closed); pairs whose target or payload
+        is ``None`` are skipped.
+    """
+    staged = [(t, p) for t, p in items if t is not None and p is not None]
+    try:
+        with plan.transaction() as tx:
+            for target, payload in staged:
+                if isinstance(payload, dict):
+                    text = json.dumps(plain_json(payload), indent=2, allow_nan=False) + "\n"
+                    tx.write_text(target, text)
+                elif isinstance(payload, str):
+                    tx.write_text(target, payload)
+                else:
+                    tx.write_with(
+                        target, lambda tmp, f=payload: f.savefig(tmp, dpi=120, bbox_inches="tight")
+                    )
+    finally:
+        figures = [p for _, p in staged if not isinstance(p, (dict, str))]
+        if figures:
+            import matplotlib.pyplot as plt
+
+            for fig in figures:
+                plt.close(fig)
+    for target, _ in staged:
+        err.print(f"wrote {target.path}")
+
+
+def use_agg() -> None:
+    """Draw off-screen (matplotlib's Agg) unless ``MPLBACKEND`` chooses otherwise."""
+    import matplotlib
+
+    if not os.environ.get("MPLBACKEND"):
+        matplotlib.use("Agg")
+
+
+def emit(text: str, plan, target) -> None:
+    """Print ``text`` to standard output, or write it atomically to ``target``.
+
+    Parameters
+    ----------
+    text : str
+        What to write.
+    plan : shapedesign.atomic.OutputPlan
+        From :func:`output_plan`.
+    target : OutputTarget or None
+        The file; ``None`` prints.
+    """
+    if target is None:
+        typer.echo(text, nl=False)
+        return
+    write_outputs(plan, (target, text))
