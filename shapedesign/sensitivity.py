@@ -30,10 +30,17 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "check_frequency",
     "check_damping_ratio",
+    "NUMPY",
+    "casadi_maths",
+    "mode_rates",
+    "kernel_parts",
+    "squared_vibration",
+    "moment_parts",
     "vibration_kernels",
     "vibration_vector",
     "residual_vibration",
     "vibration_derivative",
+    "weighted_vibration",
     "mode_moments",
     "insensitivity",
     "insensitive_band",
@@ -51,29 +58,153 @@ _LOOP_POINTS = 2048
 _LOOP_IMPULSES = 64
 
 
-def _rates(f, z):
-    """Decay rate ``zeta omega`` and damped frequency ``omega_d`` (rad/s) of checked inputs."""
-    omega = 2.0 * np.pi * f
-    return z * omega, omega * np.sqrt(1.0 - z * z)
+class _NumpyMaths:
+    """numpy as a maths namespace of the kernel: points along the leading axes, impulses last."""
+
+    exp, cos, sin, sqrt = np.exp, np.cos, np.sin, np.sqrt
+
+    @staticmethod
+    def outer(points, times):
+        """``points[k] * times[j]``, shape ``points.shape + times.shape``."""
+        return points[..., None] * times
+
+    @staticmethod
+    def matvec(kernel, amplitudes):
+        """``sum_j kernel[k, j] amplitudes[j]``."""
+        return kernel @ amplitudes
+
+    @staticmethod
+    def dot(weights, values):
+        """``sum_k weights[k] values[k]``."""
+        return weights @ values
 
 
-def _kernel_parts(times, rate, omega_d, t_end):
-    """The kernel's real and imaginary parts, shape ``rate.shape + (n,)``.
+class _CasadiMaths:
+    """CasADi as a maths namespace of the kernel: column vectors of points and of impulses."""
+
+    def __init__(self):
+        import casadi as ca
+
+        self.exp, self.cos, self.sin, self.sqrt = ca.exp, ca.cos, ca.sin, ca.sqrt
+        self._ca = ca
+
+    def outer(self, points, times):
+        """``points[k] * times[j]``: a (points x impulses) matrix."""
+        return self._ca.mtimes(points, self._ca.transpose(times))
+
+    def matvec(self, kernel, amplitudes):
+        """``sum_j kernel[k, j] amplitudes[j]``."""
+        return self._ca.mtimes(kernel, amplitudes)
+
+    def dot(self, weights, values):
+        """``sum_k weights[k] values[k]``."""
+        return self._ca.dot(weights, values)
+
+
+#: The kernel evaluated with numpy (the default of every kernel function).
+NUMPY = _NumpyMaths()
+
+
+def casadi_maths():
+    """The kernel's maths namespace over CasADi expressions (imports CasADi).
+
+    With it, :func:`mode_rates`, :func:`kernel_parts`, :func:`squared_vibration` and
+    :func:`moment_parts` build symbolic expressions (``casadi.SX``) from the same lines of code
+    that evaluate them with numpy, which is how the CasADi polish gets its constraints.
+    """
+    return _CasadiMaths()
+
+
+def mode_rates(frequency, damping_ratio, maths=NUMPY):
+    """Decay rate ``zeta omega`` and damped frequency ``omega_d`` (rad/s) of modes.
+
+    Parameters
+    ----------
+    frequency : array_like or CasADi expression
+        Hz (not checked here: callers check public inputs).
+    damping_ratio : array_like or CasADi expression
+        Ratio, broadcast against ``frequency``.
+    maths : namespace
+        :data:`NUMPY` or :func:`casadi_maths`.
+    """
+    omega = 2.0 * np.pi * frequency
+    return damping_ratio * omega, omega * maths.sqrt(1.0 - damping_ratio * damping_ratio)
+
+
+def kernel_parts(times, rate, omega_d, t_end, maths=NUMPY):
+    """The kernel's real and imaginary parts: one row per mode point, one column per impulse.
 
     ``c = exp(-rate (t_end - t_j)) cos(omega_d t_j)``, ``s = ... sin(omega_d t_j)``: the single
     definition of the residual-vibration kernel (seed Eq. 9.1-9.3), evaluated in real
     arithmetic (an exponential of the real decay, a cosine and a sine of the phase).
+
+    Parameters
+    ----------
+    times : ndarray, shape (n,), or CasADi column
+        Impulse times, seconds.
+    rate, omega_d : ndarray or CasADi column
+        From :func:`mode_rates`, rad/s.
+    t_end : float or CasADi scalar
+        Time the vibration is measured from (the last impulse for the true ``V``).
+    maths : namespace
+        :data:`NUMPY` or :func:`casadi_maths`.
+
+    Returns
+    -------
+    c, s : shape ``rate.shape + (n,)`` (numpy) or (points x impulses) (CasADi)
     """
-    rate = rate[..., None]
-    phase = omega_d[..., None] * times
-    decay = np.exp(rate * (times - t_end))
-    return decay * np.cos(phase), decay * np.sin(phase)
+    decay = maths.exp(maths.outer(rate, times - t_end))
+    phase = maths.outer(omega_d, times)
+    return decay * maths.cos(phase), decay * maths.sin(phase)
 
 
-def _complex_kernel(times, f, z, t_end):
-    """``exp(-zeta omega (t_end - t_j) + j omega_d t_j)``, shape f.shape + (n,); inputs checked."""
-    c, s = _kernel_parts(times, *_rates(f, z), t_end)
-    return c + 1j * s
+def squared_vibration(amplitudes, times, rate, omega_d, t_end, maths=NUMPY):
+    """``V^2`` at each mode point: ``(c A)^2 + (s A)^2`` with the kernel of :func:`kernel_parts`.
+
+    Parameters
+    ----------
+    amplitudes : ndarray, shape (n,), or CasADi column
+        Impulse amplitudes.
+    times, rate, omega_d, t_end, maths
+        As for :func:`kernel_parts`.
+    """
+    c, s = kernel_parts(times, rate, omega_d, t_end, maths)
+    re, im = maths.matvec(c, amplitudes), maths.matvec(s, amplitudes)
+    return re * re + im * im
+
+
+def moment_parts(amplitudes, times, rate, omega_d, t_ref, derivatives, maths=NUMPY, scale=None):
+    """Scaled moments ``sum_j A_j (t_j / scale)^k exp(-rate (t_ref - t_j) + j omega_d t_j)``.
+
+    Real and imaginary parts for ``k = 0 .. derivatives`` at one mode: the zero-vibration
+    conditions of :func:`mode_moments`, and the CasADi polish's equality constraints.
+
+    Parameters
+    ----------
+    amplitudes, times : ndarray, shape (n,), or CasADi columns
+        The impulses.
+    rate, omega_d : float or CasADi scalar
+        The mode, from :func:`mode_rates`.
+    t_ref : float or CasADi scalar
+        Reference time of the decay.
+    derivatives : int
+        Highest order ``k``.
+    maths : namespace
+        :data:`NUMPY` or :func:`casadi_maths`.
+    scale : float, optional
+        Time unit of the powers; default ``t_ref``.
+
+    Returns
+    -------
+    list of (real, imaginary) pairs, length ``derivatives + 1``
+    """
+    c, s = kernel_parts(times, rate, omega_d, t_ref, maths)
+    unit = t_ref if scale is None else scale
+    out = []
+    for k in range(derivatives + 1):
+        weighted = amplitudes * (times / unit) ** k
+        out.append((maths.matvec(c, weighted), maths.matvec(s, weighted)))
+    return out
 
 
 def _grid(frequency, damping_ratio):
@@ -112,23 +243,21 @@ def vibration_kernels(times, frequency, damping_ratio=0.0, end_time=None):
     t = np.asarray(times, dtype=float)
     f, z = _grid(frequency, damping_ratio)
     t_end = float(t.max()) if end_time is None else float(end_time)
-    return _kernel_parts(t, *_rates(f, z), t_end)
+    return kernel_parts(t, *mode_rates(f, z), t_end)
 
 
-def _impulses(shaper_or_amplitudes, times=None):
-    if times is None:
-        if not (
-            hasattr(shaper_or_amplitudes, "amplitudes") and hasattr(shaper_or_amplitudes, "times")
-        ):
-            raise TypeError(
-                "shaper must be a Shaper (or have amplitudes and times), "
-                f"got {type(shaper_or_amplitudes).__name__}"
-            )
-        return (
-            np.asarray(shaper_or_amplitudes.amplitudes, dtype=float),
-            np.asarray(shaper_or_amplitudes.times, dtype=float),
+def _impulses(shaper):
+    """``(amplitudes, times)`` of a :class:`Shaper` (anything with those attributes) or a pair."""
+    if isinstance(shaper, tuple) and len(shaper) == 2:
+        amplitudes, times = shaper
+    elif hasattr(shaper, "amplitudes") and hasattr(shaper, "times"):
+        amplitudes, times = shaper.amplitudes, shaper.times
+    else:
+        raise TypeError(
+            "shaper must be a Shaper (or have amplitudes and times, or be an "
+            f"(amplitudes, times) pair), got {type(shaper).__name__}"
         )
-    return np.asarray(shaper_or_amplitudes, dtype=float), np.asarray(times, dtype=float)
+    return np.asarray(amplitudes, dtype=float), np.asarray(times, dtype=float)
 
 
 def vibration_vector(shaper: Shaper, frequency, damping_ratio=0.0, derivative: bool = True):
@@ -155,7 +284,7 @@ def vibration_vector(shaper: Shaper, frequency, damping_ratio=0.0, derivative: b
     t_end = float(times.max())
     shape = f.shape
     f_flat, z_flat = f.ravel(), z_.ravel()
-    rate, omega_d = _rates(f_flat, z_flat)
+    rate, omega_d = mode_rates(f_flat, z_flat)
     if f_flat.size >= _LOOP_POINTS and times.size <= _LOOP_IMPULSES:
         vec, dvec = _accumulate(amplitudes, times, rate, omega_d, z_flat, t_end, derivative)
         return vec.reshape(shape), (dvec.reshape(shape) if derivative else None)
@@ -164,7 +293,7 @@ def vibration_vector(shaper: Shaper, frequency, damping_ratio=0.0, derivative: b
     step = max(1, _CHUNK // max(1, times.size))
     for lo in range(0, f_flat.size, step):
         sl = slice(lo, lo + step)
-        c, s = _kernel_parts(times, rate[sl], omega_d[sl], t_end)
+        c, s = kernel_parts(times, rate[sl], omega_d[sl], t_end)
         vec[sl] = (c @ amplitudes) + 1j * (s @ amplitudes)
         if derivative:
             # d/domega of the exponent; the 2 pi turns d/domega into d/df.
@@ -179,7 +308,7 @@ def vibration_vector(shaper: Shaper, frequency, damping_ratio=0.0, derivative: b
 def _accumulate(amplitudes, times, rate, omega_d, zeta, t_end, derivative):
     """``vibration_vector`` summed one impulse at a time (many grid points, few impulses).
 
-    Each step evaluates one kernel column through :func:`_kernel_parts`, so no
+    Each step evaluates one kernel column through :func:`kernel_parts`, so no
     ``points x impulses`` array is built and the work is a few real passes over the grid per
     impulse instead of a complex exponential of the whole kernel matrix.
     """
@@ -190,7 +319,7 @@ def _accumulate(amplitudes, times, rate, omega_d, zeta, t_end, derivative):
         d_re, d_im = np.zeros(rate.shape), np.zeros(rate.shape)
         root = np.sqrt(1.0 - zeta * zeta)
     for a, t in zip(amplitudes, times, strict=True):
-        c, s = _kernel_parts(np.array([t]), rate, omega_d, t_end)
+        c, s = kernel_parts(np.array([t]), rate, omega_d, t_end)
         c, s = a * c[:, 0], a * s[:, 0]
         re += c
         im += s
@@ -252,10 +381,35 @@ def vibration_derivative(shaper: Shaper, frequency, damping_ratio=0.0):
     """
     vec, dvec = vibration_vector(shaper, frequency, damping_ratio)
     mag = np.abs(vec)
-    nonzero = mag > 1e-13 * np.abs(np.asarray(shaper.amplitudes, dtype=float)).sum()
+    nonzero = mag > 1e-13 * np.abs(_impulses(shaper)[0]).sum()
     safe = np.where(nonzero, mag, 1.0)
     out = np.where(nonzero, np.real(np.conj(vec) * dvec) / safe, 0.0)
     return float(out) if out.ndim == 0 else out
+
+
+def weighted_vibration(shaper: Shaper, frequencies, weights, damping_ratio=0.0) -> float:
+    """Weighted mean square vibration ``sum_k w_k V(f_k, zeta)^2`` over a spectrum.
+
+    The objective of ``min-weighted-vibration`` designs: a measured spectrum's weights ``w_k``
+    at frequencies ``f_k`` (a convex quadratic in the amplitudes, design.md §2).
+
+    Parameters
+    ----------
+    shaper : Shaper or (amplitudes, times)
+        The impulses.
+    frequencies : array_like, shape (K,)
+        Hz.
+    weights : array_like, shape (K,)
+        Non-negative weights (not normalised).
+    damping_ratio : float
+        Damping ratio of every point (0: the undamped spectrum).
+
+    Returns
+    -------
+    float
+    """
+    v = np.atleast_1d(residual_vibration(shaper, frequencies, damping_ratio))
+    return float(np.asarray(weights, dtype=float) @ v**2)
 
 
 def mode_moments(amplitudes, times, frequency, damping_ratio=0.0, derivatives=0):
@@ -285,8 +439,8 @@ def mode_moments(amplitudes, times, frequency, damping_ratio=0.0, derivatives=0)
     f, z = _grid(float(frequency), float(damping_ratio))
     t_end = float(t.max()) if t.size else 1.0
     scale = t_end if t_end > 0 else 1.0
-    base = _complex_kernel(t, f, z, t_end)
-    return np.array([base @ (a * (t / scale) ** k) for k in range(derivatives + 1)])
+    parts = moment_parts(a, t, *mode_rates(f, z), t_end, derivatives, scale=scale)
+    return np.array([re + 1j * im for re, im in parts])
 
 
 def _band_edge(v, frequency, damping_ratio, limit, direction, max_ratio, steps):
@@ -346,7 +500,8 @@ def insensitive_band(
     # Resolve features of the sensitivity curve: sample finer than a tenth of the period of
     # its fastest oscillation in frequency (1 / duration).
     span = f0 * (max_ratio - 1.0)
-    steps = int(np.clip(10 * span * max(shaper.duration, 1.0 / f0), 2000, 200_000))
+    duration = float(_impulses(shaper)[1].max())
+    steps = int(np.clip(10 * span * max(duration, 1.0 / f0), 2000, 200_000))
     low = _band_edge(v, f0, damping_ratio, limit, -1, max_ratio, steps)
     high = _band_edge(v, f0, damping_ratio, limit, +1, max_ratio, steps)
     return low, high

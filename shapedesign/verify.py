@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .sensitivity import insensitivity as _insensitivity
-from .sensitivity import mode_moments, residual_vibration
+from .sensitivity import mode_moments, residual_vibration, weighted_vibration
 from .shaper import Shaper
 from .spec import Mode, ShaperSpec, load_problem, parse_problem
 
@@ -467,8 +467,7 @@ def _is_objective_mode(mode: Mode, spec: ShaperSpec) -> bool:
 def _weighted_check(shaper: Shaper, spec: ShaperSpec) -> Check:
     freqs = np.asarray(spec.spectrum.frequencies, dtype=float)
     weights = np.asarray(spec.spectrum.weights, dtype=float)
-    v = np.atleast_1d(residual_vibration(shaper, freqs))
-    rms = float(np.sqrt(weights @ v**2 / weights.sum()))
+    rms = float(np.sqrt(weighted_vibration(shaper, freqs, weights) / weights.sum()))
     return Check(
         "weighted_vibration",
         rms,

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sensitivity import residual_vibration
+from ..sensitivity import residual_vibration, weighted_vibration
 from ..shaper import Shaper
 from ..spec import ShaperSpec
 from .extract import grid_shaper, merge_runs, support
@@ -163,8 +163,7 @@ def sparsify(solver, sol, last_sign=0, kind=None):
 
 def weighted_value(shaper, req) -> float:
     """The weighted mean square vibration ``sum_k w_k V(f_k)^2`` of a shaper (undamped)."""
-    v = np.atleast_1d(residual_vibration(shaper, req.weights_frequency))
-    return float(req.weights @ v**2)
+    return weighted_vibration(shaper, req.weights_frequency, req.weights)
 
 
 def prune_weighted(solver, sol, last_sign=0, tolerance=PRUNE_TOLERANCE):

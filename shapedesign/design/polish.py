@@ -20,7 +20,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sensitivity import residual_vibration
+from ..sensitivity import (
+    casadi_maths,
+    mode_rates,
+    moment_parts,
+    residual_vibration,
+    squared_vibration,
+)
 from ..shaper import Shaper
 from .formulation import MARGIN, Requirements
 
@@ -80,6 +86,7 @@ def _build(m: int, capacity: int, minimax: bool, orders: tuple, n_spectrum: int 
     """
     import casadi as ca
 
+    maths = casadi_maths()
     a = ca.SX.sym("a", m)
     gaps = ca.SX.sym("d", m - 1)
     t = ca.vertcat(0, ca.cumsum(gaps))
@@ -88,31 +95,22 @@ def _build(m: int, capacity: int, minimax: bool, orders: tuple, n_spectrum: int 
     pts = ca.SX.sym("pts", capacity, 3)
     modes = ca.SX.sym("modes", len(orders), 2)
     t_ref = ca.SX.sym("t_ref")
-    omega = 2 * math.pi * pts[:, 0]
-    zeta = pts[:, 1]
-    decay = ca.exp(-ca.mtimes(zeta * omega, (t_end - t).T))
-    phase = ca.mtimes(omega * ca.sqrt(1 - zeta * zeta), t.T)
-    c = ca.mtimes(decay * ca.cos(phase), a)
-    s = ca.mtimes(decay * ca.sin(phase), a)
-    ratio = (c * c + s * s) / (pts[:, 2] * pts[:, 2])
+    # The kernel of shapedesign.sensitivity, built over CasADi: V^2 with the true last time.
+    v2 = squared_vibration(a, t, *mode_rates(pts[:, 0], pts[:, 1], maths), t_end, maths)
+    ratio = v2 / (pts[:, 2] * pts[:, 2])
     g = [ratio - w if minimax else ratio]
     for j, order in enumerate(orders):
-        om = 2 * math.pi * modes[j, 0]
-        z0 = modes[j, 1]
-        dec = ca.exp(-z0 * om * (t_ref - t))
-        ph = om * ca.sqrt(1 - z0 * z0) * t
-        for k in range(order + 1):
-            weight = a * dec * (t / t_ref) ** k
-            g += [ca.dot(weight, ca.cos(ph)), ca.dot(weight, ca.sin(ph))]
+        rates = mode_rates(modes[j, 0], modes[j, 1], maths)
+        for re, im in moment_parts(a, t, *rates, t_ref, order, maths):
+            g += [re, im]
     g += [ca.sum1(a), ca.cumsum(a)[: m - 1], t_end]
     x = ca.vertcat(a, gaps, w) if minimax else ca.vertcat(a, gaps)
     p = ca.vertcat(ca.vec(pts), ca.vec(modes), t_ref)
     f = w if minimax else t_end
     if n_spectrum:
         spectrum = ca.SX.sym("spectrum", n_spectrum, 2)
-        phase_w = ca.mtimes(2 * math.pi * spectrum[:, 0], t.T)
-        cw, sw = ca.mtimes(ca.cos(phase_w), a), ca.mtimes(ca.sin(phase_w), a)
-        f = ca.dot(spectrum[:, 1], cw * cw + sw * sw)
+        undamped = mode_rates(spectrum[:, 0], 0.0 * spectrum[:, 0], maths)
+        f = maths.dot(spectrum[:, 1], squared_vibration(a, t, *undamped, t_end, maths))
         p = ca.vertcat(p, ca.vec(spectrum))
     return {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}
 
