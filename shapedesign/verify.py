@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .objective import Objective
 from .sensitivity import insensitivity as _insensitivity
 from .sensitivity import mode_moments, residual_vibration, weighted_vibration
 from .shaper import Shaper
@@ -460,7 +461,7 @@ def _is_objective_mode(mode: Mode, spec: ShaperSpec) -> bool:
     return (
         mode.tolerance is None
         and not mode.zero_vibration
-        and spec.objective in ("min-vibration", "min-weighted-vibration")
+        and not Objective(spec.objective).time_optimal
     )
 
 
@@ -567,7 +568,7 @@ def verify(shaper, spec) -> VerificationReport:
             zv_checks, v_nominal = _zero_vibration_checks(shaper, i, mode)
             checks.extend(zv_checks)
             worst = max(worst, v_nominal)
-    if spec.objective == "min-weighted-vibration" and spec.spectrum is not None:
+    if Objective(spec.objective).weighted and spec.spectrum is not None:
         checks.append(_weighted_check(shaper, spec))
     return VerificationReport(
         passed=all(c.passed for c in checks),

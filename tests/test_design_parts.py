@@ -270,7 +270,8 @@ def test_per_impulse_band_optimum_is_reached_from_the_positive_optimum_too():
     # Cross-check of the signed time-optimal band shaper (bounds per impulse): start from the
     # positive optimum (feasible for the signed spec) with small negative impulses between
     # its impulses and polish; it lands on the shaper design() finds from its grid runs.
-    from shapedesign.design.finish import Context, _polish
+    from shapedesign.design.finish import Context
+    from shapedesign.design.finish import polish_exchange as _polish
 
     spec = ShaperSpec(
         modes=[{"frequency": {"min": 0.8, "max": 1.2}, "tolerance": 0.05}],

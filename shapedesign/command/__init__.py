@@ -11,7 +11,7 @@ CasADi (the switch-time refinement) is imported only when a refinement runs.
 
 from __future__ import annotations
 
-from .optimal import TimeOptimalResult, TimeOptimalVerification, time_optimal
+from .optimal import time_optimal
 from .profiles import (
     QUANTITIES,
     Command,
@@ -24,6 +24,7 @@ from .profiles import (
     trapezoid,
     trapezoid_segments,
 )
+from .result import TimeOptimalResult, TimeOptimalVerification
 from .shaping import LimitCheck, check_limits, corner_overshoot, path_deviation, shape
 
 __all__ = [

@@ -27,6 +27,7 @@ import numpy as np
 from ..plants import Plant, zoh_matrices
 from ..solvers import ConeProgram
 from ..solvers.highs import linear_program
+from ..solvers.status import Status
 
 __all__ = [
     "LiftedModel",
@@ -160,7 +161,8 @@ class LPSolution:
 
     Attributes
     ----------
-    status : {"optimal", "infeasible", "solver-error"}
+    status : shapedesign.solvers.Status
+        ``"optimal"``, ``"infeasible"`` or ``"solver-error"``.
     x : ndarray or None
         The solution (a vertex; see :func:`solve_program`), ``None`` unless optimal.
     message : str
@@ -174,13 +176,21 @@ class LPSolution:
         Backend calls: 1, or 2-3 when an interior solution was moved to a vertex.
     """
 
-    status: str
+    status: Status
     x: np.ndarray | None
     message: str
     objective: float = float("nan")
     backend: str = DEFAULT_BACKEND
     solve_time: float = 0.0
     solves: int = 1
+
+    def __post_init__(self):
+        object.__setattr__(self, "status", Status(self.status))
+
+    @property
+    def feasible(self) -> bool:
+        """Optimal (the LP has a solution), as :func:`shapedesign.solvers.bisect` reads it."""
+        return self.status is Status.OPTIMAL
 
 
 def _bound_gaps(program, x):
@@ -346,10 +356,10 @@ def solve_program(program, backend: str = DEFAULT_BACKEND, **options) -> LPSolut
     sol = solve(program, **options)
     spent, solves = sol.solve_time, 1
     if sol.status == "infeasible":
-        return LPSolution("infeasible", None, sol.message, backend=backend, solve_time=spent)
+        return LPSolution(Status.INFEASIBLE, None, sol.message, backend=backend, solve_time=spent)
     if sol.status != "optimal":
         message = f"backend {backend!r}: {sol.status}: {sol.message}"
-        return LPSolution("solver-error", None, message, backend=backend, solve_time=spent)
+        return LPSolution(Status.SOLVER_ERROR, None, message, backend=backend, solve_time=spent)
     x, message = np.asarray(sol.x, dtype=float), sol.message
     if not is_vertex(program, x):
         x, more, seconds = _to_vertex(program, x, solve, options)
@@ -357,7 +367,7 @@ def solve_program(program, backend: str = DEFAULT_BACKEND, **options) -> LPSolut
         at_vertex = is_vertex(program, x)
         message = f"{message}; {'moved to a vertex' if at_vertex else 'not at a vertex'}"
     objective = float(program.q @ x)
-    return LPSolution("optimal", x, message, objective, backend, spent, solves)
+    return LPSolution(Status.OPTIMAL, x, message, objective, backend, spent, solves)
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import solvers as backends
+from ..objective import Objective, worst_ratio
 from ..shaper import Shaper
 from ..spec import ShaperSpec, parse_problem
 from . import resources
@@ -16,15 +17,13 @@ from .extract import grid_shaper, merge_runs
 from .finish import (
     Context,
     finish,
+    polish_exchange,
     polish_grid,
     polish_points,
     sparsify,
     tidy,
     verify_shaper,
-    weighted_value,
-    worst_ratio,
 )
-from .finish import _polish as polish_exchange
 from .formulation import base_time_step, requirements
 from .result import DesignResult, DesignStatus
 from .runs import best_effort, polish_per_impulse, runs_break_bounds
@@ -104,14 +103,14 @@ def _min_duration(ctx, spec) -> _Outcome:
         slack = _COARSE_SLACK if ctx.polish else 0
         coarse = shortest(solver, k * dt, n_max // k, duration_lower_bound(req), slack)
         if ctx.polish and coarse.best is not None and runs_break_bounds(coarse.best, req):
-            out = _per_impulse(ctx, solver, coarse.best, "min-duration")
+            out = _per_impulse(ctx, solver, coarse.best, Objective.MIN_DURATION)
             if out is not None:
                 return out
             slotted = True
         elif ctx.polish and coarse.best is not None:
             # The polish frees the times, so a coarse grid that finds the impulse structure is
             # enough; the fine grid is the fallback.
-            polished = polish_grid(ctx, polish_points(solver), coarse.best, "min-duration")
+            polished = polish_grid(ctx, polish_points(solver), coarse.best, Objective.MIN_DURATION)
             if polished is not None and polished[0].duration <= coarse.best.duration + 1e-12:
                 shaper, report = polished
                 # Certificate: no design-grid shaper a step shorter exists, so the polished one
@@ -138,13 +137,15 @@ def _min_duration(ctx, spec) -> _Outcome:
     if found.best is None:
         return _infeasible(ctx, spec, solver, found, dt, cap)
     if ctx.polish and not slotted and runs_break_bounds(found.best, req):
-        out = _per_impulse(ctx, solver, found.best, "min-duration")
+        out = _per_impulse(ctx, solver, found.best, Objective.MIN_DURATION)
         if out is not None:
             return out
         slotted = True
     if slotted:
-        return _unbounded(ctx, solver, found.best, 1.7 * found.best.duration, "min-duration")
-    shaper, report, stats = finish(ctx, solver, found.best, "min-duration")
+        return _unbounded(
+            ctx, solver, found.best, 1.7 * found.best.duration, Objective.MIN_DURATION
+        )
+    shaper, report, stats = finish(ctx, solver, found.best, Objective.MIN_DURATION)
     if first is not None and report.passed and first[0].duration < shaper.duration:
         shaper, report = first
         stats["polished"] = True
@@ -193,7 +194,9 @@ def _unbounded(ctx, solver, grid, limit, objective) -> _Outcome:
         report = verify_shaper(shaper, ctx.spec)
         text += "; returned: the per-slot grid shaper, whose runs break the bounds; " + _ADVICE
         status = DesignStatus.INFEASIBLE
-    value = shaper.duration if objective == "min-duration" else worst_ratio(shaper, solver.req)
+    value = (
+        shaper.duration if Objective(objective).time_optimal else worst_ratio(shaper, solver.req)
+    )
     return _Outcome(status, shaper, report, text, value, _stats(solver, stats))
 
 
@@ -231,7 +234,7 @@ def _per_impulse(ctx, solver, grid, objective):
         f"{shaper.n_impulses} impulses, each within the amplitude bounds [{lo:g}, {hi:g}] "
         "(optimal for its impulse count and sign pattern)"
     )
-    if objective == "min-duration":
+    if objective.time_optimal:
         return _Outcome(
             DesignStatus.OPTIMAL,
             shaper,
@@ -307,8 +310,7 @@ def _fixed_duration(ctx, spec, objective) -> _Outcome:
     solver = GridSolver(req, ctx.backend, ctx.backend_options)
     dt = base_time_step(spec)
     n = max(1, int(math.floor(spec.max_duration / dt + 1e-9)))
-    kind = "weighted" if objective == "min-weighted-vibration" else "minimax"
-    grid = solver.solve(n, dt, kind=kind)
+    grid = solver.solve(n, dt, kind=objective.grid_kind)
     if grid.status != "optimal":
         stats = _stats(solver, {"grid_steps": n, "time_step": dt})
         if grid.status == "infeasible":
@@ -327,23 +329,22 @@ def _fixed_duration(ctx, spec, objective) -> _Outcome:
             stats=stats,
         )
     got = None
-    slotted = ctx.polish and objective == "min-vibration" and runs_break_bounds(grid, req)
+    slotted = ctx.polish and objective.minimax and runs_break_bounds(grid, req)
     if slotted:
         got = _per_impulse(ctx, solver, grid, objective)
         if got is None:
             return _unbounded(ctx, solver, grid, spec.max_duration, objective)
     shaper, report, stats = got[:3] if got else finish(ctx, solver, grid, objective)
-    if objective == "min-weighted-vibration":
-        value = weighted_value(shaper, req)
+    value = objective.value(shaper, solver.req)
+    if objective.weighted:
         what = f"weighted mean square vibration {value:.4g}"
     else:
-        value = worst_ratio(shaper, solver.req)
         what = f"worst vibration {report.worst_vibration:.4g}"
     stats = _stats(solver, stats)
     if not report.passed:
         hard = [c.name for c in report.failed]
         status = DesignStatus.VERIFICATION_FAILED
-        if objective == "min-vibration" and solver.req.hard.any() and value > 1.0:
+        if objective.minimax and solver.req.hard.any() and value > 1.0:
             status = DesignStatus.INFEASIBLE
             what += "; " + _tolerance_text(solver.req, value)
         return _Outcome(status, shaper, report, f"{what}; failed: {', '.join(hard)}", value, stats)
@@ -407,12 +408,10 @@ def _convolved(ctx, spec) -> _Outcome:
 
 def _objective(spec, shaper) -> float:
     """The objective value of ``shaper`` under ``spec`` (see ``DesignResult.objective_value``)."""
-    if spec.objective == "min-duration":
-        return shaper.duration
-    req = requirements(spec)
-    if spec.objective == "min-weighted-vibration":
-        return weighted_value(shaper, req)
-    return worst_ratio(shaper, req)
+    objective = Objective(spec.objective)
+    return (
+        shaper.duration if objective.time_optimal else objective.value(shaper, requirements(spec))
+    )
 
 
 # -- the public entry ---------------------------------------------------------------------------
@@ -490,7 +489,11 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
         from .limits import design_within_limits  # the firmware's limits (issue 13)
 
         return design_within_limits(spec, backend, **options)
-    if spec.multimode == "convolved" and len(spec.modes) > 1 and spec.objective != "min-duration":
+    if (
+        spec.multimode == "convolved"
+        and len(spec.modes) > 1
+        and not Objective(spec.objective).time_optimal
+    ):
         # A convolution multiplies per-mode shapers and adds their durations: there is no
         # per-mode share of a fixed max_duration or of one spectrum to optimise separately.
         raise ValueError(
@@ -516,13 +519,13 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
 
         return design_inputs(spec, name, solve, backend_options, polish)
     ctx = Context(spec, solve, backend_options, polish)
-    if spec.objective == "min-duration":
+    if Objective(spec.objective).time_optimal:
         if spec.multimode == "convolved" and len(spec.modes) > 1:
             out = _convolved(ctx, spec)
         else:
             out = _min_duration(ctx, spec)
     else:
-        out = _fixed_duration(ctx, spec, spec.objective)
+        out = _fixed_duration(ctx, spec, Objective(spec.objective))
     shaper, report = out.shaper, out.report
     objective_value = out.objective_value
     if shaper is not None:

@@ -14,8 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sensitivity import residual_vibration, weighted_vibration
+from ..objective import Objective, worst_ratio
 from ..shaper import Shaper
+from ..solvers import bisect
 from ..spec import ShaperSpec
 from .extract import grid_shaper, merge_runs, support
 from .polish import RETRY_IMPULSES
@@ -25,12 +26,11 @@ __all__ = [
     "Context",
     "finish",
     "polish_grid",
+    "polish_exchange",
     "polish_points",
     "sparsify",
     "verify_shaper",
-    "worst_ratio",
     "prune_weighted",
-    "weighted_value",
     "PRUNE_TOLERANCE",
     "tidy",
 ]
@@ -97,13 +97,13 @@ def _grid_exchange(ctx, solver, sol, objective):
     """
     spec = ctx.spec
     damped = bool(np.any(solver.req.damping_ratio > 0))
-    time_optimal = objective == "min-duration"
+    time_optimal = objective.time_optimal
     n_max = None
     if spec.max_duration is not None:
         n_max = int(math.floor(spec.max_duration / sol.dt + 1e-9))
     last_sign = 0
     shaper = report = None
-    kind = "weighted" if objective == "min-weighted-vibration" else None
+    kind = "weighted" if objective.weighted else None
     for _ in range(_EXCHANGE_ROUNDS + 1):
         pruned = prune_weighted(solver, sol, last_sign) if kind == "weighted" else sol
         # A pruned solution has its support re-solved already.
@@ -161,11 +161,6 @@ def sparsify(solver, sol, last_sign=0, kind=None):
     return new
 
 
-def weighted_value(shaper, req) -> float:
-    """The weighted mean square vibration ``sum_k w_k V(f_k)^2`` of a shaper (undamped)."""
-    return weighted_vibration(shaper, req.weights_frequency, req.weights)
-
-
 def prune_weighted(solver, sol, last_sign=0, tolerance=PRUNE_TOLERANCE):
     """Shrink the support of a weighted-vibration grid optimum, the objective nearly kept.
 
@@ -176,7 +171,7 @@ def prune_weighted(solver, sol, last_sign=0, tolerance=PRUNE_TOLERANCE):
     constraints of every re-solve); ``sol`` itself when none does.
     """
     req = solver.req
-    base = weighted_value(grid_shaper(sol.amplitudes, sol.times), req)
+    base = Objective.MIN_WEIGHTED_VIBRATION.value(grid_shaper(sol.amplitudes, sol.times), req)
     tried = set()
     # Boldest cut first: usually the first or second re-solve is accepted.
     for level in sorted(_PRUNE_LEVELS, reverse=True):
@@ -189,14 +184,14 @@ def prune_weighted(solver, sol, last_sign=0, tolerance=PRUNE_TOLERANCE):
         )
         if new.status != "optimal":
             continue
-        value = weighted_value(grid_shaper(new.amplitudes, new.times), req)
+        value = Objective.MIN_WEIGHTED_VIBRATION.value(grid_shaper(new.amplitudes, new.times), req)
         if value <= base * (1.0 + tolerance) + 1e-15:
             return new
     return sol
 
 
 def _resolve(solver, sol, last_sign, time_optimal, n_max, objective):
-    kind = "weighted" if objective == "min-weighted-vibration" else None
+    kind = "weighted" if objective.weighted else None
     new = solver.solve(sol.n_steps, sol.dt, kind=kind, last_sign=last_sign)
     if not time_optimal:
         return new if new.status == "optimal" else None
@@ -230,14 +225,11 @@ def _lengthen(solver, sol, last_sign, n_max):
             offset = offset + 1 if offset < 3 else 2 * offset - 1
     if hi is None:
         return None
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        new = solver.solve(mid, sol.dt, last_sign=last_sign)
-        if new.feasible:
-            hi, hi_sol = mid, new
-        else:
-            lo = mid
-    return hi_sol
+
+    def probe(n):
+        return solver.solve(n, sol.dt, last_sign=last_sign)
+
+    return bisect(probe, lo, hi, hi_sol, interpolate=False)[1]
 
 
 # -- the polish path ----------------------------------------------------------------------------
@@ -265,7 +257,7 @@ def _collapse(shaper: Shaper) -> Shaper:
     return Shaper.from_impulses(merged_a, merged_t, name=shaper.name)
 
 
-def _polish(ctx, req, start: Shaper, objective, max_duration, keep_signs=False):
+def polish_exchange(ctx, req, start: Shaper, objective, max_duration, keep_signs=False):
     """Polish with times free and exchange worst points; ``(shaper, report)`` or ``None``.
 
     ``keep_signs``: every impulse keeps the sign it has in the start (per-impulse amplitude
@@ -367,14 +359,14 @@ def polish_grid(ctx, req, grid, objective):
         # Runs of saturated amplitudes (bang-bang, signed shapers): the optimum is spread over
         # the grid, not a few impulses, and merging it would break the bounds.
         return None
-    polished = _polish(ctx, req, start, objective, ctx.spec.max_duration)
+    polished = polish_exchange(ctx, req, start, objective, ctx.spec.max_duration)
     if polished is not None:
         return polished
     best = None
     if start.n_impulses > RETRY_IMPULSES:
         return None  # fail fast: splits of a many-impulse start fail as it did
     for alt in itertools.islice(_split(start, grid.dt), _SPLIT_TRIES):
-        got = _polish(ctx, req, alt, objective, ctx.spec.max_duration)
+        got = polish_exchange(ctx, req, alt, objective, ctx.spec.max_duration)
         if got is not None and (best is None or got[0].duration < best[0].duration):
             best = got
     return best
@@ -404,20 +396,21 @@ def tidy(shaper, report, spec, zero=TIDY_ZERO):
 
 def finish(ctx, solver, grid, objective):
     """From a grid solution to a verified shaper: polish (if allowed), else grid exchange."""
+    objective = Objective(objective)
     stats = {"grid_steps": grid.n_steps, "time_step": grid.dt, "polished": False}
-    if objective == "min-vibration" and solver.req.hard.any() and grid.level > 1.0:
+    if objective.minimax and solver.req.hard.any() and grid.level > 1.0:
         # A tolerance no shaper within max_duration reaches: neither the polish nor the
         # exchange can make it pass, so the best effort is the grid optimum itself.
         sol = sparsify(solver, grid)
         shaper = grid_shaper(sol.amplitudes, sol.times)
         return (*tidy(shaper, verify_shaper(shaper, ctx.spec), ctx.spec), stats)
-    if ctx.polish and objective == "min-weighted-vibration":
+    if ctx.polish and objective.weighted:
         return _finish_weighted(ctx, solver, grid, stats)
     if ctx.polish:
         polished = polish_grid(ctx, polish_points(solver), grid, objective)
         if polished is not None:
             shaper, report = polished
-            if objective == "min-duration":
+            if objective.time_optimal:
                 better = shaper.duration <= grid.duration * (1 + 1e-9) + 1e-12
             else:
                 # The grid's level is its minimax value over every design point.
@@ -438,21 +431,15 @@ def _finish_weighted(ctx, solver, grid, stats):
     merged, they start the polish, which is kept when it verifies and does not raise the
     weighted objective above the grid shaper's.
     """
-    shaper, report, final = _grid_exchange(ctx, solver, grid, "min-weighted-vibration")
+    shaper, report, final = _grid_exchange(ctx, solver, grid, Objective.MIN_WEIGHTED_VIBRATION)
     if final is not None:
         stats["grid_steps"] = final.n_steps
     if not report.passed or final is None:
         return shaper, report, stats
-    polished = polish_grid(ctx, polish_points(solver), final, "min-weighted-vibration")
+    polished = polish_grid(ctx, polish_points(solver), final, Objective.MIN_WEIGHTED_VIBRATION)
     if polished is not None:
-        value = weighted_value(polished[0], solver.req)
-        if value <= weighted_value(shaper, solver.req) * (1 + 1e-9) + 1e-15:
+        value = Objective.MIN_WEIGHTED_VIBRATION.value(polished[0], solver.req)
+        if value <= Objective.MIN_WEIGHTED_VIBRATION.value(shaper, solver.req) * (1 + 1e-9) + 1e-15:
             stats["polished"] = True
             return polished[0], polished[1], stats
     return shaper, report, stats
-
-
-def worst_ratio(shaper, req):
-    """Largest ``V / scale`` over the requirement points (the min-vibration objective)."""
-    v = residual_vibration(shaper, req.frequency, req.damping_ratio)
-    return float(np.max(np.asarray(v) / req.scale)) if req.frequency.size else 0.0

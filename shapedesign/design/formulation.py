@@ -23,6 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import sparse
 
+from ..objective import Objective
 from ..sensitivity import vibration_kernels
 from ..solvers import ConeProgram
 
@@ -153,7 +154,7 @@ def requirements(spec, mode_indices=None) -> Requirements:
         if mode.zero_vibration:
             f0, z0 = mode.nominal
             zero.append((f0, z0, int(mode.derivatives)))
-        minimax_only = spec.objective == "min-vibration" and not mode.zero_vibration
+        minimax_only = Objective(spec.objective).minimax and not mode.zero_vibration
         if mode.has_band or minimax_only:
             f, z = _mode_points(mode, spec.resolution)
             fs.append(f)
@@ -163,7 +164,7 @@ def requirements(spec, mode_indices=None) -> Requirements:
             hards.append(np.full(f.size, mode.has_band))
             owners.append(np.full(f.size, i))
     wf = w = None
-    if spec.objective == "min-weighted-vibration":
+    if Objective(spec.objective).weighted:
         # Undamped, as the verifier reports it: the spectrum carries no damping ratio.
         wf = np.asarray(spec.spectrum.frequencies, dtype=float)
         w = np.asarray(spec.spectrum.weights, dtype=float)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..objective import Objective
 from ..sensitivity import (
     casadi_maths,
     mode_rates,
@@ -123,7 +124,8 @@ class Polisher:
     req : Requirements
         Constraint points, zero-vibration modes and bounds.
     n_impulses : int
-    objective : {"min-duration", "min-vibration", "min-weighted-vibration"}
+    objective : Objective or str
+        ``"min-duration"``, ``"min-vibration"`` or ``"min-weighted-vibration"``.
         Minimise the last impulse time, the largest ratio ``V_k / scale_k`` over the points, or
         the weighted mean square vibration over ``req.weights_frequency`` (the band points
         then being hard limits).
@@ -153,19 +155,19 @@ class Polisher:
         self.m = m = int(n_impulses)
         if m < 2:
             raise ValueError(f"n_impulses must be >= 2, got {n_impulses!r}")
-        self.objective = objective
+        self.objective = objective = Objective(objective)
         self.slots = int(slots)
         self.extra: list = []
         self.added: list = []  # the points as given to add_points
         self._dropped: set = set()  # design-grid points replaced by exchange points
-        minimax = objective == "min-vibration"
+        minimax = objective.minimax
         sel = np.ones(req.frequency.size, bool) if minimax else req.hard
         self._fixed_points = np.flatnonzero(sel)
         n_fixed = self._fixed_points.size
         capacity = -(-(n_fixed + self.slots) // 16) * 16  # rounded up: fewer distinct builds
         self._capacity = capacity
         orders = tuple(int(nd) for _, _, nd in req.zero_modes)
-        weighted = objective == "min-weighted-vibration"
+        weighted = objective.weighted
         n_spectrum = int(req.weights.size) if weighted else 0
         self._key = (m, capacity, minimax, orders, n_spectrum)
         self._minimax = minimax
@@ -274,7 +276,7 @@ class Polisher:
         if start.n_impulses != self.m:
             raise ValueError(f"start must have {self.m} impulses, got {start.n_impulses}")
         x0 = list(start.amplitudes) + list(np.diff(start.times) / self._time_unit)
-        if self.objective == "min-vibration":
+        if self.objective.minimax:
             v = residual_vibration(start, self.req.frequency, self.req.damping_ratio)
             x0.append(float(np.max((np.asarray(v) / self.req.scale) ** 2)))
         x0 = np.clip(np.array(x0), self._lbx, self._ubx)
@@ -301,6 +303,6 @@ class Polisher:
             shaper = Shaper.from_impulses(amps, times, tol=1e-9 * max(times[-1], 1e-300))
         except ValueError as exc:
             return PolishResult(None, False, iterations, math.nan, f"{status}: {exc}")
-        unit = self._time_unit if self.objective == "min-duration" else 1.0
+        unit = self._time_unit if self.objective.time_optimal else 1.0
         value = float(out["f"]) * unit
         return PolishResult(shaper, ok, iterations, value, status)

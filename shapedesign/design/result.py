@@ -2,28 +2,16 @@
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 
 from ..shaper import Shaper
+from ..solvers.status import Status
 
 __all__ = ["DesignStatus", "DesignResult"]
 
 
-class DesignStatus(str, enum.Enum):
-    """How a design ended."""
-
-    #: Solved, and the shaper passed the independent verification.
-    OPTIMAL = "optimal"
-    #: No shaper meets the spec within its limits (the message says what was achievable).
-    INFEASIBLE = "infeasible"
-    #: The solver failed (its message is kept).
-    SOLVER_ERROR = "solver-error"
-    #: A shaper was found but did not pass the dense independent check.
-    VERIFICATION_FAILED = "verification-failed"
-
-    def __str__(self) -> str:
-        return self.value
+#: The status of a design: :class:`shapedesign.solvers.Status`, shared with command results.
+DesignStatus = Status
 
 
 @dataclass(frozen=True)

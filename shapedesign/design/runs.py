@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..objective import Objective
 from ..shaper import Shaper
 from .extract import merge_runs
 from .resources import MAX_POLISH_IMPULSES
@@ -99,14 +100,6 @@ def per_impulse_starts(grid, req):
             yield Shaper.from_impulses(a, t - t.min())
 
 
-def _better(got, best, objective):
-    if best is None:
-        return True
-    if objective == "min-duration":
-        return got[0].duration < best[0].duration - 1e-12
-    return got[1].worst_vibration < best[1].worst_vibration
-
-
 def alternating_starts(duration, req, counts=_COUNTS):
     """Impulse sequences ``+, -, +, ..., +`` of each count, negatives at half the bound.
 
@@ -139,12 +132,12 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
     limit = ctx.spec.max_duration
     for start in per_impulse_starts(grid, req):
         got = polish(ctx, req, start, objective, limit, True)
-        if got is not None and got[1].passed and _better(got, best, objective):
+        if got is not None and got[1].passed and objective.better(got, best):
             best = got
     if best is not None or req.positive:
         return best
     lengths = [grid.duration * f for f in _LONGER]
-    if objective != "min-duration":
+    if not objective.time_optimal:
         lengths = [limit]  # least vibration: all the time there is
     elif limit is not None:
         lengths = sorted({min(t, limit) for t in lengths})
@@ -152,10 +145,10 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
         found = None
         for length in lengths:
             for start in alternating_starts(length, req, (count,)):
-                spread = polish(ctx, req, start, "min-vibration", length, True)
-                if spread is None and objective == "min-duration":
+                spread = polish(ctx, req, start, Objective.MIN_VIBRATION, length, True)
+                if spread is None and objective.time_optimal:
                     continue
-                if objective == "min-duration":
+                if objective.time_optimal:
                     found = polish(ctx, req, spread[0], objective, limit, True)
                 else:
                     found = spread
@@ -163,7 +156,7 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
                 break
         if found is None or not found[1].passed:
             continue
-        if not _better(found, best, objective):
+        if not objective.better(found, best):
             break  # one more pair of impulses no longer helps
         best = found
     return best
@@ -201,7 +194,7 @@ def best_effort(ctx, req, grid, per_impulse, limit=None):
             polisher = Polisher(
                 req,
                 start.n_impulses,
-                "min-vibration",
+                Objective.MIN_VIBRATION,
                 limit,
                 reference_time=limit,
                 signs=start.amplitudes if per_impulse else None,

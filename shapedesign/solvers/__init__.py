@@ -1,7 +1,8 @@
 """The solver layer shared by shaper design and command design.
 
-* :mod:`.program` — :class:`ConeProgram` (solver-neutral data), :class:`Solution`,
-  :class:`SolveStatus`;
+* :mod:`.program` — :class:`ConeProgram` (solver-neutral data) and :class:`Solution`;
+* :mod:`.status` — :class:`SolveStatus` (one backend call) and :class:`Status` (the outcome of
+  a design or a command search);
 * :mod:`.registry` — backends found by name (:func:`get`, :func:`available`, :func:`register`):
   ``clarabel`` (:mod:`.clarabel_direct`, the default), ``cvxpy`` (:mod:`.cvxpy_backend`) and
   ``highs`` (:mod:`.highs`, linear programs only);
@@ -13,13 +14,15 @@ Importing this package loads no solver; each backend imports its own on first us
 from __future__ import annotations
 
 from .bisection import bisect
-from .program import ConeProgram, Solution, SolveStatus
+from .program import ConeProgram, Solution
 from .registry import available, get, register, solves_cones
+from .status import SolveStatus, Status
 
 __all__ = [
     "ConeProgram",
     "Solution",
     "SolveStatus",
+    "Status",
     "register",
     "get",
     "available",

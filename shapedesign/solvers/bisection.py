@@ -14,7 +14,9 @@ from collections.abc import Callable
 __all__ = ["bisect"]
 
 
-def bisect(probe: Callable, lo: int, hi: int, hi_result, lo_level=None, slack: int = 0):
+def bisect(
+    probe: Callable, lo: int, hi: int, hi_result, lo_level=None, slack: int = 0, interpolate=True
+):
     """Smallest feasible ``n`` in ``(lo, hi]``, ``lo`` infeasible and ``hi`` feasible.
 
     The next length is interpolated where ``log v*`` crosses 0 (regula falsi with the Illinois
@@ -36,6 +38,9 @@ def bisect(probe: Callable, lo: int, hi: int, hi_result, lo_level=None, slack: i
         The level at ``lo`` when known.
     slack : int
         Stop when ``hi - lo <= slack + 1`` (``slack`` lengths of tolerance).
+    interpolate : bool
+        Interpolate on the levels; ``False`` halves the bracket every time (and the probe's
+        results need no ``level``).
 
     Returns
     -------
@@ -44,8 +49,13 @@ def bisect(probe: Callable, lo: int, hi: int, hi_result, lo_level=None, slack: i
     hi_result : object
         What ``probe`` returned there.
     """
-    a = math.log(lo_level) if lo_level is not None and 1 < lo_level < math.inf else None
-    b = math.log(hi_result.level) if 0 < hi_result.level < 1 else None
+    level = _level if interpolate else _no_level
+    a = (
+        math.log(lo_level)
+        if interpolate and lo_level is not None and 1 < lo_level < math.inf
+        else None
+    )
+    b = math.log(level(hi_result)) if 0 < level(hi_result) < 1 else None
     kept = 0  # +1 for each consecutive move of hi, -1 for each of lo
     while hi - lo > 1 + slack:
         mid = (lo + hi) // 2
@@ -55,14 +65,22 @@ def bisect(probe: Callable, lo: int, hi: int, hi_result, lo_level=None, slack: i
         result = probe(mid)
         if result.feasible:
             hi, hi_result = mid, result
-            b = math.log(result.level) if result.level > 0 else None
+            b = math.log(level(result)) if level(result) > 0 else None
             kept = kept + 1 if kept > 0 else 1
             if kept > 1 and a is not None:
                 a *= 0.5
         else:
             lo = mid
-            a = math.log(result.level) if 1 < result.level < math.inf else None
+            a = math.log(level(result)) if 1 < level(result) < math.inf else None
             kept = kept - 1 if kept < 0 else -1
             if kept < -1 and b is not None:
                 b *= 0.5
     return hi, hi_result
+
+
+def _level(result) -> float:
+    return result.level
+
+
+def _no_level(result) -> float:
+    return math.nan

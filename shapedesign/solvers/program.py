@@ -1,4 +1,4 @@
-"""The solver-neutral cone program, what a backend returns, and the status of a solve.
+"""The solver-neutral cone program and what a backend returns.
 
 Plain numpy data: the modelling side (:mod:`shapedesign.design.formulation`,
 :mod:`shapedesign.command`) builds a :class:`ConeProgram`, a backend translates it for one
@@ -7,26 +7,13 @@ solver and returns a :class:`Solution`.
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["ConeProgram", "Solution", "SolveStatus"]
+from .status import SolveStatus
 
-
-class SolveStatus(str, enum.Enum):
-    """How one solve of a program ended (compares equal to its string value)."""
-
-    #: Solved to the solver's tolerance.
-    OPTIMAL = "optimal"
-    #: The solver proved the program infeasible.
-    INFEASIBLE = "infeasible"
-    #: Anything else: iteration limit, numerical trouble, unbounded (the message says which).
-    ERROR = "error"
-
-    def __str__(self) -> str:
-        return self.value
+__all__ = ["ConeProgram", "Solution"]
 
 
 @dataclass
