@@ -152,21 +152,9 @@ def time_optimal(
     >>> str(res.status), res.n_switches
     ('optimal', 3)
     """
+    arguments = dict(locals())  # as given; step 1 checks them
     start = time.perf_counter()
-    setup = _validate(
-        plant,
-        distance,
-        u_max,
-        robust_derivatives,
-        deflection_bound,
-        fuel_bound,
-        sample_time,
-        samples_per_period,
-        max_final_time,
-        max_samples,
-        backend,
-        backend_options,
-    )
+    setup = _validate(arguments)
     dt = setup.sample_time
 
     def done(status, message, **kw):
@@ -253,21 +241,14 @@ class _Setup:
     automatic_grid: bool = True
 
 
-def _validate(
-    plant,
-    distance,
-    u_max,
-    robust_derivatives,
-    deflection_bound,
-    fuel_bound,
-    sample_time,
-    samples_per_period,
-    max_final_time,
-    max_samples,
-    backend,
-    backend_options,
-) -> _Setup:
+def _validate(arguments: dict) -> _Setup:
     """Step 1 of :func:`time_optimal`: check every argument (``ValueError`` naming it)."""
+    plant, distance, u_max = arguments["plant"], arguments["distance"], arguments["u_max"]
+    robust_derivatives = arguments["robust_derivatives"]
+    deflection_bound, fuel_bound = arguments["deflection_bound"], arguments["fuel_bound"]
+    sample_time, samples_per_period = arguments["sample_time"], arguments["samples_per_period"]
+    max_final_time, max_samples = arguments["max_final_time"], arguments["max_samples"]
+    backend, backend_options = arguments["backend"], arguments["backend_options"]
     if not isinstance(plant, Plant):
         raise ValueError(f"plant must be a Plant, got {type(plant).__name__}")
     if plant.n_inputs != 1:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..sensitivity import _kernel_parts, _rates
+from ..sensitivity import kernel_parts, mode_rates
 from ..shaper import Shaper
 from ..verify_multi import verify_inputs
 from .formulation import MARGIN
@@ -70,8 +70,8 @@ class _Problem:
         g, lbg, ubg = [], [], []
 
         def kernel(j, f, z):
-            rate, omega_d = _rates(np.asarray(f, float) * unit, np.asarray(z, float))
-            c, s = _kernel_parts(_objects(times[j]), rate, omega_d, end_obj)
+            rate, omega_d = mode_rates(np.asarray(f, float) * unit, np.asarray(z, float))
+            c, s = kernel_parts(_objects(times[j]), rate, omega_d, end_obj)
             return _matrix(c), _matrix(s)
 
         sel = np.ones(req.frequency.size, bool) if minimax else req.hard
