@@ -35,19 +35,19 @@ from .plants.base import zoh_matrices
 from .sensitivity import vibration_kernels
 from .shaper import Shaper
 from .spec import ShaperSpec
-from .verify import (
+from .verify import VerificationReport
+from .verify_checks import (
     RELATIVE_SLACK,
     Check,
-    VerificationReport,
     WorstPoint,
-    _as_shaper,
-    _as_spec,
-    _describe_box,
-    _is_objective_mode,
-    _local_maxima,
-    _structure_checks,
-    _zero_vibration_checks,
+    as_shaper,
+    as_spec,
     dense_grid,
+    describe_box,
+    is_objective_mode,
+    local_maxima,
+    structure_checks,
+    zero_vibration_checks,
 )
 
 __all__ = [
@@ -231,19 +231,19 @@ def as_shapers(shapers, spec: ShaperSpec) -> tuple[Shaper, ...]:
         shapers = shapers["shapers"]
     if isinstance(shapers, (Shaper, Mapping)):
         shapers = [shapers]
-    out = tuple(_as_shaper(s) for s in shapers)
+    out = tuple(as_shaper(s) for s in shapers)
     if len(out) != spec.inputs:
         raise ValueError(f"shapers must hold one shaper per input ({spec.inputs}), got {len(out)}")
     return out
 
 
-def _box_points(shapers, spec, index, freqs, zetas):
+def box_points(shapers, spec, index, freqs, zetas):
     """Worst points (local maxima of the joint ``V``) of one mode's dense box; largest first."""
     mode = spec.modes[index]
     v = input_vibration(shapers, spec.input_weights(index), freqs[None, :], zetas[:, None])
     peak = float(v.max())
     limit = mode.tolerance if mode.tolerance is not None else peak
-    cand = _local_maxima(v)
+    cand = local_maxima(v)
     values = v[cand[:, 0], cand[:, 1]]
     keep = values > _POINT_FRACTION * limit
     keep[np.argmax(values)] = True
@@ -258,7 +258,7 @@ def _input_checks(shapers, spec) -> list[Check]:
     """Each input's own structure checks (times, DC gain, bounds, sample grid, duration)."""
     checks = []
     for j, s in enumerate(shapers):
-        for c in _structure_checks(s, spec):
+        for c in structure_checks(s, spec):
             checks.append(Check(f"input[{j}].{c.name}", c.value, c.limit, c.passed, c.detail))
     return checks
 
@@ -268,14 +268,14 @@ def _mode_checks(shapers, spec, index, simulate):
     mode = spec.modes[index]
     w = spec.input_weights(index)
     checks, points, grid, worst = [], [], None, 0.0
-    if mode.has_band or _is_objective_mode(mode, spec):
+    if mode.has_band or is_objective_mode(mode, spec):
         freqs, zetas = dense_grid(mode, spec)
         grid = (freqs.size, zetas.size)
-        points = _box_points(shapers, spec, index, freqs, zetas)
+        points = box_points(shapers, spec, index, freqs, zetas)
         peak = points[0]
         worst = peak.vibration
         where = (
-            f"mode {index}: {_describe_box(mode, *grid)}, inputs weighted {_weights_text(w)}; "
+            f"mode {index}: {describe_box(mode, *grid)}, inputs weighted {_weights_text(w)}; "
             f"worst at f = {peak.frequency:.6g} Hz, zeta = {peak.damping_ratio:.4g}"
         )
         tol = mode.tolerance
@@ -291,7 +291,7 @@ def _mode_checks(shapers, spec, index, simulate):
     if mode.zero_vibration:
         # The joint moments are the single-input ones of every input's impulses in one list.
         amps, times = effective_impulses(shapers, w)
-        zero_checks, v_nominal = _zero_vibration_checks(
+        zero_checks, v_nominal = zero_vibration_checks(
             SimpleNamespace(amplitudes=amps, times=times), index, mode
         )
         checks.extend(zero_checks)
@@ -347,7 +347,7 @@ def verify_inputs(shapers, spec, simulate: bool = True) -> MultiVerificationRepo
         ``mode[i].vibration`` (the joint ``V`` over the dense box), ``mode[i].zero_vibration``
         and ``mode[i].derivative_k`` (the joint moments) and ``mode[i].simulation``.
     """
-    spec = _as_spec(spec)
+    spec = as_spec(spec)
     shapers = as_shapers(shapers, spec)
     checks = _input_checks(shapers, spec)
     worst_points, grids, worst = [], {}, 0.0

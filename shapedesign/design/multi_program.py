@@ -25,7 +25,7 @@ from .formulation import (
     requirements,
     zero_vibration_rows,
 )
-from .search import GENERATION_THRESHOLD, _initial_subset
+from .search import GENERATION_THRESHOLD, initial_subset
 
 __all__ = [
     "MultiRequirements",
@@ -315,7 +315,7 @@ class MultiGridSolver:
             return self._once(self.mreq, n_steps, dt, kind, last, zero_mask, level)
         if self.active is None or self.active.size != req.frequency.size:
             old = self.active
-            self.active = _initial_subset(req)
+            self.active = initial_subset(req)
             if old is not None:  # exchange points were added: keep the old subset and them
                 self.active[: old.size] |= old
                 self.active[old.size :] = True

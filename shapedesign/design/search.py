@@ -84,7 +84,7 @@ class GridSolution:
 GENERATION_THRESHOLD = 60
 
 
-def _initial_subset(req: Requirements) -> np.ndarray:
+def initial_subset(req: Requirements) -> np.ndarray:
     """Every third frequency at the lowest, middle and highest damping ratio of each mode."""
     active = np.zeros(req.frequency.size, dtype=bool)
     for mode in np.unique(req.mode_index):
@@ -164,7 +164,7 @@ class GridSolver:
         if kind == "sparse" or n_points <= GENERATION_THRESHOLD:
             return self._once(req, n_steps, dt, kind, last_sign, zero_mask, exact)
         if self.active is None:
-            self.active = _initial_subset(req)
+            self.active = initial_subset(req)
         elif self.active.size < n_points:  # exchange points were added: keep them all
             self.active = np.r_[self.active, np.ones(n_points - self.active.size, dtype=bool)]
         check = np.ones(n_points, dtype=bool) if kind == "minimax" else req.hard

@@ -30,7 +30,7 @@ from scipy.signal import lfilter, lfilter_zi
 
 from .. import _checks
 from ..shaper import Shaper
-from .zpetc import ZPETC, _polyval_zinv
+from .zpetc import ZPETC, polyval_zinv
 
 __all__ = [
     "CommandFilter",
@@ -89,8 +89,8 @@ class CommandFilter:
         """``Q(e^{j w T})`` including the preview advance; ``frequency`` in Hz."""
         z = np.exp(2j * np.pi * np.asarray(frequency, dtype=float) * self.sample_time)
         return (
-            _polyval_zinv(self.numerator, z)
-            / _polyval_zinv(self.denominator, z)
+            polyval_zinv(self.numerator, z)
+            / polyval_zinv(self.denominator, z)
             * z ** float(self.preview)
         )
 

@@ -29,7 +29,7 @@ from .. import _checks
 __all__ = ["ZPETC", "zpetc"]
 
 
-def _polyval_zinv(coeffs: np.ndarray, z: np.ndarray) -> np.ndarray:
+def polyval_zinv(coeffs: np.ndarray, z: np.ndarray) -> np.ndarray:
     """``sum_i c_i z^-i`` for complex ``z`` (any shape)."""
     zi = 1.0 / np.asarray(z, dtype=complex)
     out = np.zeros_like(zi)
@@ -136,15 +136,15 @@ class ZPETC:
         """
         z = self._z(frequency)
         return (
-            _polyval_zinv(self.numerator, z)
-            / _polyval_zinv(self.denominator, z)
+            polyval_zinv(self.numerator, z)
+            / polyval_zinv(self.denominator, z)
             * z ** float(self.preview)
         )
 
     def plant_response(self, frequency) -> np.ndarray:
         """``G(e^{j w T}) = e^{-j w d T} B / A`` of the system the ZPETC was built for."""
         z = self._z(frequency)
-        return z ** float(-self.delay) * _polyval_zinv(self.b, z) / _polyval_zinv(self.a, z)
+        return z ** float(-self.delay) * polyval_zinv(self.b, z) / polyval_zinv(self.a, z)
 
     def tracking_response(self, frequency) -> np.ndarray:
         """The cascade ZPETC -> G from ``y_d`` to ``y``: 1 at DC, and real (zero phase error)

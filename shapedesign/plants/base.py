@@ -154,7 +154,7 @@ class Plant:
         return out
 
 
-class _FirstMode:
+class FirstMode:
     """``frequency`` and ``damping_ratio`` of the plant's first flexible mode."""
 
     @property
@@ -168,7 +168,16 @@ class _FirstMode:
         return self.modes[0][1]
 
 
-def _second_order(frequency: float, damping_ratio: float) -> tuple[float, float]:
+def second_order(frequency: float, damping_ratio: float) -> tuple[float, float]:
+    """``(omega, zeta)``: a checked mode's natural frequency in rad/s and its damping ratio.
+
+    Parameters
+    ----------
+    frequency : float
+        Hz.
+    damping_ratio : float
+        In ``[0, 1)``.
+    """
     f = float(check_frequency(frequency))
     z = float(check_damping_ratio(damping_ratio))
     return 2 * np.pi * f, z

@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import _checks
 from .._checks import check_damping_ratio, check_frequency
-from .base import Plant, _FirstMode, _second_order
+from .base import FirstMode, Plant, second_order
 
 __all__ = ["SpringMass", "TwoMass", "Crane", "XYStage", "PLANTS", "make_plant"]
 
@@ -37,7 +37,7 @@ class SpringMass(Plant):
     output_names = ("x",)
 
     def __post_init__(self):
-        w, z = _second_order(self.frequency, self.damping_ratio)
+        w, z = second_order(self.frequency, self.damping_ratio)
         object.__setattr__(self, "frequency", w / (2 * np.pi))
         object.__setattr__(self, "damping_ratio", z)
         object.__setattr__(self, "A", np.array([[0.0, 1.0], [-w * w, -2 * z * w]]))
@@ -60,7 +60,7 @@ class SpringMass(Plant):
 
 
 @dataclass(frozen=True)
-class TwoMass(_FirstMode, Plant):
+class TwoMass(FirstMode, Plant):
     """Floating oscillator: masses ``m1``, ``m2`` joined by spring ``k`` and damper ``c``.
 
     A force ``u`` acts on ``m1``. States ``[x1, x2, v1, v2]``, outputs ``[x1, x2]``, deflection
@@ -125,7 +125,7 @@ class TwoMass(_FirstMode, Plant):
 
 
 @dataclass(frozen=True)
-class Crane(_FirstMode, Plant):
+class Crane(FirstMode, Plant):
     """Gantry crane: trolley on a rail, payload on a cable of length ``L`` (seed §9.2.1).
 
     States ``[x, v, theta, omega]``: trolley position and velocity, cable angle from vertical
@@ -271,7 +271,7 @@ class Crane(_FirstMode, Plant):
 
 
 @dataclass(frozen=True)
-class XYStage(_FirstMode, Plant):
+class XYStage(FirstMode, Plant):
     """XY stage with one flexible mode per axis (the painting robot of seed Fig. 9.18).
 
     Each axis's end point follows its commanded position through a second-order mode
