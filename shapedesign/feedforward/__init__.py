@@ -40,13 +40,12 @@ from .conversion import (
 )
 from .delay import (
     FEEDFORWARD_MODES,
-    DelayResponse,
     DelaySystem,
     cosine_feedforward_amplitude,
     cosine_feedforward_effort,
     discrete_closed_loop,
-    simulate_delay_system,
 )
+from .delay_sim import DelayResponse, simulate_delay_system
 from .friction import FrictionResponse, FrictionSystem, simulate_friction_system
 from .trajectory import Trajectory
 from .zpetc import ZPETC, zpetc

@@ -293,9 +293,60 @@ def simulate_friction_system(
 
     r0 = float(trajectory.position(0.0))
     x = np.array([r0, 0.0, r0, 0.0, r0, 0.0])
-    # Feedforward segments: sign(r') is constant between velocity reversals.
+    segments, events, status = _integrate(plant, trajectory, x, duration, rtol, max_events)
+    t_out = np.arange(0.0, duration + 0.5 * dt, dt)
+    t_out = t_out[t_out <= (segments[-1][1] if segments else 0.0) + 1e-12]
+    X, modes, sigmas = _sample(segments, t_out)
+    stuck = modes == 0
+    u, u_ff, f_net, _ = plant.forces(t_out, X, sigmas)
+    friction = np.where(stuck, -f_net, -fc * np.sign(modes))
+    return FrictionResponse(
+        time=t_out,
+        desired=np.asarray(trajectory.position(t_out), dtype=float),
+        base_position=X[0],
+        base_velocity=X[1],
+        appendage_position=X[2],
+        effort=np.broadcast_to(u, t_out.shape).astype(float),
+        feedforward_effort=np.broadcast_to(u_ff, t_out.shape).astype(float),
+        net_force=np.broadcast_to(f_net, t_out.shape).astype(float),
+        friction_force=friction,
+        stuck=stuck,
+        static_force=fs,
+        events=events,
+        status=status,
+    )
+
+
+def _stick_slip_events(plant, mode: int, fs: float) -> list:
+    """``solve_ivp`` events that end a phase: breakaway when stuck, stopping when sliding."""
+    if mode == 0:
+
+        def hi(tt, xx, _mode, sg):
+            return plant.forces(tt, xx, sg)[2] - fs
+
+        def lo(tt, xx, _mode, sg):
+            return plant.forces(tt, xx, sg)[2] + fs
+
+        hi.terminal, hi.direction = True, 1.0
+        lo.terminal, lo.direction = True, -1.0
+        return [hi, lo]
+
+    def stop(tt, xx, *_):
+        return xx[1]
+
+    stop.terminal, stop.direction = True, -float(mode)
+    return [stop]
+
+
+def _integrate(plant, trajectory, x, duration, rtol, max_events):
+    """Integrate phase by phase: ``(segments, events, status)``.
+
+    ``segments`` are ``(t_start, t_end, OdeSolution, mode, sigma)``; feedforward segments
+    keep ``sign(r')`` constant between velocity reversals, phases end at stick-slip events.
+    """
+    fs = plant.s.static_force
     cuts = [0.0, *trajectory.velocity_reversals(duration), duration]
-    segments = []  # (t_start, t_end, OdeSolution, mode, sigma)
+    segments = []
     events: list[tuple[float, str]] = []
     status = "ok"
     max_step = min(0.05, duration / 50.0)
@@ -319,31 +370,13 @@ def simulate_friction_system(
             if len(events) >= max_events:
                 status = "event-limit"
                 break
-            if mode == 0:
-
-                def hi(tt, xx, _mode, sg):
-                    return plant.forces(tt, xx, sg)[2] - fs
-
-                def lo(tt, xx, _mode, sg):
-                    return plant.forces(tt, xx, sg)[2] + fs
-
-                hi.terminal, hi.direction = True, 1.0
-                lo.terminal, lo.direction = True, -1.0
-                ev = [hi, lo]
-            else:
-
-                def stop(tt, xx, *_):
-                    return xx[1]
-
-                stop.terminal, stop.direction = True, -float(mode)
-                ev = [stop]
             sol = solve_ivp(
                 plant.rhs,
                 (t, seg_end),
                 x,
                 method="DOP853",
                 args=(mode, sigma),
-                events=ev,
+                events=_stick_slip_events(plant, mode, fs),
                 dense_output=True,
                 rtol=rtol,
                 atol=rtol * 1e-3,
@@ -372,9 +405,11 @@ def simulate_friction_system(
             events.append((float(t), _PHASE[mode]))
         if status != "ok":
             break
+    return segments, events, status
 
-    t_out = np.arange(0.0, duration + 0.5 * dt, dt)
-    t_out = t_out[t_out <= (segments[-1][1] if segments else 0.0) + 1e-12]
+
+def _sample(segments, t_out):
+    """States, phase modes and feedforward signs of the integrated segments at ``t_out``."""
     X = np.zeros((6, t_out.size))
     modes = np.zeros(t_out.size, dtype=int)
     sigmas = np.zeros(t_out.size)
@@ -386,21 +421,4 @@ def simulate_friction_system(
         X[:, sel] = sol(np.clip(t_out[sel], ta, tb))
         modes[sel] = mode_i
         sigmas[sel] = sg
-    stuck = modes == 0
-    u, u_ff, f_net, _ = plant.forces(t_out, X, sigmas)
-    friction = np.where(stuck, -f_net, -fc * np.sign(modes))
-    return FrictionResponse(
-        time=t_out,
-        desired=np.asarray(trajectory.position(t_out), dtype=float),
-        base_position=X[0],
-        base_velocity=X[1],
-        appendage_position=X[2],
-        effort=np.broadcast_to(u, t_out.shape).astype(float),
-        feedforward_effort=np.broadcast_to(u_ff, t_out.shape).astype(float),
-        net_force=np.broadcast_to(f_net, t_out.shape).astype(float),
-        friction_force=friction,
-        stuck=stuck,
-        static_force=fs,
-        events=events,
-        status=status,
-    )
+    return X, modes, sigmas
