@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .discretize import DISCRETIZE_METHODS
+from .realtime import c_emitter as c
 from .shaper import Shaper
 
 __all__ = [
@@ -113,16 +114,6 @@ def parse_csv(text: str) -> Shaper:
 
 
 # -- C header -------------------------------------------------------------------------------
-def _c_identifier(prefix: str) -> str:
-    ident = re.sub(r"[^0-9A-Za-z_]", "_", prefix).upper() or "SHAPER"
-    return "_" + ident if ident[0].isdigit() else ident
-
-
-def _c_array(ctype: str, name: str, count: str, values) -> str:
-    body = ",\n    ".join(values)
-    return f"static const {ctype} {name}[{count}] = {{\n    {body}\n}};\n"
-
-
 def to_c_header(
     shaper: Shaper,
     sample_time: float | None = None,
@@ -138,7 +129,7 @@ def to_c_header(
     grid, otherwise its :meth:`Shaper.discretize` image with ``method`` (the header says so).
     A real-time filter then computes ``y[k] = sum_i TAP_AMPLITUDES[i] * u[k - TAP_INDICES[i]]``.
     """
-    p = _c_identifier(prefix)
+    p = c.macro_prefix(prefix)
     if method not in DISCRETIZE_METHODS:
         raise ValueError(f"method must be one of {DISCRETIZE_METHODS}, got {method!r}")
     lines = [
@@ -157,32 +148,22 @@ def to_c_header(
             " * y[k] = sum_i " + p + "_TAP_AMPLITUDES[i] * u[k - " + p + "_TAP_INDICES[i]].",
         ]
     lines.append(" */")
-    guard = f"{p}_H"
-    out = "\n".join(lines) + f"\n#ifndef {guard}\n#define {guard}\n\n"
-    out += f"#define {p}_N_IMPULSES {shaper.n_impulses}\n"
-    out += f"#define {p}_DURATION_S {shaper.duration!r}\n"
-    out += _c_array(
-        "double", f"{p}_AMPLITUDES", f"{p}_N_IMPULSES", [repr(float(a)) for a in shaper.amplitudes]
+    body = f"#define {p}_N_IMPULSES {shaper.n_impulses}\n"
+    body += f"#define {p}_DURATION_S {c.literal(shaper.duration)}\n"
+    body += c.array(
+        "double", f"{p}_AMPLITUDES", f"{p}_N_IMPULSES", [c.literal(a) for a in shaper.amplitudes]
     )
-    out += _c_array(
-        "double", f"{p}_TIMES_S", f"{p}_N_IMPULSES", [repr(float(t)) for t in shaper.times]
+    body += c.array(
+        "double", f"{p}_TIMES_S", f"{p}_N_IMPULSES", [c.literal(t) for t in shaper.times]
     )
     if taps is not None:
-        out += f"\n#define {p}_SAMPLE_TIME_S {float(sample_time)!r}\n"
-        out += f"#define {p}_N_TAPS {taps.n_impulses}\n"
-        out += _c_array(
-            "double",
-            f"{p}_TAP_AMPLITUDES",
-            f"{p}_N_TAPS",
-            [repr(float(a)) for a in taps.amplitudes],
-        )
-        out += _c_array(
-            "unsigned int",
-            f"{p}_TAP_INDICES",
-            f"{p}_N_TAPS",
-            [str(int(k)) for k in taps.sample_indices(float(sample_time))],
-        )
-    return out + f"\n#endif /* {guard} */\n"
+        body += f"\n#define {p}_SAMPLE_TIME_S {c.literal(sample_time)}\n"
+        body += f"#define {p}_N_TAPS {taps.n_impulses}\n"
+        amplitudes = [c.literal(a) for a in taps.amplitudes]
+        body += c.array("double", f"{p}_TAP_AMPLITUDES", f"{p}_N_TAPS", amplitudes)
+        indices = [str(int(k)) for k in taps.sample_indices(float(sample_time))]
+        body += c.array("unsigned int", f"{p}_TAP_INDICES", f"{p}_N_TAPS", indices)
+    return "\n".join(lines) + "\n" + c.guarded(f"{p}_H", body)
 
 
 def _c_values(text: str, name: str) -> np.ndarray | None:
