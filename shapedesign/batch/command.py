@@ -43,7 +43,7 @@ def _summary(table, swept: list[str], title: str):
 
 def _claim_c_files(sweep, plan, directory: Path | None):
     """Check the C table's two output files before any design is run."""
-    from ..cli_support import InputError
+    from ..cli.errors import InputError
 
     if directory is None:
         return None
@@ -127,11 +127,12 @@ def sweep_file(
 ) -> bool:
     """Run a sweep file; True when every design (and the schedule check) succeeded.
 
-    ``plan`` and ``targets`` (``json``, ``out``) come from :func:`~shapedesign.cli_support.
+    ``plan`` and ``targets`` (``json``, ``out``) come from :func:`~shapedesign.cli.output.
     output_plan`; the JSON and the C table are written together at the end, the Parquet table
     by the row store as the run goes (it is what a resumed run reads).
     """
-    from ..cli_support import InputError, write_outputs
+    from ..cli.errors import InputError
+    from ..cli.output import write_outputs
     from . import run
     from .sweeps import load_sweep
 

@@ -209,7 +209,7 @@ def _fewer_impulses(spec, base, limit: int, backend, options) -> list:
     starts themselves and their polished forms."""
     from .. import solvers
     from .finish import Context
-    from .finish import _polish as polish
+    from .finish import polish_exchange as polish
     from .formulation import requirements
 
     req = requirements(spec)

@@ -90,7 +90,7 @@ def run_identify(data, output, axis, out, err) -> bool:
     """The ``shapedesign identify`` command: table on stdout, problem YAML to ``output``."""
     from rich.table import Table
 
-    from ..cli_support import output_plan, write_outputs
+    from ..cli.output import output_plan, write_outputs
 
     plan, to = output_plan([data], output=("-o", output))
     ident = identify(data, axis)

@@ -87,7 +87,7 @@ def run_tune(data, firmware, max_smoothing, scv, axis, json_out, plot, out, err)
     bool
         True when the firmware can load a shaper meeting the bound (exit 0).
     """
-    from ..cli_support import output_plan, plot_formats, use_agg, write_outputs
+    from ..cli.output import output_plan, plot_formats, use_agg, write_outputs
     from .core import tune
 
     plan, to = output_plan([data], json=("--json", json_out), plot=("--plot", plot, plot_formats()))
