@@ -111,7 +111,17 @@ class CommandSpec(_Model):
 
 
 def parse_command_problem(data, path=None, node=None) -> CommandSpec:
-    """Validate a parsed YAML mapping; :class:`ProblemError` names the field and line."""
+    """Validate a parsed YAML mapping; :class:`ProblemError` names the field and line.
+
+    Parameters
+    ----------
+    data : dict
+        The parsed YAML mapping.
+    path : str or Path, optional
+        The file, for messages.
+    node : yaml.Node, optional
+        The YAML node tree, for line numbers in messages.
+    """
     if not isinstance(data, dict):
         raise ProblemError(f"expected a mapping, got {type(data).__name__}", path=path)
     try:
@@ -127,7 +137,13 @@ def parse_command_problem(data, path=None, node=None) -> CommandSpec:
 
 
 def load_command_problem(path) -> CommandSpec:
-    """Load a ``kind: command`` YAML file (errors as in :func:`shapedesign.spec.load_problem`)."""
+    """Load a ``kind: command`` YAML file (errors as in :func:`shapedesign.spec.load_problem`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+    """
     data, node = read_yaml(path)
     if data is None:
         raise ProblemError("problem file is empty", path=path)
@@ -135,7 +151,13 @@ def load_command_problem(path) -> CommandSpec:
 
 
 def build_plant(spec: CommandSpec):
-    """The :mod:`shapedesign.plants` model the spec describes."""
+    """The :mod:`shapedesign.plants` model the spec describes.
+
+    Parameters
+    ----------
+    spec : CommandSpec
+        The problem.
+    """
     from .plants import Crane, SpringMass, TwoMass
 
     p = spec.plant
@@ -148,6 +170,11 @@ def build_plant(spec: CommandSpec):
 
 def solve_command(spec: CommandSpec):
     """Run :func:`shapedesign.command.time_optimal` on the spec; returns its result.
+
+    Parameters
+    ----------
+    spec : CommandSpec
+        The problem.
 
     Raises
     ------

@@ -57,12 +57,25 @@ def to_json(shaper: Shaper, indent: int | None = 2) -> str:
     """JSON ``{"amplitudes": [...], "times": [...], "name": ...}``; times in seconds.
 
     Floats are written with full (round-trip) precision.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The impulses (amplitudes, times in seconds).
+    indent : int, optional
+        JSON indentation.
     """
     return json.dumps(shaper.to_dict(), indent=indent) + "\n"
 
 
 def parse_json(text: str) -> Shaper:
-    """Inverse of :func:`to_json`; also reads a ``shapedesign solve --json`` result file."""
+    """Inverse of :func:`to_json`; also reads a ``shapedesign solve --json`` result file.
+
+    Parameters
+    ----------
+    text : str
+        The file's text.
+    """
     return Shaper.from_json(text)
 
 
@@ -73,6 +86,13 @@ def to_csv(shaper: Shaper, sample_time: float | None = None) -> str:
     ``time_s`` in seconds, ``amplitude`` dimensionless; lines starting with ``#`` are comments.
     With ``sample_time`` the shaper must already lie on the sample grid (see
     :meth:`Shaper.discretize`); ``sample_index = round(time_s / sample_time)``.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The impulses (amplitudes, times in seconds).
+    sample_time : float, optional
+        Add the sample index for this period, s (the shaper must lie on its grid).
     """
     out = io.StringIO()
     out.write(f"# shaper {shaper.name or '(unnamed)'}: {shaper.n_impulses} impulses, ")
@@ -94,7 +114,13 @@ def to_csv(shaper: Shaper, sample_time: float | None = None) -> str:
 
 
 def parse_csv(text: str) -> Shaper:
-    """Inverse of :func:`to_csv`: reads the ``time_s`` and ``amplitude`` columns."""
+    """Inverse of :func:`to_csv`: reads the ``time_s`` and ``amplitude`` columns.
+
+    Parameters
+    ----------
+    text : str
+        The file's text.
+    """
     rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
     if len(rows) < 2:
         raise ValueError("shaper CSV has no data rows")
@@ -128,6 +154,18 @@ def to_c_header(
     ``unsigned <P>_TAP_INDICES[]`` (delay in samples): the shaper itself when it lies on the
     grid, otherwise its :meth:`Shaper.discretize` image with ``method`` (the header says so).
     A real-time filter then computes ``y[k] = sum_i TAP_AMPLITUDES[i] * u[k - TAP_INDICES[i]]``.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The impulses (amplitudes, times in seconds).
+    sample_time : float
+        Sample period in seconds.
+    prefix : str
+        Prefix of the C names (any text; made an upper-case identifier).
+    method : str
+        How off-grid impulses are moved onto the sample grid
+        (:func:`shapedesign.discretize.discretize`).
     """
     p = c.macro_prefix(prefix)
     if method not in DISCRETIZE_METHODS:
@@ -235,6 +273,17 @@ def export_shaper(shaper: Shaper, fmt: str, sample_time: float | None = None, **
     ``sample_time`` (seconds) is passed to the formats that have a sample-index form (csv, c);
     for csv the shaper is first moved onto the grid with :meth:`Shaper.discretize` when needed.
 
+    Parameters
+    ----------
+    shaper : Shaper
+        The impulses (amplitudes, times in seconds).
+    fmt : str
+        Format name (a key of :data:`FORMATS`).
+    sample_time : float, optional
+        Sample period for the sampled forms (CSV, C), s.
+    **options : keyword arguments
+        Format-specific options (``prefix``, ``method``, ``axis``).
+
     Raises
     ------
     ValueError
@@ -263,5 +312,13 @@ def export_shaper(shaper: Shaper, fmt: str, sample_time: float | None = None, **
 
 
 def parse_shaper(text: str, fmt: str) -> Shaper:
-    """Shaper read back from the text of format ``fmt``."""
+    """Shaper read back from the text of format ``fmt``.
+
+    Parameters
+    ----------
+    text : str
+        The file's text.
+    fmt : str
+        Format name (a key of :data:`FORMATS`).
+    """
     return _format(fmt).parse(text)

@@ -131,6 +131,13 @@ def zv(frequency: float, damping_ratio: float = 0.0) -> Shaper:
     """Zero-vibration shaper (Smith 1957; Singhose Eq. 9.13-9.20).
 
     Two impulses ``[1, K] / (1 + K)`` at ``[0, T_d / 2]``; exact for every damping ratio.
+
+    Parameters
+    ----------
+    frequency : float
+        Mode frequency in Hz.
+    damping_ratio : float
+        Damping ratio, in ``[0, 1)``.
     """
     return zvdn(0, frequency, damping_ratio)
 
@@ -139,17 +146,40 @@ def zvd(frequency: float, damping_ratio: float = 0.0) -> Shaper:
     """Zero-vibration-and-derivative shaper (Singer & Seering 1990; Singhose Eq. 9.22).
 
     Three impulses ``[1, 2K, K^2] / (1 + K)^2`` at ``[0, T_d / 2, T_d]``; exact.
+
+    Parameters
+    ----------
+    frequency : float
+        Mode frequency in Hz.
+    damping_ratio : float
+        Damping ratio, in ``[0, 1)``.
     """
     return zvdn(1, frequency, damping_ratio)
 
 
 def zvdd(frequency: float, damping_ratio: float = 0.0) -> Shaper:
-    """ZVDD: zero vibration and two zero derivatives (Singer & Seering 1990); exact."""
+    """ZVDD: zero vibration and two zero derivatives (Singer & Seering 1990); exact.
+
+    Parameters
+    ----------
+    frequency : float
+        Mode frequency in Hz.
+    damping_ratio : float
+        Damping ratio, in ``[0, 1)``.
+    """
     return zvdn(2, frequency, damping_ratio)
 
 
 def zvddd(frequency: float, damping_ratio: float = 0.0) -> Shaper:
-    """ZVDDD: zero vibration and three zero derivatives (``zvdn(3, ...)``); exact."""
+    """ZVDDD: zero vibration and three zero derivatives (``zvdn(3, ...)``); exact.
+
+    Parameters
+    ----------
+    frequency : float
+        Mode frequency in Hz.
+    damping_ratio : float
+        Damping ratio, in ``[0, 1)``.
+    """
     return zvdn(3, frequency, damping_ratio)
 
 
@@ -160,6 +190,13 @@ def mzv(frequency: float, damping_ratio: float = 0.0) -> Shaper:
     ``K' = exp(-0.75 zeta pi / sqrt(1 - zeta^2))`` at ``[0, 0.375, 0.75] T_d``: impulses
     spaced 3/8 of a period, so undamped ``V`` vanishes at ``r = 1`` and ``r = 5/3``. Exact zero at
     the design mode for every damping ratio; shorter (0.75 T_d) but less robust than ZVD.
+
+    Parameters
+    ----------
+    frequency : float
+        Mode frequency in Hz.
+    damping_ratio : float
+        Damping ratio, in ``[0, 1)``.
     """
     _, z, _, td = _mode(frequency, damping_ratio)
     kp = np.exp(-0.75 * z * np.pi / np.sqrt(1.0 - z * z))
@@ -340,6 +377,13 @@ def um_zv(frequency: float, damping_ratio: float = 0.0) -> Shaper:
     design frequency, ``I(5%) = 0.05515``. Damped: the published cubic fit of the times in
     ``zeta`` (in undamped periods), which leaves a small non-zero ``V`` at the design mode
     (about 2e-4); ``damping_ratio`` up to :data:`FIT_MAX_DAMPING`.
+
+    Parameters
+    ----------
+    frequency : float
+        Mode frequency in Hz.
+    damping_ratio : float
+        Damping ratio, in ``[0, 1)``.
     """
     f, z, _, _ = _mode(frequency, damping_ratio, fitted=True)
     if z == 0.0:
@@ -355,6 +399,13 @@ def um_zvd(frequency: float, damping_ratio: float = 0.0) -> Shaper:
     Amplitudes ``[1, -1, 1, -1, 1]``; times from the published cubic fit in ``zeta`` (in
     undamped periods) for every damping ratio, undamped included. A fit, not exact: ``V`` at the
     design mode is about 2e-4. ``damping_ratio`` up to :data:`FIT_MAX_DAMPING`.
+
+    Parameters
+    ----------
+    frequency : float
+        Mode frequency in Hz.
+    damping_ratio : float
+        Damping ratio, in ``[0, 1)``.
     """
     f, z, _, _ = _mode(frequency, damping_ratio, fitted=True)
     times = np.concatenate([[0.0], _poly(_UM_ZVD_T, z) / f])
@@ -512,7 +563,15 @@ class ShaperInfo:
         return self.function(*args, **kwargs)
 
     def example(self, frequency: float = 1.0, damping_ratio: float = 0.0) -> Shaper:
-        """The shaper at ``frequency`` with the listing :attr:`defaults`."""
+        """The shaper at ``frequency`` with the listing :attr:`defaults`.
+
+        Parameters
+        ----------
+        frequency : float
+            Mode frequency in Hz.
+        damping_ratio : float
+            Damping ratio, in ``[0, 1)``.
+        """
         return self.function(frequency=frequency, damping_ratio=damping_ratio, **self.defaults)
 
 
@@ -551,6 +610,13 @@ def get_shaper(name: str, **params) -> Shaper:
 
     Names are case-insensitive and ``-`` may stand for ``_`` (``"UM-ZV"``); the aliases of
     :data:`ALIASES` (``2hump_ei``, ``3hump_ei``, ``zvddd``) name the same shapers.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SHAPERS`.
+    **params : keyword arguments
+        The shaper's arguments (``frequency``, ``damping_ratio``, ...).
 
     Raises
     ------

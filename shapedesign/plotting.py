@@ -81,6 +81,8 @@ def plot_sensitivity(
     labels : sequence of str, optional
         Legend entries; default the shapers' names.
     ax : matplotlib Axes, optional
+    n_points : int
+        Points of ``frequency_range``.
 
     Returns
     -------

@@ -143,7 +143,15 @@ class Shaper:
         return hash((self.amplitudes.tobytes(), self.times.tobytes()))
 
     def isclose(self, other: Shaper, atol: float = 1e-9) -> bool:
-        """True when both shapers have the same impulses to within ``atol``."""
+        """True when both shapers have the same impulses to within ``atol``.
+
+        Parameters
+        ----------
+        other : Shaper
+            The other shaper.
+        atol : float
+            Absolute tolerance on amplitudes and times (s).
+        """
         return bool(
             self.n_impulses == other.n_impulses
             and np.allclose(self.amplitudes, other.amplitudes, rtol=0, atol=atol)
@@ -195,6 +203,11 @@ class Shaper:
         """Convolution of two shapers (multi-mode shaping, seed §9.2.5).
 
         The result cancels the vibration of both factors: ``V_ab = V_a * V_b`` at every mode.
+
+        Parameters
+        ----------
+        other : Shaper
+            The other shaper.
         """
         if not isinstance(other, Shaper):
             raise TypeError(f"other must be a Shaper, got {type(other).__name__}")
@@ -217,12 +230,26 @@ class Shaper:
 
     # -- sampled commands ---------------------------------------------------------------------
     def is_aligned(self, sample_time: float, tol: float = 1e-9) -> bool:
-        """True when every impulse time is a multiple of ``sample_time`` (to ``tol`` samples)."""
+        """True when every impulse time is a multiple of ``sample_time`` (to ``tol`` samples).
+
+        Parameters
+        ----------
+        sample_time : float
+            Sample period in seconds.
+        tol : float
+            Tolerance in samples.
+        """
         k = self.times / _checks.sample_time(sample_time)
         return bool(np.all(np.abs(k - np.round(k)) <= tol))
 
     def sample_indices(self, sample_time: float) -> np.ndarray:
-        """Impulse delays in samples; raises ``ValueError`` if the shaper is not aligned."""
+        """Impulse delays in samples; raises ``ValueError`` if the shaper is not aligned.
+
+        Parameters
+        ----------
+        sample_time : float
+            Sample period in seconds.
+        """
         if not self.is_aligned(sample_time):
             raise ValueError(
                 f"impulse times are not multiples of sample_time = {sample_time!r}; "
@@ -344,7 +371,13 @@ class Shaper:
         return cls(data["amplitudes"], data["times"], name=str(data.get("name", "")))
 
     def to_json(self, **kwargs) -> str:
-        """JSON text of :meth:`to_dict` (floats written with full precision)."""
+        """JSON text of :meth:`to_dict` (floats written with full precision).
+
+        Parameters
+        ----------
+        **kwargs : keyword arguments
+            Passed to :func:`json.dumps`.
+        """
         return json.dumps(self.to_dict(), **kwargs)
 
     @classmethod

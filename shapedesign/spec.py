@@ -177,6 +177,11 @@ class Mode(_Model):
         Defaults scale with the band's relative width (about 100 points per unit of
         ``(high - low) / high``, at least 12) and one point per 0.01 of damping range (3 to 11);
         the verifier checks ``resolution.verify_factor`` times more densely in each direction.
+
+        Parameters
+        ----------
+        resolution : Resolution, optional
+            Grid resolution; default ``Resolution()``.
         """
         resolution = resolution or Resolution()
         lo, hi = self.frequency_range
@@ -627,6 +632,15 @@ class ShaperSpec(_Model):
 def parse_problem(data, path=None, node=None) -> ShaperSpec:
     """Validate plain data (a parsed YAML mapping) into a :class:`ShaperSpec`.
 
+    Parameters
+    ----------
+    data : dict
+        A parsed YAML mapping (or plain data).
+    path : str or Path, optional
+        The file, for messages.
+    node : yaml.Node, optional
+        The YAML node tree, for line numbers in messages.
+
     Raises
     ------
     ProblemError
@@ -702,6 +716,11 @@ def referenced_files(path) -> list[Path]:
 
     An output may replace none of them. A file that cannot be parsed names none (loading it
     reports the error).
+
+    Parameters
+    ----------
+    path : str or Path
+        The problem file.
     """
     try:
         data, _ = read_yaml(path)

@@ -59,6 +59,11 @@ MAX_POINTS = 10_000
 def parse_range(text: str) -> np.ndarray:
     """Values from ``START:STOP:COUNT`` (inclusive, evenly spaced), ``a,b,c`` or one number.
 
+    Parameters
+    ----------
+    text : str
+        ``START:STOP:COUNT``.
+
     Raises
     ------
     ValueError
@@ -127,6 +132,17 @@ def _variant(data: dict, index: int, parameter: str, value: float) -> dict:
 def sweep_specs(spec, parameter: str, values, source=None) -> list:
     """One validated :class:`~shapedesign.spec.ShaperSpec` per value.
 
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem.
+    parameter : str
+        A name in :data:`PARAMETERS`.
+    values : array_like
+        The parameter's values.
+    source : str or Path, optional
+        The problem file, for messages.
+
     Raises
     ------
     SweepError
@@ -154,6 +170,13 @@ def library_points(spec, index: int = 0) -> list[dict]:
 
     Each entry: ``name``, ``duration`` (s), ``insensitivity`` ``I(Vtol)`` at the mode's
     tolerance (5 % when it has none) and nominal damping ratio.
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem.
+    index : int
+        The mode whose nominal point is used.
     """
     from .library import get_shaper
     from .sensitivity import insensitivity
@@ -221,7 +244,13 @@ class SweepResult:
         return np.array(x), np.array(y)
 
     def monotone(self, rtol: float = 1e-3) -> bool:
-        """True when the quantity moves only in :data:`PARAMETERS`' direction (to ``rtol``)."""
+        """True when the quantity moves only in :data:`PARAMETERS`' direction (to ``rtol``).
+
+        Parameters
+        ----------
+        rtol : float
+            Relative slack on each step.
+        """
         _, y = self.series()
         if y.size < 2:
             return True
@@ -346,6 +375,13 @@ def _point(row: dict, spec, index: int) -> dict:
 
 def plot_sweep(result: SweepResult, ax=None):
     """Duration (or worst vibration) against the swept parameter, library shapers overlaid.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep.
+    ax : matplotlib Axes, optional
+        Axes to draw on (default: a new figure).
 
     Returns
     -------

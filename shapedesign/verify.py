@@ -106,7 +106,13 @@ class VerificationReport:
         return tuple(c for c in self.checks if not c.passed)
 
     def check(self, name: str) -> Check:
-        """The check called ``name``; ``KeyError`` if there is none."""
+        """The check called ``name``; ``KeyError`` if there is none.
+
+        Parameters
+        ----------
+        name : str
+            The check's name, e.g. ``"dc_gain"``.
+        """
         for c in self.checks:
             if c.name == name:
                 return c
@@ -252,6 +258,14 @@ def verify(shaper, spec) -> VerificationReport:
 
 
 def verify_dict(data, spec) -> VerificationReport:
-    """:func:`verify` for a shaper in plain-data form (e.g. parsed from a result JSON)."""
+    """:func:`verify` for a shaper in plain-data form (e.g. parsed from a result JSON).
+
+    Parameters
+    ----------
+    data : dict
+        A shaper's plain data (or a result JSON with ``"shaper"``).
+    spec : ShaperSpec
+        The problem.
+    """
     spec = as_spec(spec)
     return verify(data if spec.inputs > 1 else as_shaper(data), spec)

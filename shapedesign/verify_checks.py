@@ -60,7 +60,13 @@ def _slack(limit: float) -> float:
 
 
 def plain_float(value):
-    """JSON-ready form of a float: non-finite values become ``None``."""
+    """JSON-ready form of a float: non-finite values become ``None``.
+
+    Parameters
+    ----------
+    value : float or None
+        The number.
+    """
     if value is None:
         return None
     value = float(value)
@@ -142,6 +148,13 @@ class WorstPoint:
 
 # -- inputs ---------------------------------------------------------------------------------------
 def as_shaper(shaper) -> Shaper:
+    """``shaper`` as a :class:`Shaper` (``ValueError`` for anything else).
+
+    Parameters
+    ----------
+    shaper : Shaper or mapping
+        A shaper or its plain data ``{"amplitudes", "times"}``.
+    """
     if isinstance(shaper, Shaper):
         return shaper
     if isinstance(shaper, Mapping):
@@ -153,6 +166,13 @@ def as_shaper(shaper) -> Shaper:
 
 
 def as_spec(spec) -> ShaperSpec:
+    """``spec`` as a :class:`ShaperSpec`: validated from a mapping or loaded from a file.
+
+    Parameters
+    ----------
+    spec : ShaperSpec, mapping or path
+        The problem.
+    """
     if isinstance(spec, ShaperSpec):
         return spec
     if isinstance(spec, Mapping):
@@ -171,6 +191,13 @@ def dense_grid(mode: Mode, spec: ShaperSpec) -> tuple[np.ndarray, np.ndarray]:
     ``verify_factor`` times the design grid's point count in each direction that has a range;
     a single frequency or damping ratio stays a single point.
 
+    Parameters
+    ----------
+    mode : Mode
+        The mode of the spec.
+    spec : ShaperSpec
+        The problem.
+
     Returns
     -------
     frequencies : ndarray, shape (n_f,)
@@ -185,7 +212,13 @@ def dense_grid(mode: Mode, spec: ShaperSpec) -> tuple[np.ndarray, np.ndarray]:
 
 
 def local_maxima(v: np.ndarray) -> np.ndarray:
-    """Indices ``(k, 2)`` of the points of ``v`` (n_z, n_f) not below any of their 8 neighbours."""
+    """Indices ``(k, 2)`` of the points of ``v`` (n_z, n_f) not below any of their 8 neighbours.
+
+    Parameters
+    ----------
+    v : ndarray, shape (n_z, n_f)
+        Values on a grid.
+    """
     padded = np.pad(v, 1, constant_values=-np.inf)
     is_max = np.ones(v.shape, dtype=bool)
     n_z, n_f = v.shape
@@ -225,7 +258,21 @@ def _refine(shaper, axis_values, fixed, index, along_frequency, v_here):
 
 
 def box_points(shaper, index, mode, freqs, zetas):
-    """Worst points of one mode's dense box; the first is the mode's largest ``V``."""
+    """Worst points of one mode's dense box; the first is the mode's largest ``V``.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The impulses (amplitudes, times in seconds).
+    index : int
+        Index of the mode in the spec.
+    mode : Mode
+        The mode of the spec.
+    freqs : ndarray, shape (n_f,)
+        The dense grid's frequencies, Hz.
+    zetas : ndarray, shape (n_z,)
+        Its damping ratios.
+    """
     v = np.asarray(residual_vibration(shaper, freqs[None, :], zetas[:, None]), dtype=float)
     v = v.reshape(zetas.size, freqs.size)
     peak = float(v.max())
@@ -255,6 +302,17 @@ def box_points(shaper, index, mode, freqs, zetas):
 
 
 def describe_box(mode: Mode, n_f: int, n_z: int) -> str:
+    """A mode's dense box in words, e.g. ``f in [0.8, 1.2] Hz x zeta = 0 on 400 x 1 points``.
+
+    Parameters
+    ----------
+    mode : Mode
+        The mode.
+    n_f : int
+        Frequencies of the dense grid.
+    n_z : int
+        Damping ratios of the dense grid.
+    """
     (f_lo, f_hi), (z_lo, z_hi) = mode.frequency_range, mode.damping_range
     f_txt = f"f = {f_lo:g} Hz" if f_hi == f_lo else f"f in [{f_lo:g}, {f_hi:g}] Hz"
     z_txt = f"zeta = {z_lo:g}" if z_hi == z_lo else f"zeta in [{z_lo:g}, {z_hi:g}]"
@@ -263,6 +321,15 @@ def describe_box(mode: Mode, n_f: int, n_z: int) -> str:
 
 # -- the checks -----------------------------------------------------------------------------------
 def structure_checks(shaper: Shaper, spec: ShaperSpec) -> list[Check]:
+    """The checks of the impulse list itself: times, DC gain, bounds, sample grid, duration.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The shaper to check.
+    spec : ShaperSpec
+        Its problem (bounds, ``sample_time``, ``max_duration``).
+    """
     a, t = shaper.amplitudes, shaper.times
     checks = []
     steps = np.diff(t)
@@ -336,6 +403,23 @@ def structure_checks(shaper: Shaper, spec: ShaperSpec) -> list[Check]:
 
 
 def zero_vibration_checks(shaper: Shaper, index: int, mode: Mode) -> tuple[list[Check], float]:
+    """The scaled moments ``|M_k|`` of a zero-vibration mode against :data:`MOMENT_LIMIT`.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The shaper to check.
+    index : int
+        The mode's index in the spec (names the checks).
+    mode : Mode
+        The mode, with its nominal point and ``derivatives``.
+
+    Returns
+    -------
+    checks : list of Check
+    vibration : float
+        ``V`` at the nominal mode (``|M_0|``).
+    """
     f, z = mode.nominal
     moments = mode_moments(shaper.amplitudes, shaper.times, f, z, mode.derivatives)
     limit = MOMENT_LIMIT * float(np.abs(shaper.amplitudes).sum())
@@ -356,7 +440,15 @@ def zero_vibration_checks(shaper: Shaper, index: int, mode: Mode) -> tuple[list[
 
 
 def is_objective_mode(mode: Mode, spec: ShaperSpec) -> bool:
-    """A mode whose vibration is minimised rather than limited."""
+    """A mode whose vibration is minimised rather than limited.
+
+    Parameters
+    ----------
+    mode : Mode
+        The mode of the spec.
+    spec : ShaperSpec
+        The problem.
+    """
     return (
         mode.tolerance is None
         and not mode.zero_vibration
@@ -365,6 +457,15 @@ def is_objective_mode(mode: Mode, spec: ShaperSpec) -> bool:
 
 
 def weighted_check(shaper: Shaper, spec: ShaperSpec) -> Check:
+    """The weighted RMS vibration over the spectrum, reported for information (the objective).
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The shaper.
+    spec : ShaperSpec
+        A problem with a spectrum.
+    """
     freqs = np.asarray(spec.spectrum.frequencies, dtype=float)
     weights = np.asarray(spec.spectrum.weights, dtype=float)
     rms = float(np.sqrt(weighted_vibration(shaper, freqs, weights) / weights.sum()))

@@ -12,7 +12,19 @@ __all__ = ["verify_command", "dense_peak_deflection"]
 
 def dense_peak_deflection(plant: Plant, grid: np.ndarray, dt: float, substeps: int = 20):
     """Largest ``|deflection|`` of the linear model under the grid input, sampled ``substeps``
-    times per sample (exact ZOH propagation)."""
+    times per sample (exact ZOH propagation).
+
+    Parameters
+    ----------
+    plant : Plant
+        The linear model.
+    grid : ndarray, shape (N,)
+        Input samples, each held for ``dt``.
+    dt : float
+        Grid step in seconds.
+    substeps : int
+        Points per sample at which the deflection is read.
+    """
     phi, gamma = zoh_matrices(plant.A, plant.B, dt / substeps)
     x = np.zeros(plant.n_states)
     peak = 0.0
@@ -38,6 +50,25 @@ def verify_command(
 
     The ODE is integrated piecewise between the switch times (where the input jumps) with
     ``rtol = 1e-10``; ``tolerance`` bounds the terminal error relative to ``max(1, |distance|)``.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant, simulated on its own ODE.
+    result : TimeOptimalResult
+        The command to check.
+    distance : float
+        Move length, in the plant's position unit.
+    deflection_bound : float or None
+        Limit of ``|deflection|``, or none.
+    fuel_bound : float or None
+        Limit of ``integral |u| dt``, or none.
+    tolerance : float
+        Terminal error allowed, relative to ``max(1, |distance|)``.
+    nonlinear : bool
+        Simulate the plant's nonlinear ODE when it has one.
+    method : str
+        ``solve_ivp`` method (a stiff one: ``"Radau"``).
     """
     x_goal, _ = plant.rest_state(distance)
     tf = result.final_time

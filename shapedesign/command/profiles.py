@@ -79,7 +79,13 @@ class Command:
         return 1 if self.values.ndim == 1 else int(self.values.shape[1])
 
     def extended(self, duration: float) -> Command:
-        """The command held at its last value until ``duration`` seconds (never shortened)."""
+        """The command held at its last value until ``duration`` seconds (never shortened).
+
+        Parameters
+        ----------
+        duration : float
+            Total length in seconds after extension.
+        """
         n = int(np.ceil(float(duration) / self.sample_time - 1e-9)) + 1
         extra = max(0, n - self.values.shape[0])
         held = np.concatenate([self.values, np.repeat(self.values[-1:], extra, axis=0)])
@@ -92,6 +98,11 @@ class Command:
         first sample, a velocity or acceleration command to have been zero (so a velocity pulse
         shows its initial jump). Differences of order ``k`` amplify the rounding of the samples
         by about ``2^k / dt^k``.
+
+        Parameters
+        ----------
+        order : int
+            Derivative order (>= 1).
         """
         first = self.values[:1] if self.quantity == "position" else np.zeros_like(self.values[:1])
         v = np.concatenate([np.repeat(first, order, axis=0), self.values])
@@ -111,7 +122,19 @@ def _grid(duration: float, sample_time: float) -> np.ndarray:
 def step(
     amplitude: float = 1.0, duration: float = 1.0, sample_time: float = 0.001, name: str = "step"
 ) -> Command:
-    """A step of ``amplitude`` at ``t = 0``, sampled for ``duration`` seconds."""
+    """A step of ``amplitude`` at ``t = 0``, sampled for ``duration`` seconds.
+
+    Parameters
+    ----------
+    amplitude : float
+        Level of the command (its quantity's unit).
+    duration : float
+        Length of the command in seconds.
+    sample_time : float
+        Sample period in seconds.
+    name : str
+        Label.
+    """
     a = _checks.real("amplitude", amplitude)
     t = _grid(_checks.positive("duration", duration), _checks.positive("sample_time", sample_time))
     return Command(np.full(t.size, a), sample_time, "position", name)
@@ -129,6 +152,21 @@ def pulse(
 
     The crane operator's button press: the trolley runs at ``amplitude`` m/s while the button
     is held for ``width`` seconds (``quantity="velocity"``).
+
+    Parameters
+    ----------
+    amplitude : float
+        Level of the command (its quantity's unit).
+    width : float
+        Seconds the pulse lasts.
+    duration : float, optional
+        Length of the command in seconds; default twice ``width``.
+    sample_time : float
+        Sample period in seconds.
+    quantity : str
+        What the samples are (a name in :data:`QUANTITIES`).
+    name : str
+        Label.
     """
     a = _checks.real("amplitude", amplitude)
     w = _checks.positive("width", width)
@@ -174,6 +212,15 @@ def trapezoid_segments(distance: float, max_velocity: float, max_acceleration: f
 
     Accelerate at ``a``, cruise at ``v``, decelerate; triangular when ``|distance| < v^2/a``.
 
+    Parameters
+    ----------
+    distance : float
+        Move length, in the plant's position unit.
+    max_velocity : float
+        Speed limit (position unit per second).
+    max_acceleration : float
+        Acceleration limit (position unit per second squared).
+
     Returns
     -------
     durations, accelerations : ndarray, shape (3,)
@@ -199,6 +246,17 @@ def s_curve_segments(
     the cruise speed cannot be reached, the constant-acceleration or cruise phases vanish and
     the peak speed ``V'`` solves ``distance = V' T_a(V')``, ``T_a`` the time to reach ``V'``
     (Biagiotti & Melchiorri, *Trajectory Planning for Automatic Machines*, 2008, §3.4).
+
+    Parameters
+    ----------
+    distance : float
+        Move length, in the plant's position unit.
+    max_velocity : float
+        Speed limit (position unit per second).
+    max_acceleration : float
+        Acceleration limit (position unit per second squared).
+    max_jerk : float
+        Jerk limit (position unit per second cubed).
 
     Returns
     -------
@@ -276,7 +334,25 @@ def s_curve(
     settle: float = 0.0,
     start: float = 0.0,
 ) -> Command:
-    """Jerk-limited (S-curve) position command; see :func:`s_curve_segments`."""
+    """Jerk-limited (S-curve) position command; see :func:`s_curve_segments`.
+
+    Parameters
+    ----------
+    distance : float
+        Move length, in the plant's position unit.
+    max_velocity : float
+        Speed limit (position unit per second).
+    max_acceleration : float
+        Acceleration limit (position unit per second squared).
+    max_jerk : float
+        Jerk limit (position unit per second cubed).
+    sample_time : float
+        Sample period in seconds.
+    settle : float
+        Seconds held at the end after the move.
+    start : float
+        Starting position.
+    """
     durations, jerk = s_curve_segments(distance, max_velocity, max_acceleration, max_jerk)
     st = _checks.positive("sample_time", sample_time)
     return _move(durations, jerk, 3, st, _checks.real("start", start), "s-curve", settle)
@@ -305,6 +381,8 @@ def polyline_path(
         edge is a rest-to-rest trapezoidal move with this acceleration.
     settle : float
         Extra seconds held at the last vertex.
+    name : str
+        Label.
     """
     pts = np.asarray(vertices, dtype=float)
     if pts.ndim != 2 or pts.shape[0] < 2 or not np.all(np.isfinite(pts)):
@@ -348,6 +426,19 @@ def square_path(
 
     ``side`` in any length unit (3 for the 3 in x 3 in square), ``speed`` in that unit per
     second; see :func:`polyline_path`.
+
+    Parameters
+    ----------
+    side : float
+        Length of a side.
+    speed : float
+        Path speed (length per second).
+    sample_time : float
+        Sample period in seconds.
+    max_acceleration : float
+        Acceleration limit (position unit per second squared).
+    settle : float
+        Seconds held at the end after the move.
     """
     s = _checks.positive("side", side)
     corners = [[0.0, 0.0], [s, 0.0], [s, s], [0.0, s], [0.0, 0.0]]

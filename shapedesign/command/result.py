@@ -132,7 +132,13 @@ class TimeOptimalResult:
         return np.append(self.switch_times, self.final_time)
 
     def input(self, t):
-        """The command ``u(t)`` (vectorised): the input before ``final_time``, ``u_final`` after."""
+        """The command ``u(t)`` (vectorised): the input before ``final_time``, ``u_final`` after.
+
+        Parameters
+        ----------
+        t : float or ndarray
+            Time in seconds.
+        """
         t = np.asarray(t, dtype=float)
         if self.status is not Status.OPTIMAL:
             raise ValueError(f"no command: status is {self.status.value!r}")
@@ -151,6 +157,13 @@ class TimeOptimalResult:
     def sampled(self, sample_time: float, duration: float | None = None) -> np.ndarray:
         """Samples for a controller running at ``sample_time``: the mean of the input over each
         interval ``[k dt, (k+1) dt)``, so every sample carries the exact impulse of its interval.
+
+        Parameters
+        ----------
+        sample_time : float
+            The controller's sample period in seconds.
+        duration : float, optional
+            Seconds to sample; default ``final_time``.
 
         Returns
         -------

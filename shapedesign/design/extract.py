@@ -20,7 +20,15 @@ ZERO = 1e-4
 
 
 def support(amplitudes, zero: float = ZERO) -> np.ndarray:
-    """Boolean mask of the grid amplitudes that are impulses."""
+    """Boolean mask of the grid amplitudes that are impulses.
+
+    Parameters
+    ----------
+    amplitudes : ndarray, shape (N + 1,)
+        Grid amplitudes.
+    zero : float
+        Amplitudes of smaller magnitude count as zero.
+    """
     a = np.asarray(amplitudes, dtype=float)
     return np.abs(a) > zero * max(float(np.abs(a).max()), 1e-300)
 
@@ -35,6 +43,10 @@ def grid_shaper(amplitudes, times, name: str = "", zero: float = 1e-12) -> Shape
     ----------
     amplitudes, times : array_like, shape (N + 1,)
         Grid amplitudes and their times in seconds (``times[0] = 0``).
+    name : str
+        Label of the result.
+    zero : float
+        Amplitudes of smaller magnitude count as zero.
     """
     a = np.asarray(amplitudes, dtype=float).copy()
     t = np.asarray(times, dtype=float)
@@ -57,6 +69,10 @@ def merge_runs(amplitudes, times, name: str = "", zero: float = ZERO) -> Shaper:
     ----------
     amplitudes, times : array_like, shape (N + 1,)
         Grid amplitudes and their (uniformly spaced) times in seconds.
+    name : str
+        Label of the result.
+    zero : float
+        Amplitudes of smaller magnitude count as zero.
 
     Returns
     -------

@@ -53,7 +53,15 @@ TIDY_ZERO = 1e-5
 
 
 def verify_shaper(shaper, spec):
-    """The independent verification (:func:`shapedesign.verify.verify`), loaded on use."""
+    """The independent verification (:func:`shapedesign.verify.verify`), loaded on use.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The shaper to check.
+    spec : ShaperSpec
+        The problem.
+    """
     from ..verify import verify
 
     return verify(shaper, spec)
@@ -146,6 +154,17 @@ def sparsify(solver, sol, last_sign=0, kind=None):
     Interior-point solutions leave ~1e-9 on grid slots that are not impulses; dropping them
     would perturb ``V`` by as much, so the support is fixed and the program solved again.
     Returns ``sol`` itself when the restricted program is worse.
+
+    Parameters
+    ----------
+    solver : GridSolver
+        The grid solver of the problem (requirements, backend, statistics).
+    sol : GridSolution
+        A grid solution.
+    last_sign : int
+        Sign the last grid amplitude is held to (0: free).
+    kind : str, optional
+        Program kind of the re-solve (default: the time-optimal oracle).
     """
     amps = sol.amplitudes
     mask = ~support(amps, 1e-6)
@@ -169,6 +188,17 @@ def prune_weighted(solver, sol, last_sign=0, tolerance=PRUNE_TOLERANCE):
     largest amplitude) whose re-solve, with the dropped slots fixed at zero, keeps the weighted
     objective within ``(1 + tolerance)`` of the full grid optimum (the hard band points remain
     constraints of every re-solve); ``sol`` itself when none does.
+
+    Parameters
+    ----------
+    solver : GridSolver
+        The grid solver of the problem (requirements, backend, statistics).
+    sol : GridSolution
+        A grid solution.
+    last_sign : int
+        Sign the last grid amplitude is held to (0: free).
+    tolerance : float
+        Relative growth of the weighted objective allowed.
     """
     req = solver.req
     base = Objective.MIN_WEIGHTED_VIBRATION.value(grid_shaper(sol.amplitudes, sol.times), req)
@@ -262,6 +292,21 @@ def polish_exchange(ctx, req, start: Shaper, objective, max_duration, keep_signs
 
     ``keep_signs``: every impulse keeps the sign it has in the start (per-impulse amplitude
     bounds, :mod:`.runs`).
+
+    Parameters
+    ----------
+    ctx : Context
+        The design's settings: the spec, the backend and whether to polish.
+    req : Requirements
+        The problem's numbers: constraint points, zero-vibration modes, bounds.
+    start : Shaper
+        The start (its impulse count is kept).
+    objective : Objective or str
+        What the design minimises.
+    max_duration : float or None
+        Longest shaper allowed, s.
+    keep_signs : bool
+        Every impulse keeps the sign it has in the start.
     """
     from .polish import Polisher
 
@@ -338,6 +383,11 @@ def polish_points(solver):
 
     The points a grid solve needed are those that matter near the optimum; the exchange loop
     adds any others the verifier finds violated.
+
+    Parameters
+    ----------
+    solver : GridSolver
+        The grid solver of the problem (requirements, backend, statistics).
     """
     if solver.active is None or solver.active.size != solver.req.frequency.size:
         return solver.req
@@ -349,6 +399,17 @@ def polish_grid(ctx, req, grid, objective):
 
     A grid too coarse to separate two close impulses merges them (four-impulse optima near
     the EI's insensitivity limit); splitting an interior impulse recovers the structure.
+
+    Parameters
+    ----------
+    ctx : Context
+        The design's settings: the spec, the backend and whether to polish.
+    req : Requirements
+        The problem's numbers: constraint points, zero-vibration modes, bounds.
+    grid : GridSolution
+        A grid optimum (amplitudes on the grid ``j dt``).
+    objective : Objective or str
+        What the design minimises.
     """
     start = merge_runs(grid.amplitudes, grid.times)
     if start.n_impulses < 2:
@@ -379,6 +440,17 @@ def tidy(shaper, report, spec, zero=TIDY_ZERO):
     kept when it passes (a passing shaper must stay passing), or, for a shaper that fails
     anyway (a best effort), when its worst vibration grows by less than ``1e-4`` relative.
     Returns ``(shaper, report)``.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The impulses (amplitudes, times in seconds).
+    report : VerificationReport
+        The verifier's report on the shaper.
+    spec : ShaperSpec
+        The problem.
+    zero : float
+        Impulses of smaller magnitude are dropped.
     """
     a = shaper.amplitudes
     if shaper.n_impulses < 2 or not np.any(np.abs(a) < zero * np.abs(a).max()):
@@ -395,7 +467,19 @@ def tidy(shaper, report, spec, zero=TIDY_ZERO):
 
 
 def finish(ctx, solver, grid, objective):
-    """From a grid solution to a verified shaper: polish (if allowed), else grid exchange."""
+    """From a grid solution to a verified shaper: polish (if allowed), else grid exchange.
+
+    Parameters
+    ----------
+    ctx : Context
+        The design's settings: the spec, the backend and whether to polish.
+    solver : GridSolver
+        The grid solver of the problem (requirements, backend, statistics).
+    grid : GridSolution
+        A grid optimum (amplitudes on the grid ``j dt``).
+    objective : Objective or str
+        What the design minimises.
+    """
     objective = Objective(objective)
     stats = {"grid_steps": grid.n_steps, "time_step": grid.dt, "polished": False}
     if objective.minimax and solver.req.hard.any() and grid.level > 1.0:

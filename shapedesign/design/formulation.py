@@ -86,7 +86,13 @@ class Requirements:
         return self.amplitude_bounds[0] >= 0.0
 
     def subset(self, mask) -> Requirements:
-        """A copy with only the band points where ``mask`` is true."""
+        """A copy with only the band points where ``mask`` is true.
+
+        Parameters
+        ----------
+        mask : ndarray of bool, shape (K,)
+            The points to keep.
+        """
         mask = np.asarray(mask, dtype=bool)
         return Requirements(
             frequency=self.frequency[mask],
@@ -105,6 +111,11 @@ class Requirements:
         """A copy with extra constraint points ``[(mode_index, frequency, damping_ratio), ...]``.
 
         The extra points take the limit of their mode (the exchange loop's worst points).
+
+        Parameters
+        ----------
+        points : list of (mode_index, frequency, damping_ratio)
+            Constraint points (Hz, ratio).
         """
         if not points:
             return self
@@ -146,6 +157,13 @@ def requirements(spec, mode_indices=None) -> Requirements:
     A mode enters the band constraints when it has a ``tolerance``, or, for the
     ``min-vibration`` objective, when it does not ask for exact zero vibration (its box is then
     what the minimax objective reduces).
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem.
+    mode_indices : sequence of int, optional
+        Only these modes; default all.
     """
     indices = range(len(spec.modes)) if mode_indices is None else mode_indices
     fs, zs, scales, hards, owners, zero = [], [], [], [], [], []
@@ -196,6 +214,11 @@ def base_time_step(spec) -> float:
     The controller's ``sample_time`` when given (impulses then lie on its grid exactly), else
     ``resolution.time_step``, else a 200th of the shortest undamped period in the spec
     (design.md §2: finer grids cost much more than they give).
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem.
     """
     if spec.sample_time is not None:
         return float(spec.sample_time)
@@ -211,6 +234,11 @@ def partial_sum_sides(req: Requirements) -> tuple[bool, bool]:
     ``[0, 1]``: an upper bound ``>= 1`` or a lower bound ``<= 0`` is implied by the other
     constraints, and leaving its rows out changes no solution (it only removes ``N^2 / 2``
     non-zeros from every solve).
+
+    Parameters
+    ----------
+    req : Requirements
+        The problem's numbers: constraint points, zero-vibration modes, bounds.
     """
     if req.partial_sum_bounds is None:
         return False, False
@@ -238,6 +266,19 @@ def zero_vibration_rows(times, frequency, damping_ratio, derivatives, end_time=N
 
     ``end_time`` (s, default ``max(times)``) is the ``t_N`` of the scaling: the grid's end when
     ``times`` are some of its slots.
+
+    Parameters
+    ----------
+    times : array_like, shape (n,)
+        Impulse (grid) times, s.
+    frequency : float
+        Mode frequency in Hz.
+    damping_ratio : float
+        Damping ratio, in ``[0, 1)``.
+    derivatives : int
+        Highest derivative order.
+    end_time : float, optional
+        The ``t_N`` of the scaling; default ``max(times)``.
 
     Returns
     -------

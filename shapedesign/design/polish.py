@@ -237,6 +237,11 @@ class Polisher:
         As in Remez's exchange, a new point replaces the design-grid points of its mode closer
         than half a grid spacing: two nearly coincident active constraints would make the
         multipliers ill-determined and the solve stall.
+
+        Parameters
+        ----------
+        points : list of (mode_index, frequency, damping_ratio)
+            Constraint points (Hz, ratio).
         """
         req = self.req
         owners = {int(m): k for k, m in enumerate(req.mode_index)}
@@ -272,7 +277,13 @@ class Polisher:
         return np.concatenate([pts.ravel(order="F"), self._tail]), ubg
 
     def solve(self, start: Shaper) -> PolishResult:
-        """Solve from ``start`` (``n_impulses`` impulses); the result has the same count."""
+        """Solve from ``start`` (``n_impulses`` impulses); the result has the same count.
+
+        Parameters
+        ----------
+        start : Shaper
+            The start, with ``n_impulses`` impulses.
+        """
         if start.n_impulses != self.m:
             raise ValueError(f"start must have {self.m} impulses, got {start.n_impulses}")
         x0 = list(start.amplitudes) + list(np.diff(start.times) / self._time_unit)

@@ -51,7 +51,15 @@ _LONGER = (1.2, 1.4, 1.7)
 
 
 def runs_break_bounds(grid, req) -> bool:
-    """True when merging the grid optimum's runs gives impulses outside the amplitude bounds."""
+    """True when merging the grid optimum's runs gives impulses outside the amplitude bounds.
+
+    Parameters
+    ----------
+    grid : GridSolution
+        A grid optimum (amplitudes on the grid ``j dt``).
+    req : Requirements
+        The problem's numbers: constraint points, zero-vibration modes, bounds.
+    """
     start = merge_runs(grid.amplitudes, grid.times)
     lo, hi = req.amplitude_bounds
     slack = _SLACK * max(1.0, abs(lo), abs(hi))
@@ -59,7 +67,17 @@ def runs_break_bounds(grid, req) -> bool:
 
 
 def fit_bounds(amplitudes, lo, hi):
-    """Clip to ``[lo, hi]`` and restore ``sum A = 1`` on the impulses with room to move."""
+    """Clip to ``[lo, hi]`` and restore ``sum A = 1`` on the impulses with room to move.
+
+    Parameters
+    ----------
+    amplitudes : array_like
+        Impulse amplitudes.
+    lo : float
+        Lower amplitude bound.
+    hi : float
+        Upper amplitude bound.
+    """
     a = np.clip(np.asarray(amplitudes, dtype=float), lo, hi)
     for _ in range(a.size):
         gap = 1.0 - a.sum()
@@ -78,6 +96,13 @@ def per_impulse_starts(grid, req):
     Yields shapers with one impulse per run (the run's sign pattern), amplitudes within
     ``req.amplitude_bounds`` summing to 1, at the runs' mean times scaled by each stretch; for
     positive bounds also the runs split into as many impulses as the bound needs.
+
+    Parameters
+    ----------
+    grid : GridSolution
+        A grid optimum (amplitudes on the grid ``j dt``).
+    req : Requirements
+        The problem's numbers: constraint points, zero-vibration modes, bounds.
     """
     merged = merge_runs(grid.amplitudes, grid.times)
     if merged.n_impulses < 2:
@@ -105,6 +130,15 @@ def alternating_starts(duration, req, counts=_COUNTS):
 
     The structure of the negative-impulse shapers of Singhose, Singer & Seering (1997): equal
     positive impulses, evenly spread over ``duration`` (s), summing to 1.
+
+    Parameters
+    ----------
+    duration : float
+        Span of the starts, s.
+    req : Requirements
+        The problem's numbers: constraint points, zero-vibration modes, bounds.
+    counts : sequence of int
+        Impulse counts to try.
     """
     lo, hi = req.amplitude_bounds
     for m in counts:
@@ -127,6 +161,19 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
     polish over a duration somewhat longer than the grid optimum (which, with bounds per slot,
     is a lower bound), then shortened. The shortest (``min-duration``) or least-vibration
     result that passes verification, per-impulse amplitude bounds included, wins.
+
+    Parameters
+    ----------
+    ctx : Context
+        The design's settings: the spec, the backend and whether to polish.
+    req : Requirements
+        The problem's numbers: constraint points, zero-vibration modes, bounds.
+    grid : GridSolution
+        A grid optimum (amplitudes on the grid ``j dt``).
+    objective : Objective or str
+        What the design minimises.
+    polish : callable
+        The exchange-loop polish, ``polish(ctx, req, start, objective, max_duration, keep_signs)``.
     """
     best = None
     limit = ctx.spec.max_duration
@@ -171,6 +218,17 @@ def best_effort(ctx, req, grid, per_impulse, limit=None):
     merged runs (per-impulse bounds: also from alternating starts), one min-vibration polish
     without exchange; the candidate with the smallest verified worst vibration that keeps the
     amplitude bounds wins. ``(shaper, report)``; the report fails (the spec is infeasible).
+
+    Parameters
+    ----------
+    ctx : Context
+        The design's settings: the spec, the backend and whether to polish.
+    req : Requirements
+        The problem's numbers: constraint points, zero-vibration modes, bounds.
+    grid : GridSolution
+        A grid optimum (amplitudes on the grid ``j dt``).
+    per_impulse : bool
+        Keep each impulse's sign (per-impulse bounds).
     """
     from .finish import verify_shaper
     from .polish import Polisher

@@ -156,6 +156,21 @@ class GridSolver:
         ``"sparse"``); ``last_sign`` and ``zero_mask`` go to :func:`build_program`. With
         ``exact=False`` a generated solve stops as soon as a subset proves the length
         infeasible (its level is then only a lower bound): all a bisection needs to know.
+
+        Parameters
+        ----------
+        n_steps : int
+            Grid length N (times ``j dt``, ``j = 0..N``).
+        dt : float
+            Grid step in seconds.
+        kind : str
+            Which program: ``"minimax"``, ``"sparse"`` or ``"weighted"``.
+        last_sign : int
+            Sign the last grid amplitude is held to (0: free).
+        zero_mask : ndarray of bool, optional
+            Grid slots held at zero.
+        exact : bool
+            Solve all constraint points (not only the active set) before returning.
         """
         if kind is None:
             kind = "minimax" if self.req.has_band else "sparse"
@@ -200,6 +215,11 @@ def duration_lower_bound(req: Requirements) -> float:
     Positive impulses within ``T < pi / omega`` have vibration vectors inside a sector of
     angle ``omega T``, so ``V >= cos(omega T / 2)``: ``V <= Vtol`` at an undamped band point needs
     ``T >= 2 acos(Vtol) / omega``, and zero vibration at a mode needs ``T >= T_d / 2``.
+
+    Parameters
+    ----------
+    req : Requirements
+        The problem's numbers: constraint points, zero-vibration modes, bounds.
     """
     if not req.positive:
         return 0.0
@@ -257,6 +277,19 @@ def shortest(
     Grows the length geometrically from the infeasible lower bound ``lower`` (s), then bisects
     (to within ``slack`` steps). When nothing up to ``n_max`` is feasible, ``longest`` is the
     solve at ``n_max``.
+
+    Parameters
+    ----------
+    solver : GridSolver
+        The grid solver of the problem (requirements, backend, statistics).
+    dt : float
+        Grid step in seconds.
+    n_max : int
+        Longest grid allowed, in steps.
+    lower : float
+        A duration known infeasible, s.
+    slack : int
+        Grid steps the bisection may stop short of exact.
     """
     n_max = max(1, int(n_max))
     n_lo = min(max(0, int(math.ceil(lower / dt - 1e-9)) - 1), n_max - 1)
@@ -273,6 +306,17 @@ def refine(solver: GridSolver, dt: float, coarse: GridSolution, n_max: int) -> S
 
     The coarse grid is a subset of the fine one, so the fine optimum is at most the coarse
     length; it lies just below, so probe two coarse steps down and widen while feasible.
+
+    Parameters
+    ----------
+    solver : GridSolver
+        The grid solver of the problem (requirements, backend, statistics).
+    dt : float
+        Grid step in seconds.
+    coarse : GridSolution
+        The coarse grid's shortest solution.
+    n_max : int
+        Longest grid allowed, in steps.
     """
     k = max(1, int(round(coarse.dt / dt)))
     hi = min(coarse.n_steps * k, n_max)
@@ -340,7 +384,17 @@ def search(
 
 
 def max_steps(dt: float, max_duration: float | None, cap_duration: float) -> int:
-    """Longest grid allowed: ``max_duration`` (or ``cap_duration``) in steps of ``dt``."""
+    """Longest grid allowed: ``max_duration`` (or ``cap_duration``) in steps of ``dt``.
+
+    Parameters
+    ----------
+    dt : float
+        Grid step in seconds.
+    max_duration : float or None
+        Longest shaper allowed, s.
+    cap_duration : float
+        Search cap when there is none, s.
+    """
     limit = max_duration if max_duration is not None else cap_duration
     return max(1, int(math.floor(limit / dt + 1e-9)))
 

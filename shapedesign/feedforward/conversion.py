@@ -76,7 +76,13 @@ class CommandFilter:
         return self.denominator.size == 1
 
     def filter(self, command) -> np.ndarray:
-        """Apply to a sampled command, shape (n,) -> (n,), at rest before and after the ends."""
+        """Apply to a sampled command, shape (n,) -> (n,), at rest before and after the ends.
+
+        Parameters
+        ----------
+        command : array_like, shape (n,)
+            Command samples.
+        """
         if not self.success:
             raise ValueError(f"command filter is not usable: {self.message}")
         u = _checks.vector("command", command)
@@ -86,7 +92,13 @@ class CommandFilter:
         return out[self.preview :]
 
     def frequency_response(self, frequency) -> np.ndarray:
-        """``Q(e^{j w T})`` including the preview advance; ``frequency`` in Hz."""
+        """``Q(e^{j w T})`` including the preview advance; ``frequency`` in Hz.
+
+        Parameters
+        ----------
+        frequency : array_like
+            Frequencies in Hz.
+        """
         z = np.exp(2j * np.pi * np.asarray(frequency, dtype=float) * self.sample_time)
         return (
             polyval_zinv(self.numerator, z)
@@ -188,7 +200,13 @@ def feedforward_to_command(
 
 
 def zpetc_command_filter(controller: ZPETC) -> CommandFilter:
-    """The ZPETC of a closed loop as a :class:`CommandFilter` (seed Fig. 9.39, Eq. 9.37)."""
+    """The ZPETC of a closed loop as a :class:`CommandFilter` (seed Fig. 9.39, Eq. 9.37).
+
+    Parameters
+    ----------
+    controller : ZPETC
+        The zero-phase-error tracking controller.
+    """
     if not isinstance(controller, ZPETC):
         raise ValueError(f"controller must be a ZPETC, got {type(controller).__name__}")
     d0 = controller.denominator[0]

@@ -230,6 +230,19 @@ def cosine_feedforward_effort(t, frequency: float, mass: float, damping: float, 
     """Closed-form feedforward effort ``C1 sin(omega (t + tau) + C2)`` (seed Eq. 9.29), shape of t.
 
     Valid once the look-ahead has reached the start, ``t >= -tau``.
+
+    Parameters
+    ----------
+    t : float or ndarray
+        Time in seconds.
+    frequency : float
+        Frequency of the cosine path, Hz.
+    mass : float
+        Plant mass, kg.
+    damping : float
+        Plant damping, N s/m.
+    delay : float
+        Actuator delay, s.
     """
     c1, c2 = cosine_feedforward_amplitude(frequency, mass, damping)
     tau = _checks.nonnegative("delay", delay)

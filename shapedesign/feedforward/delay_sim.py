@@ -102,6 +102,11 @@ class DelayResponse:
         """``max|e|`` over the last ``window`` seconds divided by that over the first ``window``.
 
         Above 1: the error is growing (an unstable or badly excited loop).
+
+        Parameters
+        ----------
+        window : float
+            Seconds at each end of the run.
         """
         w = _checks.positive("window", window)
         early = np.max(np.abs(self.error[self.time <= self.time[0] + w]))

@@ -118,6 +118,11 @@ class FrictionSystem:
 
         Masses, stiffness, damping, friction coefficient (and an explicit normal force) are
         scaled; the gain is the controller's and is kept. Used as a wrong model (seed Fig. 9.37).
+
+        Parameters
+        ----------
+        error : float
+            Relative model error (``> -1``).
         """
         e = _checks.real("error", error, minimum=-1.0, strict=True)
         s = 1.0 + e

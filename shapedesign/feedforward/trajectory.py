@@ -116,6 +116,13 @@ class Trajectory:
 
         Found by scanning ``resolution`` points and refining each sign change with Brent's
         method; these are the instants where a Coulomb-friction feedforward jumps.
+
+        Parameters
+        ----------
+        t_end : float
+            End of the search, s.
+        resolution : float
+            Sampling step of the search, s.
         """
         t_end = _checks.positive("t_end", t_end)
         grid = np.linspace(0.0, t_end, _checks.count("resolution", resolution, minimum=10) + 1)

@@ -133,6 +133,11 @@ class ZPETC:
         """The ZPETC's own response, preview advance ``z^(d+s)`` included; shape of frequency.
 
         ``frequency`` in Hz (cycles per sample when ``sample_time = 1``).
+
+        Parameters
+        ----------
+        frequency : array_like
+            Frequencies in Hz.
         """
         z = self._z(frequency)
         return (
@@ -142,7 +147,13 @@ class ZPETC:
         )
 
     def plant_response(self, frequency) -> np.ndarray:
-        """``G(e^{j w T}) = e^{-j w d T} B / A`` of the system the ZPETC was built for."""
+        """``G(e^{j w T}) = e^{-j w d T} B / A`` of the system the ZPETC was built for.
+
+        Parameters
+        ----------
+        frequency : array_like
+            Frequencies in Hz.
+        """
         z = self._z(frequency)
         return z ** float(-self.delay) * polyval_zinv(self.b, z) / polyval_zinv(self.a, z)
 
@@ -152,6 +163,11 @@ class ZPETC:
 
         Computed as the product of the two responses, not from the closed form, so that it
         checks the construction.
+
+        Parameters
+        ----------
+        frequency : array_like
+            Frequencies in Hz.
         """
         return self.frequency_response(frequency) * self.plant_response(frequency)
 

@@ -83,11 +83,22 @@ class Plant:
         raise NotImplementedError
 
     def with_frequency(self, frequency: float) -> Plant:
-        """The same plant with its (first) mode moved to ``frequency`` Hz."""
+        """The same plant with its (first) mode moved to ``frequency`` Hz.
+
+        Parameters
+        ----------
+        frequency : float
+            Mode frequency in Hz.
+        """
         raise NotImplementedError(f"{type(self).__name__} cannot change its mode frequency")
 
     def rest_state(self, distance) -> tuple[np.ndarray, np.ndarray]:
         """State and input of the plant at rest, moved by ``distance``.
+
+        Parameters
+        ----------
+        distance : float
+            Move length, in the plant's position unit.
 
         Returns
         -------
@@ -99,7 +110,17 @@ class Plant:
 
     # -- simulation ---------------------------------------------------------------------------
     def ode(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Right-hand side ``dx/dt`` used by :func:`simulate` (the linear model by default)."""
+        """Right-hand side ``dx/dt`` used by :func:`simulate` (the linear model by default).
+
+        Parameters
+        ----------
+        t : float or ndarray
+            Time in seconds.
+        x : ndarray
+            State vector (or one column per time).
+        u : float
+            Input at ``t``.
+        """
         return self.A @ x + self.B @ u
 
     @property
@@ -122,7 +143,13 @@ class Plant:
         return 0.0
 
     def equilibrium_deflection(self, u: np.ndarray) -> np.ndarray:
-        """Deflection each mode settles at under the constant input ``u`` (n, m): (n, r)."""
+        """Deflection each mode settles at under the constant input ``u`` (n, m): (n, r).
+
+        Parameters
+        ----------
+        u : float or ndarray
+            Input (the plant's input unit).
+        """
         return np.zeros((u.shape[0], self.deflection_C.shape[0]))
 
     def vibration_amplitude(self, t: np.ndarray, x: np.ndarray, u: np.ndarray) -> np.ndarray:

@@ -202,11 +202,23 @@ class Crane(FirstMode, Plant):
         return [(float(np.sqrt(self.g / self.nominal_length) / (2 * np.pi)), 0.0)]
 
     def length(self, t: float) -> float:
-        """Cable length at time ``t`` (metres)."""
+        """Cable length at time ``t`` (metres).
+
+        Parameters
+        ----------
+        t : float or ndarray
+            Time in seconds.
+        """
         return float(self.cable_length(t)) if callable(self.cable_length) else self.cable_length
 
     def length_rate(self, t: float) -> float:
-        """``dL/dt`` at time ``t`` (m/s)."""
+        """``dL/dt`` at time ``t`` (m/s).
+
+        Parameters
+        ----------
+        t : float or ndarray
+            Time in seconds.
+        """
         if not callable(self.cable_length):
             return 0.0
         if self.cable_rate is not None:
@@ -215,12 +227,24 @@ class Crane(FirstMode, Plant):
         return (float(self.cable_length(t + h)) - float(self.cable_length(t - h))) / (2 * h)
 
     def with_frequency(self, frequency: float) -> Crane:
-        """A crane of fixed cable length ``g / (2 pi frequency)^2`` (hoisting is dropped)."""
+        """A crane of fixed cable length ``g / (2 pi frequency)^2`` (hoisting is dropped).
+
+        Parameters
+        ----------
+        frequency : float
+            Mode frequency in Hz.
+        """
         w = 2 * np.pi * float(check_frequency(frequency))
         return Crane(self.g / (w * w), self.g, self.input, self.velocity_time_constant)
 
     def with_length(self, cable_length) -> Crane:
-        """The same crane with another cable length (a float or a callable of time)."""
+        """The same crane with another cable length (a float or a callable of time).
+
+        Parameters
+        ----------
+        cable_length : float or callable
+            Cable length in m (or a function of time).
+        """
         return Crane(cable_length, self.g, self.input, self.velocity_time_constant)
 
     def rest_state(self, distance):
@@ -236,7 +260,15 @@ class Crane(FirstMode, Plant):
         return 12.0 * self.velocity_time_constant if self.input == "velocity" else 0.0
 
     def trolley_acceleration(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Trolley acceleration for states ``x`` (..., 4) and inputs ``u`` (..., 1)."""
+        """Trolley acceleration for states ``x`` (..., 4) and inputs ``u`` (..., 1).
+
+        Parameters
+        ----------
+        x : ndarray
+            State vector (or one column per time).
+        u : float or ndarray
+            Input (the plant's input unit).
+        """
         if self.input == "acceleration":
             return u[..., 0]
         return (u[..., 0] - x[..., 1]) / self.velocity_time_constant
@@ -249,7 +281,15 @@ class Crane(FirstMode, Plant):
         return np.array([x[1], acc, w, wdot])
 
     def payload_position(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """Horizontal payload position ``x + L(t) sin(theta)`` (nonlinear), shape (n,)."""
+        """Horizontal payload position ``x + L(t) sin(theta)`` (nonlinear), shape (n,).
+
+        Parameters
+        ----------
+        t : float or ndarray
+            Time in seconds.
+        x : ndarray
+            State vector (or one column per time).
+        """
         lengths = np.array([self.length(ti) for ti in np.atleast_1d(t)])
         return x[:, 0] + lengths * np.sin(x[:, 2])
 
@@ -259,6 +299,15 @@ class Crane(FirstMode, Plant):
         Under a constant trolley acceleration ``a`` the equilibrium angle is ``-atan(a / g)``
         and the effective gravity ``sqrt(g^2 + a^2)``; the energy per unit mass fixes the swing
         angle ``Delta`` and the amplitude is ``L sin(Delta)`` (``L |theta|`` for small swings).
+
+        Parameters
+        ----------
+        t : float or ndarray
+            Time in seconds.
+        x : ndarray
+            State vector (or one column per time).
+        u : float or ndarray
+            Input (the plant's input unit).
         """
         t = np.atleast_1d(t)
         acc = self.trolley_acceleration(x, u)
@@ -336,6 +385,13 @@ PLANTS = {
 def make_plant(kind: str, **params) -> Plant:
     """Build a plant by name with its keyword parameters, e.g.
     ``make_plant("two_mass", m1=1, m2=1, k=1)``.
+
+    Parameters
+    ----------
+    kind : str
+        A key of :data:`PLANTS`.
+    **params : keyword arguments
+        The plant's constructor arguments.
 
     Raises
     ------

@@ -53,7 +53,13 @@ class CFilterSource:
         return f"{self.name}.c"
 
     def write(self, directory) -> tuple[Path, Path]:
-        """Write both files into ``directory`` (created if missing); returns their paths."""
+        """Write both files into ``directory`` (created if missing); returns their paths.
+
+        Parameters
+        ----------
+        directory : str or Path
+            Folder to write into (created if missing).
+        """
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
         h, c = out / self.header_name, out / self.source_name
@@ -86,6 +92,13 @@ def generate_c(
         Prefix of the generated symbols and files; a C identifier.
     real : {"double", "float"}
         Floating-point type of the command and of the buffer.
+    method : str
+        How off-grid impulses are moved onto the sample grid
+        (:func:`shapedesign.discretize.discretize`).
+    frequency : float, optional
+        Mode in Hz for ``method="phase"``.
+    damping_ratio : float
+        That mode's damping ratio.
 
     Returns
     -------

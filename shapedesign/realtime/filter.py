@@ -216,6 +216,11 @@ class ShaperFilter:
         """Bring the filter to rest at ``value``, as if ``value`` had been its input forever.
 
         ``reset()`` (value 0) makes the filter behave exactly as a newly built one.
+
+        Parameters
+        ----------
+        value : float
+            The input the filter is at rest with.
         """
         v = float(value)
         if not np.isfinite(v):
@@ -244,6 +249,11 @@ class ShaperFilter:
 
     def restore(self, state: FilterState) -> None:
         """Continue from a saved :attr:`state`.
+
+        Parameters
+        ----------
+        state : FilterState
+            A state saved by :attr:`state`.
 
         Raises
         ------
@@ -415,7 +425,13 @@ class MultiAxisShaperFilter:
         return len(self.filters)
 
     def reset(self, value=0.0) -> None:
-        """Bring every axis to rest at ``value`` (a number or one number per axis)."""
+        """Bring every axis to rest at ``value`` (a number or one number per axis).
+
+        Parameters
+        ----------
+        value : float or array_like, shape (n_axes,)
+            The input each axis is at rest with.
+        """
         for f, v in zip(self.filters, _per_axis("value", value, self.n_axes), strict=True):
             f.reset(v)
 
@@ -425,7 +441,13 @@ class MultiAxisShaperFilter:
         return tuple(f.state for f in self.filters)
 
     def restore(self, state) -> None:
-        """Continue from a saved :attr:`state` (a sequence of per-axis states)."""
+        """Continue from a saved :attr:`state` (a sequence of per-axis states).
+
+        Parameters
+        ----------
+        state : tuple of FilterState
+            One per axis, as saved by :attr:`state`.
+        """
         state = tuple(state)
         if len(state) != self.n_axes:
             raise ValueError(f"state must hold {self.n_axes} axis states, got {len(state)}")
@@ -433,14 +455,26 @@ class MultiAxisShaperFilter:
             f.restore(s)
 
     def step(self, u) -> np.ndarray:
-        """Shape one sample of every axis: ``u`` shape (n_axes,) -> shape (n_axes,)."""
+        """Shape one sample of every axis: ``u`` shape (n_axes,) -> shape (n_axes,).
+
+        Parameters
+        ----------
+        u : array_like, shape (n_axes,)
+            One sample per axis.
+        """
         x = as_block(u, "u")
         if x.size != self.n_axes:
             raise ValueError(f"u must have {self.n_axes} values, got shape {x.shape}")
         return np.array([f.step(v) for f, v in zip(self.filters, x.tolist(), strict=True)])
 
     def process(self, block) -> np.ndarray:
-        """Shape a block: ``block`` shape (n_samples, n_axes) -> same shape."""
+        """Shape a block: ``block`` shape (n_samples, n_axes) -> same shape.
+
+        Parameters
+        ----------
+        block : array_like, shape (n_samples, n_axes)
+            Command samples, one column per axis.
+        """
         u = as_block(block, ndim=2)
         if u.shape[1] != self.n_axes:
             raise ValueError(f"block must have {self.n_axes} columns, got shape {u.shape}")

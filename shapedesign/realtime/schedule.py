@@ -199,6 +199,11 @@ class ShaperSchedule:
     def frequency(self, parameters) -> np.ndarray:
         """The mode's frequency in Hz at each parameter value (clipped to the table).
 
+        Parameters
+        ----------
+        parameters : array_like
+            Values of the scheduling parameter.
+
         Raises
         ------
         ValueError
@@ -282,7 +287,13 @@ class ShaperSchedule:
         )
 
     def phases(self, parameters) -> np.ndarray:
-        """Phase of each interpolated impulse at its mode, radians, shape (n, m)."""
+        """Phase of each interpolated impulse at its mode, radians, shape (n, m).
+
+        Parameters
+        ----------
+        parameters : array_like
+            Values of the scheduling parameter.
+        """
         if self._phases is None:
             raise ValueError("this schedule has no frequency; build it with frequency=...")
         j, w = self._bracket(as_block(parameters, "parameters"))

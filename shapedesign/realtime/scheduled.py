@@ -103,7 +103,13 @@ class ScheduledShaperFilter:
         self.reset()
 
     def reset(self, value: float = 0.0) -> None:
-        """Bring the filter to rest at ``value`` (all remembered inputs set to it)."""
+        """Bring the filter to rest at ``value`` (all remembered inputs set to it).
+
+        Parameters
+        ----------
+        value : float
+            The input the filter is at rest with.
+        """
         v = float(value)
         if not np.isfinite(v):
             raise ValueError(f"value must be finite, got {value!r}")
@@ -146,7 +152,13 @@ class ScheduledShaperFilter:
         return ScheduledFilterState(self._history.copy(), self._phase.copy(), self._samples)
 
     def restore(self, state: ScheduledFilterState) -> None:
-        """Continue from a saved :attr:`state`."""
+        """Continue from a saved :attr:`state`.
+
+        Parameters
+        ----------
+        state : ScheduledFilterState
+            A state saved by :attr:`state`.
+        """
         if not isinstance(state, ScheduledFilterState):
             raise ValueError(f"state must be a ScheduledFilterState, got {type(state).__name__}")
         if state.history.size != self.history_length or state.phase.size != self.history_length:
@@ -225,6 +237,13 @@ class ScheduledShaperFilter:
 
         Pure Python on lists (no numpy call per sample); the same arithmetic as
         :meth:`process`, to round-off of the accumulated phase.
+
+        Parameters
+        ----------
+        u : float
+            The command sample.
+        parameter : float
+            The scheduling parameter now.
         """
         x, p = float(u), float(parameter)
         if not (math.isfinite(x) and math.isfinite(p)):

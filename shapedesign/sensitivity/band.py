@@ -112,7 +112,17 @@ def insensitivity(
 
 
 def sensitivity_curve(shaper: Shaper, frequencies, damping_ratio=0.0):
-    """Sensitivity curve data (seed Fig. 9.13): ``(frequencies, V)``, both shape (n,)."""
+    """Sensitivity curve data (seed Fig. 9.13): ``(frequencies, V)``, both shape (n,).
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The impulses (amplitudes, times in seconds).
+    frequencies : array_like, shape (n,)
+        Hz.
+    damping_ratio : float
+        Damping ratio of the curve.
+    """
     f = check_frequency(frequencies).ravel()
     return f, np.atleast_1d(residual_vibration(shaper, f, damping_ratio))
 
@@ -125,6 +135,8 @@ def sensitivity_surface(shaper: Shaper, frequencies, damping_ratios):
     frequencies : array_like, shape (n_f,)
         Hz.
     damping_ratios : array_like, shape (n_z,)
+    shaper : Shaper
+        The impulses (amplitudes, times in seconds).
 
     Returns
     -------

@@ -26,6 +26,11 @@ _INFEASIBLE = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
 def to_clarabel(program):
     """Clarabel data ``(P, q, A, b, cone sizes)`` of a cone program.
 
+    Parameters
+    ----------
+    program : ConeProgram
+        The program.
+
     Returns
     -------
     P : scipy.sparse.csc_matrix, shape (n', n')

@@ -73,7 +73,13 @@ class ConeProgram:
         return int(self.times.size)
 
     def amplitudes(self, x) -> np.ndarray:
-        """The amplitude part of a solution vector."""
+        """The amplitude part of a solution vector.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n,)
+            A solution vector.
+        """
         lead = np.asarray(x, dtype=float)[: self.n_amplitudes]
         return np.diff(lead, prepend=0.0) if self.cumulative else lead
 

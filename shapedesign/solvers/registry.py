@@ -23,6 +23,15 @@ def register(name: str, solve: Callable[..., Solution], *, cones: bool = True) -
 
     ``cones=False`` declares a linear-programming backend: problems with second-order cones or
     a quadratic objective are refused before any solve (:func:`solves_cones`).
+
+    Parameters
+    ----------
+    name : str
+        Backend name.
+    solve : callable
+        ``solve(program, **options) -> Solution``.
+    cones : bool
+        Whether the backend solves second-order cones (``False``: linear programs only).
     """
     if not isinstance(name, str) or not name:
         raise ValueError(f"name must be a non-empty string, got {name!r}")
@@ -41,7 +50,13 @@ def solves_cones(name: str) -> bool:
 
 
 def get(name: str) -> Callable[..., Solution]:
-    """The solve function of backend ``name``; ``ValueError`` naming ``backend`` otherwise."""
+    """The solve function of backend ``name``; ``ValueError`` naming ``backend`` otherwise.
+
+    Parameters
+    ----------
+    name : str
+        A registered backend name.
+    """
     try:
         return _REGISTRY[name]
     except (KeyError, TypeError):

@@ -1,0 +1,240 @@
+"""Every public function documents each of its parameters (numpydoc ``Parameters`` section).
+
+In the style of python-control's ``docstrings_test.py``: walk the public modules, take the
+names each exports in ``__all__`` (functions, classes and the public methods of those classes)
+and check that the docstring's ``Parameters`` section names every parameter of the signature.
+A class documents its constructor's parameters in its own docstring (or ``__init__``'s).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import inspect
+import pkgutil
+import re
+
+import pytest
+
+import shapedesign
+
+# Modules whose names start with "_" are private and skipped, so is the command-line glue.
+_SKIP_PREFIXES = ("shapedesign.cli",)
+
+
+def _public_modules():
+    names = ["shapedesign"]
+    for info in pkgutil.walk_packages(shapedesign.__path__, "shapedesign."):
+        parts = info.name.split(".")
+        if any(p.startswith("_") for p in parts) or info.name.startswith(_SKIP_PREFIXES):
+            continue
+        names.append(info.name)
+    return names
+
+
+def _documented(doc: str) -> set[str]:
+    """Parameter names listed in the ``Parameters`` (and ``Other Parameters``) sections."""
+    names: set[str] = set()
+    lines = inspect.cleandoc(doc or "").splitlines()
+    inside = False
+    for i, line in enumerate(lines):
+        underline = i + 1 < len(lines) and set(lines[i + 1].strip()) == {"-"}
+        if underline:
+            inside = line.strip() in ("Parameters", "Other Parameters")
+            continue
+        if not inside or set(line.strip()) == {"-"}:
+            continue
+        if line and not line[0].isspace():
+            head = line.split(" : ")[0] if " : " in line else line
+            for name in head.split(","):
+                names.add(name.strip().lstrip("*"))
+    return names
+
+
+def _parameters(obj) -> list[str]:
+    try:
+        sig = inspect.signature(obj)
+    except (TypeError, ValueError):
+        return []
+    return [n for n in sig.parameters if n not in ("self", "cls")]
+
+
+def _targets():
+    seen = set()
+    for name in _public_modules():
+        module = importlib.import_module(name)
+        for export in getattr(module, "__all__", ()):
+            obj = getattr(module, export, None)
+            if obj is None or id(obj) in seen:
+                continue
+            if not (inspect.isfunction(obj) or inspect.isclass(obj)):
+                continue
+            if not getattr(obj, "__module__", "").startswith("shapedesign"):
+                continue
+            seen.add(id(obj))
+            yield f"{obj.__module__}.{obj.__qualname__}", obj
+            if inspect.isclass(obj):
+                for attr, member in vars(obj).items():
+                    if attr.startswith("_") or not inspect.isfunction(member):
+                        continue
+                    # Through the class, so an override inherits its base's docstring.
+                    yield f"{obj.__module__}.{obj.__qualname__}.{attr}", getattr(obj, attr)
+
+
+def _missing(obj) -> list[str]:
+    if inspect.isclass(obj):
+        if issubclass(obj, BaseException) or _is_data(obj):
+            return []
+        params = _parameters(obj)
+        doc = (obj.__doc__ or "") + "\n" + (getattr(obj.__init__, "__doc__", "") or "")
+    else:
+        params = _parameters(obj)
+        doc = inspect.getdoc(obj) or ""
+    if not params:
+        return []
+    documented = _documented(doc)
+    return [p for p in params if p not in documented]
+
+
+def _is_data(cls) -> bool:
+    """Dataclasses, enums and pydantic models document their fields as attributes."""
+    import enum
+
+    if dataclasses.is_dataclass(cls) or issubclass(cls, enum.Enum):
+        return True
+    return hasattr(cls, "model_fields")
+
+
+TARGETS = dict(_targets())
+
+# Public functions whose docstrings do not yet document every parameter, in the modules added
+# this round by the firmware, measurement, tuning, batch, hardening and multi-input work. Each
+# is expected to fail (strictly: documenting one makes its entry fail until it is removed
+# here), so this list only shrinks.
+PENDING = frozenset(
+    [
+        "shapedesign.atomic.OutputPlan.add_input",
+        "shapedesign.atomic.OutputPlan.claim",
+        "shapedesign.atomic.write_bytes",
+        "shapedesign.atomic.write_text",
+        "shapedesign.batch.command.sweep_file",
+        "shapedesign.batch.design_rows",
+        "shapedesign.batch.engine.chunked",
+        "shapedesign.batch.engine.local_client",
+        "shapedesign.batch.expressions.names_in",
+        "shapedesign.batch.montecarlo.PlantDistribution.sample",
+        "shapedesign.batch.montecarlo.RobustnessResult.probability_below",
+        "shapedesign.batch.montecarlo.RobustnessResult.quantile",
+        "shapedesign.batch.montecarlo.RobustnessResult.summary",
+        "shapedesign.batch.plugin.WarmUp.setup",
+        "shapedesign.batch.read_table",
+        "shapedesign.batch.rows.design_chunk",
+        "shapedesign.batch.rows.failure_row",
+        "shapedesign.batch.rows.spec_key",
+        "shapedesign.batch.schedule.ScheduleCheck.worst",
+        "shapedesign.batch.store.RowStore.append",
+        "shapedesign.batch.store.RowStore.finish",
+        "shapedesign.batch.store.read_table",
+        "shapedesign.batch.sweeps.Sweep.label",
+        "shapedesign.batch.sweeps.Sweep.spec_data",
+        "shapedesign.batch.sweeps.Sweep.values_at",
+        "shapedesign.batch.sweeps.has_sweep_section",
+        "shapedesign.batch.sweeps.load_sweep",
+        "shapedesign.batch.sweeps.parse_sweep",
+        "shapedesign.batch.sweeps.set_path",
+        "shapedesign.design.columns.columns_apply",
+        "shapedesign.design.columns.generate_columns",
+        "shapedesign.design.limits.design_within_limits",
+        "shapedesign.design.limits.merge_to",
+        "shapedesign.design.multi_input.MultiGridSolver.solve",
+        "shapedesign.design.multi_input.MultiRequirements.with_points",
+        "shapedesign.design.multi_input.independent_specs",
+        "shapedesign.design.multi_input.multi_requirements",
+        "shapedesign.firmware.base.NamedForm.shaper",
+        "shapedesign.firmware.base.NamedType.check",
+        "shapedesign.firmware.base.NamedType.shaper",
+        "shapedesign.firmware.base.Target.can_load",
+        "shapedesign.firmware.base.Target.check",
+        "shapedesign.firmware.base.Target.check_axis",
+        "shapedesign.firmware.base.Target.check_custom",
+        "shapedesign.firmware.base.Target.emit",
+        "shapedesign.firmware.base.Target.match_named",
+        "shapedesign.firmware.base.Target.named",
+        "shapedesign.firmware.base.Target.named_type",
+        "shapedesign.firmware.base.Target.read",
+        "shapedesign.firmware.base.Target.time_tolerance",
+        "shapedesign.firmware.base.Target.write_custom",
+        "shapedesign.firmware.base.Target.write_named",
+        "shapedesign.firmware.carriers",
+        "shapedesign.firmware.get_target",
+        "shapedesign.firmware.kalico.Kalico.read",
+        "shapedesign.firmware.kalico.Kalico.write_custom",
+        "shapedesign.firmware.klipper.Klipper.read",
+        "shapedesign.firmware.klipper.Klipper.read_entries",
+        "shapedesign.firmware.klipper.Klipper.write_named",
+        "shapedesign.firmware.marlin.MarlinFT.read",
+        "shapedesign.firmware.marlin.MarlinFT.write_named",
+        "shapedesign.firmware.named",
+        "shapedesign.firmware.parse",
+        "shapedesign.firmware.rrf35.RRF35.check_custom",
+        "shapedesign.firmware.rrf35.RRF35.read_custom",
+        "shapedesign.firmware.rrf35.RRF35.write_custom",
+        "shapedesign.firmware.rrf36.RRF36.read",
+        "shapedesign.firmware.rrf36.RRF36.read_custom",
+        "shapedesign.firmware.rrf36.RRF36.write_custom",
+        "shapedesign.firmware.rrf36.RRF36.write_named",
+        "shapedesign.measure.peaks.half_power_damping",
+        "shapedesign.measure.problem.problem_text",
+        "shapedesign.measure.problem.run_identify",
+        "shapedesign.measure.read.PowerSpectrum.series",
+        "shapedesign.measure.ringdown.matrix_pencil_poles",
+        "shapedesign.plants.interop.ModeList",
+        "shapedesign.plants.interop.as_plant",
+        "shapedesign.plants.interop.system_modes",
+        "shapedesign.problem_file.field_path",
+        "shapedesign.problem_file.node_line",
+        "shapedesign.problem_file.read_yaml",
+        "shapedesign.problem_file.reject_bool_numbers",
+        "shapedesign.problems.find",
+        "shapedesign.spec.ShaperSpec.input_weights",
+        "shapedesign.tuning.builtins.best_named",
+        "shapedesign.tuning.builtins.calibrate",
+        "shapedesign.tuning.builtins.recommend",
+        "shapedesign.tuning.cone.solve_grid",
+        "shapedesign.tuning.core.printer_spectrum",
+        "shapedesign.tuning.optimize.Limits.admits",
+        "shapedesign.tuning.optimize.reduce_impulses",
+        "shapedesign.tuning.report.run_tune",
+        "shapedesign.tuning.report.tune_figure",
+        "shapedesign.tuning.report.tune_table",
+        "shapedesign.tuning.score.max_accel",
+        "shapedesign.tuning.score.smoothing_rows",
+        "shapedesign.tuning.score.vibration_curve",
+        "shapedesign.verify_multi.as_shapers",
+    ]
+)
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="not yet documented"))
+        if n in PENDING
+        else n
+        for n in sorted(TARGETS)
+    ],
+)
+def test_every_parameter_is_documented(name):
+    missing = _missing(TARGETS[name])
+    assert not missing, f"{name}: parameters not in its docstring's Parameters section: {missing}"
+
+
+def test_pending_names_exist():
+    # A renamed or removed function must leave the list too.
+    assert PENDING <= set(TARGETS), sorted(PENDING - set(TARGETS))
+
+
+def test_the_walk_finds_the_public_api():
+    # A sanity check of the walk itself: the contract's functions are among the targets.
+    for name in ("residual_vibration", "insensitivity", "design", "verify", "zvd"):
+        assert any(re.search(rf"\.{name}$", t) for t in TARGETS), name
