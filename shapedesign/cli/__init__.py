@@ -2,9 +2,11 @@
 
 The parts, one job each: :mod:`.errors` (exit codes, bad input), :mod:`.inputs` (shaper files,
 the shipped problems), :mod:`.kinds` (one handler per problem kind), :mod:`.reports` (console
-tables), :mod:`.output` (consoles, atomic JSON and figures).
+tables), :mod:`.output` (consoles, atomic JSON and figures); :mod:`.sweep` and :mod:`.measure`
+add the sweep, tune and identify commands.
 """
 
+from . import measure, sweep  # noqa: F401  (their commands join the app)
 from .app import app, main
 from .errors import InputError
 from .inputs import find_problems_dir
