@@ -18,14 +18,15 @@ _spec = importlib.util.spec_from_file_location("house_rules", _SCRIPT)
 rules = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(rules)
 
-# Open exceptions (lines today). Modules grown this round by the hardening, firmware,
-# multi-input, interop and designer-performance work.
+# Open exceptions (lines today): modules grown this round by the hardening, firmware,
+# multi-input, interop and designer-performance work (command.optimal: the short-move grid).
 LONG_MODULES = {
     "shapedesign.spec": 762,
-    "shapedesign.library": 632,
-    "shapedesign.design.formulation": 540,
-    "shapedesign.design.core": 531,
-    "shapedesign.design.finish": 526,
+    "shapedesign.library": 645,
+    "shapedesign.design.core": 551,
+    "shapedesign.design.formulation": 548,
+    "shapedesign.design.finish": 529,
+    "shapedesign.command.optimal": 516,
     "shapedesign.plants.interop": 514,
 }
 LONG_FUNCTIONS = {

@@ -229,6 +229,8 @@ def best_effort(ctx, req, grid, per_impulse, limit=None):
         A grid optimum (amplitudes on the grid ``j dt``).
     per_impulse : bool
         Keep each impulse's sign (per-impulse bounds).
+    limit : float, optional
+        How long the shaper may be, s (default ``max_duration``).
     """
     from .finish import verify_shaper
     from .polish import Polisher

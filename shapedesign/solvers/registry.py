@@ -45,7 +45,13 @@ def register(name: str, solve: Callable[..., Solution], *, cones: bool = True) -
 
 
 def solves_cones(name: str) -> bool:
-    """True unless backend ``name`` was registered as linear-programming only."""
+    """True unless backend ``name`` was registered as linear-programming only.
+
+    Parameters
+    ----------
+    name : str
+        A backend name.
+    """
     return name not in _LINEAR_ONLY
 
 
