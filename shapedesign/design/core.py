@@ -26,7 +26,7 @@ from .finish import (
 )
 from .formulation import base_time_step, requirements
 from .result import DesignResult, DesignStatus
-from .runs import best_effort, polish_per_impulse, runs_break_bounds
+from .runs import best_effort, polish_per_impulse, positive_bound, runs_break_bounds
 from .search import (
     COARSE_STEPS_PER_PERIOD,
     GridSolver,
@@ -143,7 +143,8 @@ def _min_duration(ctx, spec) -> _Outcome:
         slotted = True
     if slotted:
         out = _unbounded(ctx, solver, found.best, 1.7 * found.best.duration, Objective.MIN_DURATION)
-        return _no_longer_than_positive(ctx, spec, out)
+        shorter = positive_bound(ctx, spec, out, _min_duration)  # never longer than positive
+        return out if shorter is None else _Outcome(DesignStatus.OPTIMAL, *shorter)
     shaper, report, stats = finish(ctx, solver, found.best, Objective.MIN_DURATION)
     if first is not None and report.passed and first[0].duration < shaper.duration:
         shaper, report = first
@@ -197,44 +198,6 @@ def _unbounded(ctx, solver, grid, limit, objective) -> _Outcome:
         shaper.duration if Objective(objective).time_optimal else worst_ratio(shaper, solver.req)
     )
     return _Outcome(status, shaper, report, text, value, _stats(solver, stats))
-
-
-def _no_longer_than_positive(ctx, spec, out: _Outcome) -> _Outcome:
-    """``out``, or the positive optimum when that is shorter and meets the spec.
-
-    With ``amplitudes.min <= 0`` and ``amplitudes.max >= 1`` every positive shaper (amplitudes
-    in ``[0, 1]`` summing to 1) has each impulse within the bounds, so the positive optimum is
-    an upper bound on the signed one. When the per-impulse search falls back to a least-vibration
-    shaper (see :mod:`.runs`) that bound may be the better answer; the verifier, run against the
-    signed spec (partial sums included), decides whether it qualifies.
-    """
-    lo, hi = spec.amplitudes.min, spec.amplitudes.max
-    if not (lo <= 0.0 and hi >= 1.0) or (lo == 0.0 and hi == 1.0):
-        return out
-    fields = {**spec.model_dump(), "amplitudes": {"min": 0.0, "max": 1.0}}
-    ps = spec.partial_sums
-    if ps is not None and ps.min <= 0.0 and ps.max >= 1.0:
-        fields["partial_sums"] = None  # a positive shaper's partial sums rise within [0, 1]
-    positive = type(spec).model_validate(fields)  # validated anew: derived fields follow
-    fresh = Context(positive, ctx.backend, ctx.backend_options, ctx.polish)  # its own budgets
-    candidate = _min_duration(fresh, positive)
-    ctx.polish_rounds += fresh.polish_rounds
-    ctx.polish_iterations += fresh.polish_iterations
-    if candidate.shaper is None or candidate.status is not DesignStatus.OPTIMAL:
-        return out
-    report = verify_shaper(candidate.shaper, spec)
-    better = (
-        out.status is not DesignStatus.OPTIMAL or candidate.shaper.duration < out.shaper.duration
-    )
-    if not (report.passed and better):
-        return out
-    shaper = candidate.shaper
-    text = (
-        f"{_optimal_text(shaper)}: the positive optimum, every impulse within the bounds "
-        f"[{lo:g}, {hi:g}]; no shorter signed shaper with every impulse within them was found"
-    )
-    stats = {**candidate.stats, "per_impulse": True}
-    return _Outcome(DesignStatus.OPTIMAL, shaper, report, text, shaper.duration, stats)
 
 
 def _grid_text(n_found, n_final, dt):
@@ -396,13 +359,8 @@ def _fixed_duration(ctx, spec, objective) -> _Outcome:
 
 
 def _stats(solver, extra):
-    out = {
-        "solves": solver.solves,
-        "iterations": solver.iterations,
-        "solver_time": solver.solver_time,
-    }
-    out.update(extra)
-    return out
+    counts = {"solves": solver.solves, "iterations": solver.iterations}
+    return {**counts, "solver_time": solver.solver_time, **extra}
 
 
 def _convolved(ctx, spec) -> _Outcome:

@@ -38,6 +38,7 @@ __all__ = [
     "alternating_starts",
     "polish_per_impulse",
     "best_effort",
+    "positive_bound",
 ]
 
 # Relative slack on the bounds when judging merged runs (the solvers' round-off).
@@ -275,3 +276,58 @@ def best_effort(ctx, req, grid, per_impulse, limit=None):
         if best is None or report.worst_vibration < best[1].worst_vibration:
             best = (shaper, report)
     return best
+
+
+def positive_bound(ctx, spec, out, min_duration):
+    """The positive optimum when it is shorter than ``out`` and meets ``spec``, else ``None``.
+
+    With ``amplitudes.min <= 0`` and ``amplitudes.max >= 1`` every positive shaper (amplitudes
+    in ``[0, 1]`` summing to 1) has each impulse within the bounds, so the positive time-optimal
+    shaper bounds the signed one from above. When the per-impulse search falls back to a
+    least-vibration shaper that bound may be the better answer; the verifier, run against the
+    signed spec (partial sums included), decides whether it qualifies.
+
+    Parameters
+    ----------
+    ctx : Context
+        The design's settings; its polish counters gain the positive design's.
+    spec : ShaperSpec
+        The signed problem.
+    out : object
+        The signed design's outcome (``status``, ``shaper``).
+    min_duration : callable
+        The time-optimal designer, ``min_duration(ctx, spec) -> outcome``.
+
+    Returns
+    -------
+    tuple or None
+        ``(shaper, report, message, duration, stats)`` of the positive optimum, or ``None``.
+    """
+    from .finish import Context, verify_shaper
+    from .result import DesignStatus
+
+    lo, hi = spec.amplitudes.min, spec.amplitudes.max
+    if not (lo <= 0.0 and hi >= 1.0) or (lo == 0.0 and hi == 1.0):
+        return None
+    fields = {**spec.model_dump(), "amplitudes": {"min": 0.0, "max": 1.0}}
+    ps = spec.partial_sums
+    if ps is not None and ps.min <= 0.0 and ps.max >= 1.0:
+        fields["partial_sums"] = None  # a positive shaper's partial sums rise within [0, 1]
+    positive = type(spec).model_validate(fields)  # validated anew: derived fields follow
+    fresh = Context(positive, ctx.backend, ctx.backend_options, ctx.polish)  # its own budgets
+    candidate = min_duration(fresh, positive)
+    ctx.polish_rounds += fresh.polish_rounds
+    ctx.polish_iterations += fresh.polish_iterations
+    if candidate.shaper is None or candidate.status is not DesignStatus.OPTIMAL:
+        return None
+    shaper = candidate.shaper
+    report = verify_shaper(shaper, spec)
+    longer = out.status is DesignStatus.OPTIMAL and shaper.duration >= out.shaper.duration
+    if not report.passed or longer:
+        return None
+    text = (
+        f"time-optimal shaper: {shaper.n_impulses} impulses, duration {shaper.duration:.6g} s: "
+        f"the positive optimum, every impulse within the bounds [{lo:g}, {hi:g}]; no shorter "
+        "signed shaper with every impulse within them was found"
+    )
+    return shaper, report, text, shaper.duration, {**candidate.stats, "per_impulse": True}
