@@ -208,10 +208,10 @@ def mzv(frequency: float, damping_ratio: float = 0.0) -> Shaper:
 # -- Extra-insensitive shapers ---------------------------------------------------------------
 # Damped fit of the EI shaper (Singhose, Seering & Singer 1994), rows A1, A3; columns are the
 # coefficients of [1, zeta, zeta^2], each a pair (constant, multiplier of V).
-_EI_A1 = ((0.24968, 0.24961), (0.80008, 1.23328), (0.49599, 3.17316))
-_EI_A3 = ((0.25149, 0.21474), (-0.83249, 1.41498), (0.85181, -4.90094))
+EI_A1 = ((0.24968, 0.24961), (0.80008, 1.23328), (0.49599, 3.17316))
+EI_A3 = ((0.25149, 0.21474), (-0.83249, 1.41498), (0.85181, -4.90094))
 # t2 / T_d: columns [1, zeta, zeta^2, zeta^3]; rows: multipliers of 1, V, V^2.
-_EI_T2 = (
+EI_T2 = (
     (0.4999, 0.0, 0.0, 0.0),
     (0.0, 0.46159, 4.26169, 1.75601),
     (0.0, 8.57843, -108.644, 336.989),
@@ -250,32 +250,32 @@ def ei(frequency: float, damping_ratio: float = 0.0, tolerance: float = 0.05) ->
         amps = np.array([(1.0 + v) / 4.0, (1.0 - v) / 2.0, (1.0 + v) / 4.0])
         return Shaper(amps, np.array([0.0, 0.5, 1.0]) * td, name="EI")
     zeta_pow = z ** np.arange(3)
-    a1 = float(zeta_pow @ (np.array(_EI_A1) @ [1.0, v]))
-    a3 = float(zeta_pow @ (np.array(_EI_A3) @ [1.0, v]))
-    t2 = float(np.array([1.0, v, v * v]) @ np.array(_EI_T2) @ z ** np.arange(4))
+    a1 = float(zeta_pow @ (np.array(EI_A1) @ [1.0, v]))
+    a3 = float(zeta_pow @ (np.array(EI_A3) @ [1.0, v]))
+    t2 = float(np.array([1.0, v, v * v]) @ np.array(EI_T2) @ z ** np.arange(4))
     return Shaper([a1, 1.0 - a1 - a3, a3], [0.0, t2 * td, td], name="EI")
 
 
 # Damped cubic fits of the multi-hump EI shapers at 5 % (Singhose, Porter, Tuttle & Singer 1997):
 # rows are t_2.. (in undamped periods) and A_1..; columns the coefficients of [1, z, z^2, z^3].
-_EI2_T = (
+EI2_T = (
     (0.49890, 0.16270, -0.54262, 6.16180),
     (0.99748, 0.18382, -1.58270, 8.17120),
     (1.49920, -0.09297, -0.28338, 1.85710),
 )
-_EI2_A = (
+EI2_A = (
     (0.16054, 0.76699, 2.26560, -1.22750),
     (0.33911, 0.45081, -2.58080, 1.73650),
     (0.34089, -0.61533, -0.68765, 0.42261),
     (0.15997, -0.60246, 1.00280, -0.93145),
 )
-_EI3_T = (
+EI3_T = (
     (0.49974, 0.23834, 0.44559, 12.4720),
     (0.99849, 0.29808, -2.36460, 23.3990),
     (1.49870, 0.10306, -2.01390, 17.0320),
     (1.99960, -0.28231, 0.61536, 5.40450),
 )
-_EI3_A = (
+EI3_A = (
     (0.11275, 0.76632, 3.29160, -1.44380),
     (0.23698, 0.61164, -2.57850, 4.85220),
     (0.30008, -0.19062, -2.14560, 0.13744),
@@ -333,7 +333,7 @@ def ei2(frequency: float, damping_ratio: float = 0.0, tolerance: float = 0.05) -
     tolerance : float
         ``Vtol`` in ``(0, 1)``; 0.05 when damped.
     """
-    return _multi_hump("EI2", _ei2_exact, _EI2_T, _EI2_A, frequency, damping_ratio, tolerance)
+    return _multi_hump("EI2", _ei2_exact, EI2_T, EI2_A, frequency, damping_ratio, tolerance)
 
 
 def ei3(frequency: float, damping_ratio: float = 0.0, tolerance: float = 0.05) -> Shaper:
@@ -356,7 +356,7 @@ def ei3(frequency: float, damping_ratio: float = 0.0, tolerance: float = 0.05) -
     tolerance : float
         ``Vtol`` in ``(0, 1)``; 0.05 when damped.
     """
-    return _multi_hump("EI3", _ei3_exact, _EI3_T, _EI3_A, frequency, damping_ratio, tolerance)
+    return _multi_hump("EI3", _ei3_exact, EI3_T, EI3_A, frequency, damping_ratio, tolerance)
 
 
 # -- Negative and unity-magnitude shapers ----------------------------------------------------

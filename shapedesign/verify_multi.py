@@ -35,7 +35,6 @@ from .plants.base import zoh_matrices
 from .sensitivity import vibration_kernels
 from .shaper import Shaper
 from .spec import ShaperSpec
-from .verify import VerificationReport
 from .verify_checks import (
     RELATIVE_SLACK,
     Check,
@@ -49,6 +48,7 @@ from .verify_checks import (
     structure_checks,
     zero_vibration_checks,
 )
+from .verify_report import VerificationReport
 
 __all__ = [
     "SIMULATION_LIMIT",

@@ -33,21 +33,8 @@ LONG_FUNCTIONS = {
     ("shapedesign.realtime.codegen", "generate_schedule_c"): 133,
     ("shapedesign.design.formulation", "build_program"): 110,
 }
-# The firmware targets read the library's published curve-fit tables and Klipper's helpers.
-PRIVATE_IMPORTS = {
-    ("shapedesign.batch.command", "shapedesign.batch.sweeps", "_numeric"),
-    *(
-        (target, "shapedesign.library", name)
-        for target in ("shapedesign.firmware._m593", "shapedesign.firmware.klipper")
-        for name in ("_EI2_A", "_EI2_T", "_EI3_A", "_EI3_T")
-    ),
-    *(
-        ("shapedesign.firmware.klipper", "shapedesign.library", name)
-        for name in ("_EI_A1", "_EI_A3", "_EI_T2")
-    ),
-    ("shapedesign.firmware._m593", "shapedesign.firmware.klipper", "_cubic"),
-    ("shapedesign.firmware.kalico", "shapedesign.firmware.klipper", "_entries"),
-}
+# No private name crosses a module boundary.
+PRIVATE_IMPORTS: set[tuple[str, str, str]] = set()
 
 
 def test_no_import_cycle():

@@ -95,12 +95,12 @@ def _export_schedule(sweep, table, between: int, out, err):
 def _frequencies(sweep, table):
     """Column name of the schedule's mode frequency (Hz) per row, added to the table."""
     from .expressions import evaluate
-    from .sweeps import _numeric
+    from .sweeps import numeric_value
 
     expr = sweep.schedule.get("frequency")
     if expr is None:
         return None
-    scope = [{**sweep.constants, **_numeric(v)} for v in sweep.variables]
+    scope = [{**sweep.constants, **numeric_value(v)} for v in sweep.variables]
     table["schedule_frequency"] = [evaluate(expr, names) for names in scope]
     return "schedule_frequency"
 

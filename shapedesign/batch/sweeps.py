@@ -160,7 +160,7 @@ class Sweep:
         """Swept values completed by the derived ones (raises ExpressionError)."""
         values = dict(swept)
         for name, text in self.derived.items():
-            scope = {**self.constants, **_numeric(values)}
+            scope = {**self.constants, **numeric_value(values)}
             values[name] = evaluate(text, scope)
         return values
 
@@ -177,7 +177,7 @@ class Sweep:
         for name, value in values.items():
             if name.split(".")[0] in fields:
                 set_path(data, name, value)
-        scope = {**self.constants, **_numeric(values)}
+        scope = {**self.constants, **numeric_value(values)}
         for target, expr in self.assignments.items():
             set_path(data, target, evaluate(expr, scope) if isinstance(expr, str) else expr)
         return data
@@ -204,7 +204,7 @@ class Sweep:
         return [dict(v) for v in self.variables]
 
 
-def _numeric(values: dict) -> dict:
+def numeric_value(values: dict) -> dict:
     return {
         k: float(v)
         for k, v in values.items()
@@ -303,13 +303,13 @@ def _check_first_point(sweep: Sweep, path, node) -> None:
     values = dict(first)
     for name, text in sweep.derived.items():
         try:
-            values[name] = evaluate(text, {**sweep.constants, **_numeric(values)})
+            values[name] = evaluate(text, {**sweep.constants, **numeric_value(values)})
         except ExpressionError as exc:
             raise _error(str(exc), path, f"sweep.derived.{name}", node) from None
     for target, expr in sweep.assignments.items():
         try:
             if isinstance(expr, str):
-                evaluate(expr, {**sweep.constants, **_numeric(values)})
+                evaluate(expr, {**sweep.constants, **numeric_value(values)})
             set_path(copy.deepcopy(sweep.base), target, 0.0)
         except (ExpressionError, KeyError) as exc:
             raise _error(str(exc).strip('"'), path, f"sweep.set.{target}", node) from None
@@ -336,7 +336,7 @@ def _schedule(section, sweep: Sweep, path, node) -> dict:
     if section.get("frequency") is not None:
         expr = str(section["frequency"])
         try:
-            evaluate(expr, {**sweep.constants, **_numeric(sweep.variables[0])})
+            evaluate(expr, {**sweep.constants, **numeric_value(sweep.variables[0])})
         except ExpressionError as exc:
             raise _error(str(exc), path, f"{where}.frequency", node) from None
         out["frequency"] = expr

@@ -27,9 +27,9 @@ from math import comb
 
 import numpy as np
 
-from ..library import _EI2_A, _EI2_T, _EI3_A, _EI3_T
+from ..library import EI2_A, EI2_T, EI3_A, EI3_T
 from .base import FirmwareConfigError, NamedType, numbers, strip_comments
-from .klipper import _cubic
+from .klipper import cubic_fit
 
 #: Step clock of every Duet 3 board, Hz (48 MHz / 64; ``src/RepRapFirmware.h``).
 STEP_CLOCK_RATE = 750_000
@@ -124,7 +124,7 @@ def amplitudes(kind: str, damping_ratio: float) -> np.ndarray:
         raw = np.array([a1 * km * km, (np.sqrt(2.0) - 1.0) * km, a1])  # smallest first
         a = raw / raw.sum()
     else:
-        fit = _cubic(_EI2_A if kind == "ei2" else _EI3_A, z)
+        fit = cubic_fit(EI2_A if kind == "ei2" else EI3_A, z)
         a = fit.copy()
     a[-1] = 1.0 - a[:-1].sum()  # the firmware fills in the last so they sum to 1
     return a
@@ -136,7 +136,7 @@ def fitted_periods(kind: str, damping_ratio: float) -> np.ndarray:
         return 0.5 * np.arange(NAMED[kind])
     if kind == "mzv":
         return np.array([0.0, 0.375, 0.75])
-    return np.append(0.0, _cubic(_EI2_T if kind == "ei2" else _EI3_T, damping_ratio))
+    return np.append(0.0, cubic_fit(EI2_T if kind == "ei2" else EI3_T, damping_ratio))
 
 
 def named_types(build):

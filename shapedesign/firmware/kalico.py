@@ -15,7 +15,7 @@ import numpy as np
 
 from ..shaper import Shaper
 from .base import FirmwareConfigError, numbers
-from .klipper import Klipper, _entries
+from .klipper import Klipper, config_entries
 
 __all__ = ["Kalico"]
 
@@ -48,7 +48,7 @@ class Kalico(Klipper):
 
     def read(self, text: str, axis: str | None = None) -> Shaper:
         """The shaper Kalico executes for an ``[input_shaper]`` section or ``SET_INPUT_SHAPER``."""
-        entries = _entries(text)
+        entries = config_entries(text)
         if axis is None:
             found = [
                 a for a in self.axes if f"shaper_type_{a}" in entries or f"shaper_a_{a}" in entries

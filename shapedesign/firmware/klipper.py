@@ -21,7 +21,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..library import _EI2_A, _EI2_T, _EI3_A, _EI3_T, _EI_A1, _EI_A3, _EI_T2
+from ..library import EI2_A, EI2_T, EI3_A, EI3_T, EI_A1, EI_A3, EI_T2
 from ..shaper import Shaper
 from .base import FirmwareConfigError, NamedForm, NamedType, Target, number
 
@@ -65,24 +65,24 @@ def _ei(f, z, clocked):
     # to the exact undamped EI at zeta = 0).
     _, td, _ = _damped(f, z)
     zeta_pow, v = z ** np.arange(3), _VTOL
-    a1 = float(zeta_pow @ (np.array(_EI_A1) @ [1.0, v]))
-    a3 = float(zeta_pow @ (np.array(_EI_A3) @ [1.0, v]))
-    t2 = float(np.array([1.0, v, v * v]) @ np.array(_EI_T2) @ z ** np.arange(4))
+    a1 = float(zeta_pow @ (np.array(EI_A1) @ [1.0, v]))
+    a3 = float(zeta_pow @ (np.array(EI_A3) @ [1.0, v]))
+    t2 = float(np.array([1.0, v, v * v]) @ np.array(EI_T2) @ z ** np.arange(4))
     return _normalised([a1, 1.0 - a1 - a3, a3], [0.0, t2 * td, td])
 
 
-def _cubic(rows, z):
+def cubic_fit(rows, z):
     """``rows @ [1, z, z^2, z^3]``: the published cubic fits in the damping ratio."""
     return np.asarray(rows, dtype=float) @ (z ** np.arange(4))
 
 
 def _ei2(f, z, clocked):
     # Singhose, Porter, Tuttle & Singer 1997, times in undamped periods 1 / f.
-    return _normalised(_cubic(_EI2_A, z), np.append(0.0, _cubic(_EI2_T, z)) / f)
+    return _normalised(cubic_fit(EI2_A, z), np.append(0.0, cubic_fit(EI2_T, z)) / f)
 
 
 def _ei3(f, z, clocked):
-    return _normalised(_cubic(_EI3_A, z), np.append(0.0, _cubic(_EI3_T, z)) / f)
+    return _normalised(cubic_fit(EI3_A, z), np.append(0.0, cubic_fit(EI3_T, z)) / f)
 
 
 def _types(max_damping):
@@ -102,7 +102,7 @@ _MAX_DAMPING = {"zv": 0.99, "mzv": 0.99, "zvd": 0.99, "ei": 0.4, "2hump_ei": 0.3
 KLIPPER_TYPES = _types(_MAX_DAMPING)
 
 
-def _entries(text: str) -> dict[str, str]:
+def config_entries(text: str) -> dict[str, str]:
     """Keys -> values from config lines (``key: value`` / ``key = value``) and G-code words."""
     out: dict[str, str] = {}
     key = None
@@ -161,7 +161,7 @@ class Klipper(Target):
 
     def read(self, text: str, axis: str | None = None) -> Shaper:
         """The shaper Klipper executes for an ``[input_shaper]`` section or ``SET_INPUT_SHAPER``."""
-        entries = _entries(text)
+        entries = config_entries(text)
         axis = self._axis_of(entries, axis, "shaper_type")
         kind = entries.get(f"shaper_type_{axis}", entries.get("shaper_type", "mzv")).lower()
         return self.read_entries(entries, axis, kind)
