@@ -48,7 +48,18 @@ __all__ = [
 
 
 def read_table(path):
-    """A table written by :func:`run` (``out=``) as a DataFrame, shapers as plain dicts."""
+    """A table written by :func:`run` (``out=``) as a DataFrame, shapers as plain dicts.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The Parquet file :func:`run` wrote at the end (not its ``.parts/`` directory).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The parameter columns, then :data:`ROW_COLUMNS` with the dtypes :func:`run` gives them.
+    """
     from .store import read_table as _read
 
     return _frame(_read(path), [])
@@ -236,7 +247,43 @@ def design_rows(
     """:func:`run` without pandas: ``(rows, engine, designed)``, rows as plain dicts.
 
     Dask is imported only when the batch goes to a cluster, pandas not at all (pyarrow only
-    with ``out``), so in-process callers such as the one-parameter sweep need neither.
+    with ``out``), so in-process callers such as the one-parameter sweep need neither. The
+    parameters are those of :func:`run`, which says more about each choice.
+
+    Parameters
+    ----------
+    specs : sequence of ShaperSpec or dict
+        The problems; a dict is validated on the worker (an invalid one becomes a row).
+    client : distributed.Client or str, optional
+        The cluster or a scheduler address; None runs here or on a local cluster.
+    workers : int, optional
+        Without a client: 0 in this process, ``n`` local worker processes, None chooses.
+    chunk_size : int, optional
+        Specs per task (default about four tasks per worker thread).
+    out : str or os.PathLike, optional
+        Parquet file the rows are also written to, chunk by chunk, then whole.
+    resume : bool
+        With ``out``: keep the rows already there (by spec key) instead of designing them.
+    retry : sequence of str
+        Statuses of kept rows to design again (default ``"error"``).
+    params : sequence of dict, optional
+        Per-spec parameter values; only the table written to ``out`` gets them as columns
+        (the returned rows hold the result columns only).
+    labels : sequence of str, optional
+        Per-spec names for error messages (default ``"specs[i]"``).
+    insensitivity : bool
+        Also measure ``I(Vtol)`` of each design's first band mode.
+    progress : bool or rich.console.Console
+        Show a progress bar (on this console, default standard error).
+
+    Returns
+    -------
+    rows : list of dict
+        One per spec, in order, with the keys :data:`ROW_COLUMNS`.
+    engine : str
+        Where it ran: ``"in-process"``, ``"local-cluster"`` or the scheduler's address.
+    designed : int
+        How many rows this call designed (the others came from ``out``).
     """
     from .engine import execute
 

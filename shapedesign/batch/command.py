@@ -127,9 +127,40 @@ def sweep_file(
 ) -> bool:
     """Run a sweep file; True when every design (and the schedule check) succeeded.
 
-    ``plan`` and ``targets`` (``json``, ``out``) come from :func:`~shapedesign.cli.output.
-    output_plan`; the JSON and the C table are written together at the end, the Parquet table
-    by the row store as the run goes (it is what a resumed run reads).
+    The JSON and the C table are written together at the end, the Parquet table by the row
+    store as the run goes (it is what a resumed run reads).
+
+    Parameters
+    ----------
+    problem : pathlib.Path
+        The sweep file: a problem file with a ``sweep:`` section.
+    plan : shapedesign.atomic.OutputPlan
+        The command's checked output files (:func:`~shapedesign.cli.output.output_plan`); the
+        C table's two files are claimed on it too, before any design runs.
+    targets : dict
+        ``"json"`` and ``"out"`` (the Parquet table), each an
+        :class:`~shapedesign.atomic.OutputTarget` of ``plan`` or None when not asked for.
+    jobs : int or None
+        ``--jobs``: worker processes of a local cluster; 1 designs in this process, None lets
+        the engine choose (:func:`shapedesign.batch.run`, ``workers``).
+    scheduler : str or None
+        ``--scheduler``: address of a Dask scheduler to run on (``"tcp://host:8786"``).
+    schedule_c : pathlib.Path or None
+        ``--schedule-c``: directory for the gain schedule's C table (``<stem>.h`` and
+        ``<stem>.c``, created if missing); the sweep needs a ``schedule`` section.
+    between : int
+        Interpolated values checked inside every schedule interval before the C table is
+        written (:func:`~shapedesign.batch.schedule.check_schedule`); 0 checks the entries only.
+    resume : bool
+        Keep the rows an earlier run left in the ``--out`` table and design only the rest.
+    out, err : rich.console.Console
+        Standard output (the summary table, the schedule line) and standard error (progress
+        bar, failure counts, why no C table was written).
+
+    Returns
+    -------
+    bool
+        True when every point was designed and, with ``schedule_c``, the schedule passed.
     """
     from ..cli.errors import InputError
     from ..cli.output import write_outputs

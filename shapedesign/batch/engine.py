@@ -69,7 +69,22 @@ def machine_cores() -> int:
 
 
 def chunked(items: list, threads: int, chunk_size: int | None = None) -> list[list]:
-    """Split ``items`` into consecutive chunks, about :data:`CHUNKS_PER_THREAD` per thread."""
+    """Split ``items`` into consecutive chunks, about :data:`CHUNKS_PER_THREAD` per thread.
+
+    Parameters
+    ----------
+    items : list
+        The tasks, kept in order (the chunks concatenate back to ``items``).
+    threads : int
+        Worker threads the chunks are shared among (at least one is counted).
+    chunk_size : int, optional
+        Items per chunk (the last may hold fewer); default
+        ``ceil(len(items) / (threads * CHUNKS_PER_THREAD))``.
+
+    Returns
+    -------
+    list of list
+    """
     if chunk_size is None:
         chunk_size = max(1, math.ceil(len(items) / (max(1, threads) * CHUNKS_PER_THREAD)))
     return [items[i : i + chunk_size] for i in range(0, len(items), chunk_size)]
@@ -117,7 +132,19 @@ _QUIET_WORKERS = {
 
 @contextlib.contextmanager
 def local_client(workers: int):
-    """A client of a new ``distributed.LocalCluster``: ``workers`` processes, 1 thread each."""
+    """A client of a new ``distributed.LocalCluster``: ``workers`` processes, 1 thread each.
+
+    A context manager: the cluster and the client close when the ``with`` block ends.
+
+    Parameters
+    ----------
+    workers : int
+        Number of worker processes (each with one thread, and one BLAS thread).
+
+    Yields
+    ------
+    distributed.Client
+    """
     distributed = _require_distributed()
     import dask
 

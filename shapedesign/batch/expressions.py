@@ -75,7 +75,23 @@ def _parse(text: str) -> ast.Expression:
 
 
 def names_in(text: str) -> set[str]:
-    """Names an expression reads (variables and constants, not the functions it calls)."""
+    """Names an expression reads (variables and constants, not the functions it calls).
+
+    Parameters
+    ----------
+    text : str
+        An arithmetic expression, e.g. ``"sqrt(g / cable_length) / (2 * pi)"``.
+
+    Returns
+    -------
+    set of str
+        E.g. ``{"g", "cable_length", "pi"}``.
+
+    Raises
+    ------
+    ExpressionError
+        When ``text`` is empty, too long or does not parse.
+    """
     tree = _parse(text)
     called = {id(n.func) for n in ast.walk(tree) if isinstance(n, ast.Call)}
     return {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and id(n) not in called}

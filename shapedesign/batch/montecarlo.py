@@ -122,7 +122,22 @@ class PlantDistribution:
         return cls(tuple(modes))
 
     def sample(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """``(frequencies, damping_ratios)``, each shape ``(n, n_modes)``."""
+        """Draw ``n`` plants.
+
+        Parameters
+        ----------
+        n : int
+            Number of plants.
+        rng : numpy.random.Generator
+            The random stream; each call takes ``2 * n * n_modes`` uniform numbers from it.
+
+        Returns
+        -------
+        frequencies : ndarray, shape (n, n_modes)
+            Mode frequencies, Hz.
+        damping_ratios : ndarray, shape (n, n_modes)
+            Damping ratios, in ``[0, 1)``.
+        """
         shape = (int(n), len(self.modes))
         uniform = rng.random((2, *shape))
         uniform = np.clip(uniform, 1e-16, 1 - 1e-16)  # the inverse CDFs need the open interval
@@ -156,14 +171,42 @@ class RobustnessResult:
         return self.vibrations.max(axis=1)
 
     def quantile(self, q) -> np.ndarray | float:
-        """Quantiles of :attr:`worst` (``q`` in [0, 1])."""
+        """Quantiles of :attr:`worst`.
+
+        Parameters
+        ----------
+        q : float or array_like of float
+            Probabilities in ``[0, 1]`` (0.95 is the vibration 95 % of the plants stay below).
+
+        Returns
+        -------
+        float or ndarray
+            Worst vibrations ``V`` (fractions of an unshaped step's), shaped like ``q``.
+        """
         return np.quantile(self.worst, q)
 
     def probability_below(self, tolerance: float, confidence: float = 0.95):
         """Fraction of plants with worst vibration <= ``tolerance`` and its Wilson interval.
 
-        Returns ``(p, low, high)``; the score interval of Wilson (1927) at ``confidence``,
-        which stays inside [0, 1] and is sound also when every sample passes.
+        The score interval of Wilson (1927), which stays inside [0, 1] and is sound also when
+        every sample passes.
+
+        Parameters
+        ----------
+        tolerance : float
+            Vibration threshold ``Vtol``, a fraction of an unshaped step's (0.05 is 5 %).
+        confidence : float
+            Two-sided confidence level of the interval, in (0, 1).
+
+        Returns
+        -------
+        p, low, high : float
+            The observed fraction of plants at or below ``tolerance`` and the interval's ends.
+
+        Raises
+        ------
+        ValueError
+            For ``confidence`` outside (0, 1).
         """
         from scipy.special import ndtri
 
@@ -178,7 +221,14 @@ class RobustnessResult:
 
     def summary(self, tolerance: float | None = None) -> dict:
         """Plain numbers: ``n``, ``mean``, ``median``, ``p95``, ``p99``, ``max`` of
-        :attr:`worst` and, with a tolerance, ``probability_below`` as ``(p, low, high)``."""
+        :attr:`worst` and, with a tolerance, ``probability_below`` as ``(p, low, high)``.
+
+        Parameters
+        ----------
+        tolerance : float, optional
+            Vibration threshold for :meth:`probability_below` (95 % interval); None leaves the
+            entry out.
+        """
         worst = self.worst
         out = {
             "n": int(worst.size),

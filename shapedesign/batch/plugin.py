@@ -17,6 +17,13 @@ class WarmUp(WorkerPlugin):
     name = "shapedesign-warm-up"
 
     def setup(self, worker=None):
+        """Warm this worker's process up; Dask calls it once per worker.
+
+        Parameters
+        ----------
+        worker : distributed.Worker, optional
+            The worker being set up (unused: the warm-up acts on its process).
+        """
         from .rows import warm_up
 
         warm_up()

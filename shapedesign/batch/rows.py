@@ -45,13 +45,40 @@ def spec_key(data: dict) -> str:
 
     The SHA-256 of the canonical JSON (sorted keys, no whitespace), first 16 hex digits: two
     specs share a key exactly when their data are equal, whatever order the keys came in.
+
+    Parameters
+    ----------
+    data : dict
+        The spec as JSON-like plain data (``ShaperSpec.model_dump(mode="json")`` or a problem
+        file's mapping); other numbers, such as NumPy scalars, are hashed as floats.
+
+    Returns
+    -------
+    str
+        16 lowercase hex digits.
     """
     text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=float)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def failure_row(key: str, status: str, error: str) -> dict:
-    """A row for a spec that has no design: ``status`` and the ``error`` text, no shaper."""
+    """A row for a spec that has no design: ``status`` and the ``error`` text, no shaper.
+
+    Parameters
+    ----------
+    key : str
+        The spec's :func:`spec_key`.
+    status : str
+        :data:`INVALID` (the spec did not validate) or :data:`ERROR` (the design raised or its
+        task died).
+    error : str
+        What went wrong, for the row's ``error`` column.
+
+    Returns
+    -------
+    dict
+        The :data:`ROW_COLUMNS`, ``success`` and ``passed`` False, the numbers None.
+    """
     row = dict.fromkeys(ROW_COLUMNS)
     row.update(key=key, status=status, success=False, passed=False, error=error, message="")
     return row
@@ -131,7 +158,20 @@ def _shaper_dict(shaper) -> dict:
 
 
 def design_chunk(tasks: list[tuple[str, dict, str | None]], insensitivity=False) -> list[dict]:
-    """Design a chunk of ``(key, data, label)`` tasks; one row each, in order."""
+    """Design a chunk of ``(key, data, label)`` tasks; one row each, in order.
+
+    Parameters
+    ----------
+    tasks : list of tuple of (str, dict, str or None)
+        Per spec its :func:`spec_key`, its plain data and its label, as for :func:`design_row`.
+    insensitivity : bool or int
+        Measure ``I(Vtol)`` of each design, as for :func:`design_row`.
+
+    Returns
+    -------
+    list of dict
+        One :func:`design_row` row per task.
+    """
     return [design_row(key, data, label, insensitivity) for key, data, label in tasks]
 
 

@@ -107,7 +107,23 @@ class ScheduleCheck:
         return sorted({p["interval"] for p in self.points if not p["passed"]})
 
     def worst(self, where: str) -> dict:
-        """The checked point of smallest margin among ``"entry"`` or ``"between"`` points."""
+        """The checked point of smallest margin among ``"entry"`` or ``"between"`` points.
+
+        Parameters
+        ----------
+        where : {"entry", "between"}
+            Which checked points to search.
+
+        Returns
+        -------
+        dict
+            One of :attr:`points`.
+
+        Raises
+        ------
+        ValueError
+            When no point was checked there (``"between"`` after a check with ``between=0``).
+        """
         return min((p for p in self.points if p["where"] == where), key=lambda p: p["margin"])
 
 

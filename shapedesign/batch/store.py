@@ -57,7 +57,18 @@ def _to_arrow(rows: list[dict]):
 
 
 def read_table(path) -> list[dict]:
-    """The rows of a Parquet file written by a batch run, as plain dicts (lists, not arrays)."""
+    """The rows of a Parquet file written by a batch run, as plain dicts (lists, not arrays).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A finished table or one part file of ``<table>.parts/``.
+
+    Returns
+    -------
+    list of dict
+        One per row, by column name; a shaper is ``{"amplitudes": [...], "times": [...]}``.
+    """
     import pyarrow.parquet as pq
 
     return pq.read_table(path).to_pylist()
@@ -107,14 +118,32 @@ class RowStore:
         return rows
 
     def append(self, rows: list[dict]) -> None:
-        """Write one chunk's rows as a new part file (atomically)."""
+        """Write one chunk's rows as a new part file (atomically).
+
+        Parameters
+        ----------
+        rows : list of dict
+            The chunk's rows (:data:`~shapedesign.batch.rows.ROW_COLUMNS`); none writes no
+            file.
+        """
         if not rows:
             return
         self.parts.mkdir(exist_ok=True)
         write_rows(self.parts / f"part-{uuid.uuid4().hex}.parquet", rows)
 
     def finish(self, rows: list[dict]) -> Path:
-        """Write the whole table atomically and remove the parts; returns the table's path."""
+        """Write the whole table atomically and remove the parts; returns the table's path.
+
+        Parameters
+        ----------
+        rows : list of dict
+            Every row in spec order, parameter columns (if any) before the
+            :data:`~shapedesign.batch.rows.ROW_COLUMNS`.
+
+        Returns
+        -------
+        pathlib.Path
+        """
         write_rows(self.path, rows)
         if self.parts.exists():
             shutil.rmtree(self.parts)

@@ -89,6 +89,17 @@ def _axis(values, where: str, path, node) -> list:
 def set_path(data: dict, dotted: str, value) -> None:
     """Set ``data[a][b][0]...`` from ``"a.b.0..."``, creating missing mappings.
 
+    Parameters
+    ----------
+    data : dict
+        Nested plain data (a problem's mapping), changed in place.
+    dotted : str
+        The path, mapping keys and list indices separated by dots, e.g.
+        ``"modes.0.frequency.min"``; an index must exist, a missing (or None) mapping is
+        created.
+    value : object
+        What to store at the path.
+
     Raises
     ------
     KeyError
@@ -157,7 +168,24 @@ class Sweep:
         return [k for k in (self.variables[0] if self.variables else {}) if k not in self.derived]
 
     def values_at(self, swept: dict) -> dict:
-        """Swept values completed by the derived ones (raises ExpressionError)."""
+        """Swept values completed by the derived ones.
+
+        Parameters
+        ----------
+        swept : dict
+            One point's swept values by name: variables and dotted spec paths, as in a row
+            of :attr:`variables` without the derived names.
+
+        Returns
+        -------
+        dict
+            ``swept`` and every derived value, evaluated in order.
+
+        Raises
+        ------
+        ExpressionError
+            When a derived expression fails at this point.
+        """
         values = dict(swept)
         for name, text in self.derived.items():
             scope = {**self.constants, **numeric_value(values)}
@@ -166,6 +194,17 @@ class Sweep:
 
     def spec_data(self, values: dict) -> dict:
         """The spec of one point (plain data) from its complete variable values.
+
+        Parameters
+        ----------
+        values : dict
+            The point's swept and derived values (:meth:`values_at`); those named by a spec
+            path are set directly, the others are the expressions' variables.
+
+        Returns
+        -------
+        dict
+            A copy of :attr:`base` with the point's paths and ``set`` assignments applied.
 
         Raises
         ------
@@ -183,7 +222,18 @@ class Sweep:
         return data
 
     def label(self, index: int) -> str:
-        """Where point ``index`` comes from, for messages."""
+        """Where point ``index`` comes from, for messages.
+
+        Parameters
+        ----------
+        index : int
+            The point's position in :attr:`variables`.
+
+        Returns
+        -------
+        str
+            E.g. ``"crane.yaml point 3 (cable_length=4, f=0.249)"``.
+        """
         swept = ", ".join(f"{k}={_short(v)}" for k, v in self.variables[index].items())
         return f"{self.source} point {index} ({swept})"
 
@@ -237,6 +287,21 @@ def _expressions(section, where: str, path, node, allow_literals: bool) -> dict:
 
 def parse_sweep(section, base: dict, path=None, node=None) -> Sweep:
     """Validate a ``sweep:`` section over a base problem (plain data).
+
+    Parameters
+    ----------
+    section : dict
+        The ``sweep:`` mapping as read from YAML (module documentation).
+    base : dict
+        The base problem's plain data, without ``sweep``.
+    path : str or os.PathLike, optional
+        The file, named in messages and in the points' labels.
+    node : yaml.Node, optional
+        The file's parsed YAML document, so a message gives the line of the field.
+
+    Returns
+    -------
+    Sweep
 
     Raises
     ------
@@ -355,8 +420,19 @@ def _schedule(section, sweep: Sweep, path, node) -> dict:
 
 
 def has_sweep_section(path) -> bool:
-    """True when the file is a YAML mapping with a ``sweep`` key (False if it does not parse:
-    loading it reports why)."""
+    """Whether a problem file has a ``sweep:`` section.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The problem file.
+
+    Returns
+    -------
+    bool
+        True for a YAML mapping with a ``sweep`` key, and for a file that cannot be read or
+        does not parse (loading it as a sweep then reports why).
+    """
     from ..spec import ProblemError, read_problem_yaml
 
     try:
@@ -368,6 +444,16 @@ def has_sweep_section(path) -> bool:
 
 def load_sweep(path) -> Sweep:
     """Read a sweep file: its base problem (validated) and its ``sweep:`` section.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A problem file with a ``sweep:`` section.
+
+    Returns
+    -------
+    Sweep
+        Its base is the problem as written (ranges stay ranges), a spectrum file already read.
 
     Raises
     ------
