@@ -222,9 +222,7 @@ class ShaperFilter:
         value : float
             The input the filter is at rest with.
         """
-        v = float(value)
-        if not np.isfinite(v):
-            raise ValueError(f"value must be finite, got {value!r}")
+        v = _checks.real("value", value)
         d = self.delay_samples
         if v == 0.0:
             pending = np.zeros(d)

@@ -110,9 +110,7 @@ class ScheduledShaperFilter:
         value : float
             The input the filter is at rest with.
         """
-        v = float(value)
-        if not np.isfinite(v):
-            raise ValueError(f"value must be finite, got {value!r}")
+        v = _checks.real("value", value)
         self._lists = None  # step() works on Python lists, converted on demand
         self._history = np.full(self.history_length, v)
         # Before the first sample the phase is taken to have advanced at the slowest rate,
