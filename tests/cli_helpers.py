@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import textwrap
 from pathlib import Path
 
@@ -24,6 +25,20 @@ def write(path: Path, text: str) -> Path:
     return path
 
 
+def solve_files(paths, folder: Path) -> dict:
+    """Solve each problem file with ``solve --json`` into ``folder``.
+
+    Returns ``{file name: (exit code, output, JSON data or None, JSON path)}``.
+    """
+    solved = {}
+    for path in paths:
+        target = folder / f"{path.stem}.json"
+        result = run("solve", path, "--json", target)
+        data = json.loads(target.read_text()) if target.exists() else None
+        solved[path.name] = (result.exit_code, result.output, data, target)
+    return solved
+
+
 def assert_bad_input(result, *words):
     """Exit 2 with exactly one ``error:`` line containing every word, and no traceback."""
     assert result.exit_code == 2, result.output
@@ -32,3 +47,12 @@ def assert_bad_input(result, *words):
     for word in words:
         assert word in lines[0], (word, lines[0])
     assert "Traceback" not in result.output
+
+
+def assert_problem_rejected(problem: Path, text: str, words, **outputs: Path):
+    """Write ``text`` to ``problem`` and ``solve`` it with ``--NAME PATH`` for each output:
+    exit 2 naming the file and every word, and none of the outputs written."""
+    write(problem, text)
+    options = [arg for name, path in outputs.items() for arg in (f"--{name}", path)]
+    assert_bad_input(run("solve", problem, *options), str(problem), *words)
+    assert not [path for path in outputs.values() if path.exists()]

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 
 import pytest
 
@@ -33,6 +35,20 @@ def close_figures():
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+@pytest.fixture
+def modules_loaded_by():
+    """``modules_loaded_by(code, names)``: which of ``names`` a new interpreter has imported
+    after running ``code`` (sorted), to check that an import stays light."""
+
+    def loaded(code: str, names) -> list[str]:
+        probe = f"{code}\nimport sys\nprint(*sorted(set({sorted(names)!r}) & set(sys.modules)))"
+        done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        return done.stdout.splitlines()[-1].split()
+
+    return loaded
 
 
 @pytest.fixture(scope="session")

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from cli_helpers import PROBLEMS, assert_bad_input, run, write
+from cli_helpers import PROBLEMS, assert_bad_input, assert_problem_rejected, run, write
 
 import shapedesign as sd
 from shapedesign import library
@@ -171,10 +171,8 @@ BAD_TOP_LEVEL = [
 def test_more_bad_problems_exit_2(tmp_path, text, words):
     (tmp_path / "rows.csv").write_text("freq,psd_x\n10,1\n20,abc\n")
     (tmp_path / "negative.csv").write_text("freq,psd_x\n10,1\n20,-3\n")
-    problem = write(tmp_path / "p.yaml", text)
-    out, png = tmp_path / "r.json", tmp_path / "r.png"
-    assert_bad_input(run("solve", problem, "--json", out, "--plot", png), str(problem), *words)
-    assert not out.exists() and not png.exists()
+    outputs = {"json": tmp_path / "r.json", "plot": tmp_path / "r.png"}
+    assert_problem_rejected(tmp_path / "p.yaml", text, words, **outputs)
 
 
 # -- atomic output: a write that fails half-way leaves nothing --------------------------------

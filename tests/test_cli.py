@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from cli_helpers import PROBLEMS, assert_bad_input, run, runner, write
+from cli_helpers import PROBLEMS, assert_bad_input, assert_problem_rejected, run, runner, write
 
 from shapedesign import export, firmware, library
 from shapedesign.cli import app
@@ -26,16 +24,12 @@ modes:
 
 
 # -- fast commands: no solver --------------------------------------------------------------
-def test_help_and_list_load_no_solver_or_plotting():
-    code = (
-        "import sys; from shapedesign.cli import main; rc = main(['list']); "
-        "heavy = [m for m in ('cvxpy', 'casadi', 'matplotlib', 'clarabel') if m in sys.modules]; "
-        "print('HEAVY', heavy, rc)"
-    )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert "HEAVY [] 0" in done.stdout
+def test_help_and_list_load_no_solver_or_plotting(modules_loaded_by):
+    code = "from shapedesign.cli import main; assert main(['list']) == 0"
+    assert modules_loaded_by(code, ("cvxpy", "casadi", "matplotlib", "clarabel")) == []
+    listed = run("list")
     for path in PROBLEMS.glob("*.yaml"):
-        assert path.name[:12] in done.stdout  # long names may be folded by the table
+        assert path.name[:12] in listed.stdout  # long names may be folded by the table
     helped = run("--help")
     assert helped.exit_code == 0
     for command in ("solve", "verify", "shaper", "sweep", "list", "schema", "export"):
@@ -177,12 +171,7 @@ BAD_PROBLEMS = [
 def test_solve_bad_problem_exits_2_naming_file_field_line(tmp_path, text, words):
     (tmp_path / "empty.csv").write_text("freq,psd_x\n")
     (tmp_path / "spectrum.csv").write_text("freq,psd_x\n10,1\n20,2\n")
-    problem = tmp_path / "problem.yaml"
-    problem.write_text(text)
-    out = tmp_path / "result.json"
-    result = run("solve", problem, "--json", out)
-    assert_bad_input(result, str(problem), *words)
-    assert not out.exists()
+    assert_problem_rejected(tmp_path / "problem.yaml", text, words, json=tmp_path / "result.json")
 
 
 def test_solve_missing_file_and_bad_outputs(tmp_path):

@@ -6,8 +6,6 @@ Seering & Singer 1994, Singhose et al. 1997) and /work/shared/reference/closed_f
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -285,18 +283,11 @@ def test_design_accepts_a_mapping_and_rejects_other_input():
         design({"modes": [{"frequency": 1.0, "zero_vibration": True}]}, backend="nope")
 
 
-def test_top_level_exports_without_loading_solvers():
+def test_top_level_exports_without_loading_solvers(modules_loaded_by):
     assert sd.design is design
     assert sd.DesignStatus is DesignStatus
     assert sd.DesignResult is DesignResult
-    import subprocess
-
-    code = (
-        "import sys, shapedesign; "
-        "print(any(m in sys.modules for m in ('clarabel', 'cvxpy', 'casadi')))"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert modules_loaded_by("import shapedesign", ("clarabel", "cvxpy", "casadi")) == []
 
 
 @settings(max_examples=8, deadline=None)

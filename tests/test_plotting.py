@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from types import SimpleNamespace
 
 import numpy as np
@@ -20,14 +18,12 @@ from shapedesign import plotting  # noqa: E402
 pytestmark = pytest.mark.usefixtures("close_figures")
 
 
-def test_import_does_not_load_matplotlib():
+def test_import_does_not_load_matplotlib(modules_loaded_by):
     code = (
-        "import sys, shapedesign, shapedesign.library, shapedesign.plotting; "
-        "shapedesign.residual_vibration(shapedesign.library.zvd(1.0), 1.1); "
-        "print('matplotlib' in sys.modules)"
+        "import shapedesign, shapedesign.library, shapedesign.plotting; "
+        "shapedesign.residual_vibration(shapedesign.library.zvd(1.0), 1.1)"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert modules_loaded_by(code, ["matplotlib"]) == []
 
 
 def test_sensitivity_curves_fig_9_13():

@@ -2,24 +2,19 @@
 
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
+from cli_helpers import PROBLEMS, run, solve_files
 
 import shapedesign as sd
 from shapedesign import library
-from shapedesign.cli import app
 from shapedesign.shaper import Shaper
 from shapedesign.spec import load_problem
 from shapedesign.verify import verify
 
-PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
 FILES = sorted(PROBLEMS.glob("*.yaml"))
-runner = CliRunner()
 
 
 def test_at_least_eight_commented_problems():
@@ -50,15 +45,8 @@ def test_printer_spectrum_file_is_read_with_its_peak():
 
 @pytest.fixture(scope="module")
 def solved(tmp_path_factory):
-    """Solve every problem once through the CLI: {file name: (exit code, stdout, JSON)}."""
-    folder = tmp_path_factory.mktemp("solved")
-    out = {}
-    for path in FILES:
-        target = folder / f"{path.stem}.json"
-        result = runner.invoke(app, ["solve", str(path), "--json", str(target)])
-        data = json.loads(target.read_text()) if target.exists() else None
-        out[path.name] = (result.exit_code, result.output, data, target)
-    return out
+    """Solve every problem once through the CLI: {file name: (exit code, stdout, JSON, path)}."""
+    return solve_files(FILES, tmp_path_factory.mktemp("solved"))
 
 
 @pytest.mark.parametrize("name", [p.name for p in FILES])
@@ -74,9 +62,9 @@ def test_problem_solves_verifies_and_reverifies(solved, name):
     # The spec echoed back is the problem file's spec.
     assert data["problem"]["spec"] == load_problem(PROBLEMS / name).model_dump(mode="json")
     # The JSON's shaper re-verifies through the command line, against the file and alone.
-    again = runner.invoke(app, ["verify", str(target), str(PROBLEMS / name)])
+    again = run("verify", target, PROBLEMS / name)
     assert again.exit_code == 0, again.output
-    assert runner.invoke(app, ["verify", str(target)]).exit_code == 0
+    assert run("verify", target).exit_code == 0
 
 
 def _shaper(solved, name) -> Shaper:
@@ -153,18 +141,12 @@ COMMANDS = sorted((PROBLEMS / "commands").glob("*.yaml"))
 
 @pytest.fixture(scope="module")
 def commands(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("commands")
-    out = {}
-    for path in COMMANDS:
-        target = folder / f"{path.stem}.json"
-        result = runner.invoke(app, ["solve", str(path), "--json", str(target)])
-        out[path.name] = (result.exit_code, result.output, json.loads(target.read_text()))
-    return out
+    return solve_files(COMMANDS, tmp_path_factory.mktemp("commands"))
 
 
 def test_command_problems_solve_and_pass_the_simulation_check(commands):
     assert len(COMMANDS) >= 3
-    for name, (code, output, data) in commands.items():
+    for name, (code, output, data, _) in commands.items():
         assert code == 0, (name, output)
         assert data["kind"] == "command" and data["status"] == "optimal" and data["success"]
         assert data["verification"]["passed"] is True

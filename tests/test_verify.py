@@ -366,14 +366,6 @@ def test_worst_vibration_bounds_every_point_of_the_box(low, high, damping, which
     assert report.check("mode[0].vibration").passed == (report.worst_vibration <= 0.5 * (1 + 1e-6))
 
 
-def test_verifier_loads_no_solver():
-    import subprocess
-    import sys
-
-    code = (
-        "import sys, shapedesign.verify\n"
-        "heavy = {'cvxpy', 'clarabel', 'casadi', 'matplotlib'}\n"
-        "print(sorted(heavy & set(sys.modules)))\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
+def test_verifier_loads_no_solver(modules_loaded_by):
+    heavy = ("cvxpy", "clarabel", "casadi", "matplotlib")
+    assert modules_loaded_by("import shapedesign.verify", heavy) == []
