@@ -23,15 +23,11 @@ _spec.loader.exec_module(rules)
 LONG_MODULES = {
     "shapedesign.spec": 762,
     "shapedesign.library": 645,
-    "shapedesign.design.core": 551,
-    "shapedesign.design.formulation": 548,
-    "shapedesign.design.finish": 529,
     "shapedesign.command.optimal": 516,
     "shapedesign.plants.interop": 514,
 }
 LONG_FUNCTIONS = {
     ("shapedesign.realtime.codegen", "generate_schedule_c"): 133,
-    ("shapedesign.design.formulation", "build_program"): 110,
 }
 # No private name crosses a module boundary.
 PRIVATE_IMPORTS: set[tuple[str, str, str]] = set()

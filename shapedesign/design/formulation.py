@@ -18,14 +18,13 @@ The program is plain numpy data (:class:`~shapedesign.solvers.ConeProgram`); the
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-
 import numpy as np
 from scipy import sparse
 
-from ..objective import Objective
 from ..sensitivity import vibration_kernels
 from ..solvers import ConeProgram
+from .partial_sums import in_partial_sums, partial_sum_rows
+from .requirements import Requirements, requirements
 
 __all__ = [
     "Requirements",
@@ -42,170 +41,6 @@ MARGIN = 1e-6
 
 # Smallest magnitude of a last grid amplitude held away from zero, relative to the bound.
 _LAST_FLOOR = 1e-3
-
-
-@dataclass(frozen=True)
-class Requirements:
-    """The numeric content of a spec: constraint points, zero-vibration modes, bounds.
-
-    Attributes
-    ----------
-    frequency, damping_ratio : ndarray, shape (K,)
-        Band constraint points (Hz, ratio).
-    scale : ndarray, shape (K,)
-        Vibration limit of each point (its mode's tolerance; 1 for a mode without one, whose
-        points only enter a minimax objective).
-    hard : ndarray of bool, shape (K,)
-        True where the point carries a tolerance (a hard limit for every objective).
-    mode_index : ndarray of int, shape (K,)
-        Index into ``spec.modes`` of each point.
-    zero_modes : tuple of (frequency, damping_ratio, derivatives)
-        Nominal modes with exact zero vibration and ``derivatives`` zero derivatives.
-    amplitude_bounds, partial_sum_bounds : (float, float) or None
-    weights_frequency, weights : ndarray or None
-        Spectrum for ``min-weighted-vibration`` (Hz, normalised to sum 1).
-    """
-
-    frequency: np.ndarray
-    damping_ratio: np.ndarray
-    scale: np.ndarray
-    hard: np.ndarray
-    mode_index: np.ndarray
-    zero_modes: tuple = ()
-    amplitude_bounds: tuple = (0.0, 1.0)
-    partial_sum_bounds: tuple | None = None
-    weights_frequency: np.ndarray | None = None
-    weights: np.ndarray | None = None
-
-    @property
-    def has_band(self) -> bool:
-        return self.frequency.size > 0
-
-    @property
-    def positive(self) -> bool:
-        return self.amplitude_bounds[0] >= 0.0
-
-    def subset(self, mask) -> Requirements:
-        """A copy with only the band points where ``mask`` is true.
-
-        Parameters
-        ----------
-        mask : ndarray of bool, shape (K,)
-            The points to keep.
-        """
-        mask = np.asarray(mask, dtype=bool)
-        return Requirements(
-            frequency=self.frequency[mask],
-            damping_ratio=self.damping_ratio[mask],
-            scale=self.scale[mask],
-            hard=self.hard[mask],
-            mode_index=self.mode_index[mask],
-            zero_modes=self.zero_modes,
-            amplitude_bounds=self.amplitude_bounds,
-            partial_sum_bounds=self.partial_sum_bounds,
-            weights_frequency=self.weights_frequency,
-            weights=self.weights,
-        )
-
-    def with_points(self, points) -> Requirements:
-        """A copy with extra constraint points ``[(mode_index, frequency, damping_ratio), ...]``.
-
-        The extra points take the limit of their mode (the exchange loop's worst points).
-
-        Parameters
-        ----------
-        points : list of (mode_index, frequency, damping_ratio)
-            Constraint points (Hz, ratio).
-        """
-        if not points:
-            return self
-        idx = np.array([int(p[0]) for p in points])
-        f = np.array([float(p[1]) for p in points])
-        z = np.array([float(p[2]) for p in points])
-        # Each extra point inherits the limit of an existing point of the same mode.
-        first = {int(m): k for k, m in reversed(list(enumerate(self.mode_index)))}
-        keep = np.array([int(m) in first for m in idx], dtype=bool)
-        idx, f, z = idx[keep], f[keep], z[keep]
-        src = np.array([first[int(m)] for m in idx], dtype=int)
-        return Requirements(
-            frequency=np.concatenate([self.frequency, f]),
-            damping_ratio=np.concatenate([self.damping_ratio, z]),
-            scale=np.concatenate([self.scale, self.scale[src]]),
-            hard=np.concatenate([self.hard, self.hard[src]]),
-            mode_index=np.concatenate([self.mode_index, idx]),
-            zero_modes=self.zero_modes,
-            amplitude_bounds=self.amplitude_bounds,
-            partial_sum_bounds=self.partial_sum_bounds,
-            weights_frequency=self.weights_frequency,
-            weights=self.weights,
-        )
-
-
-def _mode_points(mode, resolution):
-    n_f, n_z = mode.grid_counts(resolution)
-    lo, hi = mode.frequency_range
-    z_lo, z_hi = mode.damping_range
-    f = np.linspace(lo, hi, n_f) if n_f > 1 else np.array([mode.nominal[0]])
-    z = np.linspace(z_lo, z_hi, n_z) if n_z > 1 else np.array([mode.nominal[1]])
-    ff, zz = np.meshgrid(f, z, indexing="ij")
-    return ff.ravel(), zz.ravel()
-
-
-def requirements(spec, mode_indices=None) -> Requirements:
-    """Collect the numeric requirements of ``spec`` (optionally of some of its modes only).
-
-    A mode enters the band constraints when it has a ``tolerance``, or, for the
-    ``min-vibration`` objective, when it does not ask for exact zero vibration (its box is then
-    what the minimax objective reduces).
-
-    Parameters
-    ----------
-    spec : ShaperSpec
-        The problem.
-    mode_indices : sequence of int, optional
-        Only these modes; default all.
-    """
-    indices = range(len(spec.modes)) if mode_indices is None else mode_indices
-    fs, zs, scales, hards, owners, zero = [], [], [], [], [], []
-    for i in indices:
-        mode = spec.modes[i]
-        if mode.zero_vibration:
-            f0, z0 = mode.nominal
-            zero.append((f0, z0, int(mode.derivatives)))
-        minimax_only = Objective(spec.objective).minimax and not mode.zero_vibration
-        if mode.has_band or minimax_only:
-            f, z = _mode_points(mode, spec.resolution)
-            fs.append(f)
-            zs.append(z)
-            limit = mode.tolerance if mode.has_band else 1.0
-            scales.append(np.full(f.size, limit))
-            hards.append(np.full(f.size, mode.has_band))
-            owners.append(np.full(f.size, i))
-    wf = w = None
-    if Objective(spec.objective).weighted:
-        # Undamped, as the verifier reports it: the spectrum carries no damping ratio.
-        wf = np.asarray(spec.spectrum.frequencies, dtype=float)
-        w = np.asarray(spec.spectrum.weights, dtype=float)
-        w = w / w.sum()
-        keep = w > 0
-        wf, w = wf[keep], w[keep]
-
-    def cat(parts, dtype=float):
-        return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype=dtype)
-
-    ps = spec.partial_sums
-    return Requirements(
-        frequency=cat(fs),
-        damping_ratio=cat(zs),
-        scale=cat(scales),
-        hard=cat(hards, bool),
-        mode_index=cat(owners, int),
-        zero_modes=tuple(zero),
-        amplitude_bounds=(float(spec.amplitudes.min), float(spec.amplitudes.max)),
-        partial_sum_bounds=None if ps is None else (float(ps.min), float(ps.max)),
-        weights_frequency=wf,
-        weights=w,
-    )
 
 
 def base_time_step(spec) -> float:
@@ -347,91 +182,20 @@ def build_program(
     times = np.arange(n_steps + 1) * float(dt)
     t_end = float(times[-1])
     if columns is not None:
-        columns = np.asarray(columns, dtype=int)
-        if zero_mask is not None:
-            zero_mask = np.asarray(zero_mask, dtype=bool)[columns]
-        if columns[-1] != n_steps:
-            last_sign = 0
-        times = times[columns]
+        times, zero_mask, last_sign = _restrict(times, columns, zero_mask, last_sign)
         cumulative = False
     n_a = times.size
-    signed = not req.positive
-    n = n_a
-    index = {}
-    if kind == "minimax":
-        index["v"] = n
-        n += 1
-    elif kind == "sparse" and signed:
-        index["u"] = slice(n, n + n_a)
-        n += n_a
-    if kind not in ("minimax", "sparse", "weighted"):
-        raise ValueError(f"kind must be 'minimax', 'sparse' or 'weighted', got {kind!r}")
-
-    def pad(mat):
-        """A sparse block over the amplitudes (or the leading columns), widened to ``n``."""
-        mat = sparse.csr_matrix(mat)
-        return sparse.hstack([mat, sparse.csr_matrix((mat.shape[0], n - mat.shape[1]))])
-
-    # Equalities: unity DC gain and zero vibration (+ derivatives) at each nominal mode.
-    eq_rows = [np.ones((1, n_a))]
-    for f0, z0, nd in req.zero_modes:
-        eq_rows.append(zero_vibration_rows(times, f0, z0, nd, t_end))
-    A_eq = pad(np.vstack(eq_rows)).tocsr()
-    b_eq = np.zeros(A_eq.shape[0])
-    b_eq[0] = 1.0
-
-    lower = np.full(n, -np.inf)
-    upper = np.full(n, np.inf)
-    lower[:n_a], upper[:n_a] = req.amplitude_bounds
-    ub_rows, ub_rhs = [], []
+    n, index = _variables(kind, n_a, signed=not req.positive)
+    A_eq, b_eq = _equalities(req, times, t_end, n)
+    lower, upper = _bounds(req, n, n_a, zero_mask, last_sign)
     upper_sums, lower_sums = partial_sum_sides(req)
     cumulative = bool(cumulative and (upper_sums or lower_sums) and n_a > 1)
+    ub_rows, ub_rhs = [], []
     if (upper_sums or lower_sums) and n_a > 1 and not cumulative:
-        # Lower-triangular rows over the amplitudes: (N^2 / 2) non-zeros each side, which
-        # dominate the factorisation on a fine grid -- hence only the sides that can bind, and
-        # the partial-sum variables (cumulative) wherever the caller allows them.
-        tri = _ones_lower(n_a)
-        p_lo, p_hi = req.partial_sum_bounds
-        if upper_sums:
-            ub_rows.append(tri)
-            ub_rhs.append(np.full(n_a - 1, p_hi))
-        if lower_sums:
-            ub_rows.append(-tri)
-            ub_rhs.append(np.full(n_a - 1, -p_lo))
-    if zero_mask is not None:
-        mask = np.asarray(zero_mask, dtype=bool)
-        lower[:n_a][mask] = 0.0
-        upper[:n_a][mask] = 0.0
-    if last_sign > 0:
-        lower[n_a - 1] = max(lower[n_a - 1], _LAST_FLOOR * req.amplitude_bounds[1])
-    elif last_sign < 0:
-        upper[n_a - 1] = min(upper[n_a - 1], _LAST_FLOOR * req.amplitude_bounds[0])
-
-    q = np.zeros(n)
-    L = None
-    if kind == "minimax":
-        q[index["v"]] = 1.0
-        lower[index["v"]] = 0.0
-    elif kind == "sparse":
-        weight = times / t_end if t_end > 0 else np.zeros(n_a)
-        if signed:
-            u = index["u"]
-            q[u] = weight
-            lower[u] = 0.0
-            eye = sparse.identity(n_a, format="csr")
-            # u >= A and u >= -A
-            ub_rows += [sparse.hstack([eye, -eye]), sparse.hstack([-eye, -eye])]
-            ub_rhs += [np.zeros(n_a), np.zeros(n_a)]
-        else:
-            q[:n_a] = weight
-    else:
-        c, s = vibration_kernels(times, req.weights_frequency, 0.0, t_end)
-        root = np.sqrt(req.weights)[:, None]
-        L = np.zeros((2 * root.size, n))
-        L[:, :n_a] = np.vstack([root * c, root * s])
-
+        _add_partial_sum_rows(req, n_a, upper_sums, lower_sums, ub_rows, ub_rhs)
+    q, L = _objective(req, kind, times, t_end, n, index, lower, ub_rows, ub_rhs)
     if ub_rows:
-        A_ub = sparse.vstack([pad(r) for r in ub_rows], format="csr")
+        A_ub = sparse.vstack([_widen(r, n) for r in ub_rows], format="csr")
         b_ub = np.concatenate(ub_rhs)
     else:
         A_ub, b_ub = sparse.csr_matrix((0, n)), np.zeros(0)
@@ -452,14 +216,120 @@ def build_program(
         index=index,
         kind=kind,
     )
-    return _in_partial_sums(program, req) if cumulative else program
+    return in_partial_sums(program, req) if cumulative else program
 
 
-def _ones_lower(n_a):
-    """Rows ``j = 0..N-1`` of the partial sums ``P_j = sum_{i <= j} A_i``, sparse."""
-    rows = np.repeat(np.arange(n_a - 1), np.arange(1, n_a))
-    cols = np.concatenate([np.arange(j + 1) for j in range(n_a - 1)])
-    return sparse.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n_a - 1, n_a))
+def _restrict(times, columns, zero_mask, last_sign):
+    """The grid times, zero mask and last-amplitude sign of a program over ``columns`` only.
+
+    ``last_sign`` applies only when the grid's last slot is a column.
+    """
+    columns = np.asarray(columns, dtype=int)
+    if zero_mask is not None:
+        zero_mask = np.asarray(zero_mask, dtype=bool)[columns]
+    if columns[-1] != times.size - 1:
+        last_sign = 0
+    return times[columns], zero_mask, last_sign
+
+
+def _variables(kind, n_a, signed):
+    """``(n, index)``: the variable count and where the extra variables sit after the ``n_a``
+    amplitudes (the level ``v`` of a minimax program, the magnitudes ``u`` of a signed sparse
+    one)."""
+    n = n_a
+    index = {}
+    if kind == "minimax":
+        index["v"] = n
+        n += 1
+    elif kind == "sparse" and signed:
+        index["u"] = slice(n, n + n_a)
+        n += n_a
+    if kind not in ("minimax", "sparse", "weighted"):
+        raise ValueError(f"kind must be 'minimax', 'sparse' or 'weighted', got {kind!r}")
+    return n, index
+
+
+def _widen(mat, n):
+    """A sparse block over the amplitudes (or the leading columns), widened to ``n``."""
+    mat = sparse.csr_matrix(mat)
+    return sparse.hstack([mat, sparse.csr_matrix((mat.shape[0], n - mat.shape[1]))])
+
+
+def _equalities(req, times, t_end, n):
+    """``(A_eq, b_eq)``: unity DC gain and zero vibration (+ derivatives) at each nominal mode."""
+    eq_rows = [np.ones((1, times.size))]
+    for f0, z0, nd in req.zero_modes:
+        eq_rows.append(zero_vibration_rows(times, f0, z0, nd, t_end))
+    A_eq = _widen(np.vstack(eq_rows), n).tocsr()
+    b_eq = np.zeros(A_eq.shape[0])
+    b_eq[0] = 1.0
+    return A_eq, b_eq
+
+
+def _bounds(req, n, n_a, zero_mask, last_sign):
+    """``(lower, upper)`` of every variable: the amplitude bounds, the slots held at zero and
+    the last amplitude held away from zero with ``last_sign``; the others free."""
+    lower = np.full(n, -np.inf)
+    upper = np.full(n, np.inf)
+    lower[:n_a], upper[:n_a] = req.amplitude_bounds
+    if zero_mask is not None:
+        mask = np.asarray(zero_mask, dtype=bool)
+        lower[:n_a][mask] = 0.0
+        upper[:n_a][mask] = 0.0
+    if last_sign > 0:
+        lower[n_a - 1] = max(lower[n_a - 1], _LAST_FLOOR * req.amplitude_bounds[1])
+    elif last_sign < 0:
+        upper[n_a - 1] = min(upper[n_a - 1], _LAST_FLOOR * req.amplitude_bounds[0])
+    return lower, upper
+
+
+def _add_partial_sum_rows(req, n_a, upper_sums, lower_sums, ub_rows, ub_rhs):
+    """Append the partial-sum bounds as rows over the amplitudes to ``ub_rows`` / ``ub_rhs``.
+
+    Lower-triangular rows: ``N^2 / 2`` non-zeros each side, which dominate the factorisation on
+    a fine grid -- hence only the sides that can bind, and the partial-sum variables
+    (``cumulative``) wherever the caller allows them.
+    """
+    tri = partial_sum_rows(n_a)
+    p_lo, p_hi = req.partial_sum_bounds
+    if upper_sums:
+        ub_rows.append(tri)
+        ub_rhs.append(np.full(n_a - 1, p_hi))
+    if lower_sums:
+        ub_rows.append(-tri)
+        ub_rhs.append(np.full(n_a - 1, -p_lo))
+
+
+def _objective(req, kind, times, t_end, n, index, lower, ub_rows, ub_rhs):
+    """``(q, L)``: the linear objective and the weighted-vibration factor (or ``None``).
+
+    A signed sparse program appends ``u >= |A|`` to ``ub_rows`` / ``ub_rhs``; the level and the
+    magnitudes get their lower bound 0 in ``lower``.
+    """
+    n_a = times.size
+    q = np.zeros(n)
+    L = None
+    if kind == "minimax":
+        q[index["v"]] = 1.0
+        lower[index["v"]] = 0.0
+    elif kind == "sparse":
+        weight = times / t_end if t_end > 0 else np.zeros(n_a)
+        if "u" in index:
+            u = index["u"]
+            q[u] = weight
+            lower[u] = 0.0
+            eye = sparse.identity(n_a, format="csr")
+            # u >= A and u >= -A
+            ub_rows += [sparse.hstack([eye, -eye]), sparse.hstack([-eye, -eye])]
+            ub_rhs += [np.zeros(n_a), np.zeros(n_a)]
+        else:
+            q[:n_a] = weight
+    else:
+        c, s = vibration_kernels(times, req.weights_frequency, 0.0, t_end)
+        root = np.sqrt(req.weights)[:, None]
+        L = np.zeros((2 * root.size, n))
+        L[:, :n_a] = np.vstack([root * c, root * s])
+    return q, L
 
 
 def _cones(req, times, t_end, kind, n, index):
@@ -483,66 +353,3 @@ def _cones(req, times, t_end, kind, n, index):
         else:
             offset[:] = scale * (1.0 - MARGIN)
     return head, offset, body
-
-
-def _difference(n_a, n):
-    """``D`` widened to ``n`` columns: ``A = D P`` on the leading ``n_a``, identity elsewhere."""
-    main = np.ones(n)
-    off = np.zeros(n - 1)
-    off[: n_a - 1] = -1.0
-    return sparse.diags([main, off], [0, -1], shape=(n, n), format="csr")
-
-
-def _times_difference(mat, n_a):
-    """``mat`` with its first ``n_a`` columns multiplied by ``D`` (``A = D P``).
-
-    ``(M D)[:, j] = M[:, j] - M[:, j + 1]`` for ``j < N`` and ``M[:, N]`` for the last; dense
-    arrays (also the ``(K, 2, n)`` cone bodies) in place, sparse matrices as a product.
-    """
-    if mat is None or not mat.shape[0]:
-        return mat
-    if sparse.issparse(mat):
-        return (mat @ _difference(n_a, mat.shape[1])).tocsr()
-    lead = mat[..., :n_a]
-    lead[..., :-1] -= lead[..., 1:].copy()
-    return mat
-
-
-def _in_partial_sums(program: ConeProgram, req: Requirements) -> ConeProgram:
-    """The same program over the partial sums ``P`` instead of the amplitudes ``A = D P``.
-
-    Every row acting on the amplitudes is multiplied by ``D``; the amplitude bounds (with any
-    zero mask and last-amplitude floor) become rows ``lower <= D P <= upper``, two non-zeros
-    each; the partial-sum bounds become bounds on ``P_0 .. P_{N-1}`` (``P_N = 1`` is the DC
-    gain row, which ``D`` turns into ``e_N``).
-    """
-    p = program
-    n_a, n = p.n_amplitudes, p.n_variables
-    for mat in (p.head, p.body, p.L):
-        _times_difference(mat, n_a)
-    q = _times_difference(p.q[None, :].copy(), n_a)[0]
-    lo, hi = p.lower[:n_a], p.upper[:n_a]
-    diff = _difference(n_a, n)[:n_a]
-    fixed = np.isfinite(lo) & (lo == hi)
-    has_lo = np.isfinite(lo) & ~fixed
-    has_hi = np.isfinite(hi) & ~fixed
-    A_eq = sparse.vstack([_times_difference(p.A_eq, n_a), diff[fixed]], format="csr")
-    b_eq = np.concatenate([p.b_eq, lo[fixed]])
-    A_ub = sparse.vstack(
-        [_times_difference(p.A_ub, n_a), -diff[has_lo], diff[has_hi]], format="csr"
-    )
-    b_ub = np.concatenate([p.b_ub, -lo[has_lo], hi[has_hi]])
-    lower, upper = p.lower.copy(), p.upper.copy()
-    lower[:n_a], upper[:n_a] = -np.inf, np.inf
-    lower[: n_a - 1], upper[: n_a - 1] = req.partial_sum_bounds
-    return replace(
-        p,
-        q=q,
-        A_eq=A_eq,
-        b_eq=b_eq,
-        A_ub=A_ub,
-        b_ub=b_ub,
-        lower=lower,
-        upper=upper,
-        cumulative=True,
-    )

@@ -36,6 +36,7 @@ from .. import library
 from ..sensitivity import residual_vibration
 from ..shaper import Shaper
 from .result import DesignResult, DesignStatus
+from .unlimited import design_unlimited
 
 __all__ = ["design_within_limits", "merge_to"]
 
@@ -318,14 +319,13 @@ def design_within_limits(spec, backend: str | None = None, **options) -> DesignR
     """
     from ..firmware import get_target
     from ..verify import verify
-    from .core import design
 
     start = time.perf_counter()
     target = get_target(spec.firmware) if spec.firmware else None
     free = spec.model_copy(update={"firmware": None, "max_impulses": None})
     limit = _limit(spec, target)
     where = f" on {target.name}" if target is not None else ""
-    base = design(free, backend, **dict(options))
+    base = design_unlimited(free, backend, **dict(options))
     if base.success and _fits(base.shaper, target, limit):
         note = f"; it loads{where}" if target else f"; within {limit} impulses"
         return replace(base, message=base.message + note, solve_time=time.perf_counter() - start)

@@ -26,10 +26,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..objective import Objective
+from ..objective import Objective, worst_ratio
 from ..shaper import Shaper
-from .extract import merge_runs
+from .context import Context, verify_shaper
+from .extract import grid_shaper, merge_runs
+from .grid_exchange import sparsify
+from .outcome import Outcome, solve_stats
+from .polish_loop import polish_exchange, polish_points
 from .resources import MAX_POLISH_IMPULSES
+from .result import DesignStatus
 
 __all__ = [
     "runs_break_bounds",
@@ -39,6 +44,8 @@ __all__ = [
     "polish_per_impulse",
     "best_effort",
     "positive_bound",
+    "per_impulse_outcome",
+    "unbounded_outcome",
 ]
 
 # Relative slack on the bounds when judging merged runs (the solvers' round-off).
@@ -233,7 +240,6 @@ def best_effort(ctx, req, grid, per_impulse, limit=None):
     limit : float, optional
         How long the shaper may be, s (default ``max_duration``).
     """
-    from .finish import verify_shaper
     from .polish import Polisher
 
     limit = ctx.spec.max_duration if limit is None else limit
@@ -303,9 +309,6 @@ def positive_bound(ctx, spec, out, min_duration):
     tuple or None
         ``(shaper, report, message, duration, stats)`` of the positive optimum, or ``None``.
     """
-    from .finish import Context, verify_shaper
-    from .result import DesignStatus
-
     lo, hi = spec.amplitudes.min, spec.amplitudes.max
     if not (lo <= 0.0 and hi >= 1.0) or (lo == 0.0 and hi == 1.0):
         return None
@@ -331,3 +334,102 @@ def positive_bound(ctx, spec, out, min_duration):
         "signed shaper with every impulse within them was found"
     )
     return shaper, report, text, shaper.duration, {**candidate.stats, "per_impulse": True}
+
+
+def per_impulse_outcome(ctx, solver, grid, objective):
+    """The grid optimum's runs as single impulses within the amplitude bounds, polished.
+
+    An :class:`Outcome` for ``min-duration``, else ``(shaper, report, stats, text)``;
+    ``None`` when no polish from the runs verifies (the caller then keeps the per-slot grid
+    shaper). See the module docstring for why the bounds hold per impulse here.
+
+    Parameters
+    ----------
+    ctx : Context
+        The design's settings and counters.
+    solver : GridSolver
+        The grid solver of the problem (requirements, backend, statistics).
+    grid : GridSolution
+        The grid optimum whose runs break the bounds.
+    objective : Objective
+        What the design minimises.
+    """
+    got = polish_per_impulse(ctx, polish_points(solver), grid, objective, polish_exchange)
+    if got is None:
+        return None
+    shaper, report = got
+    stats = solve_stats(
+        solver,
+        {"grid_steps": grid.n_steps, "time_step": grid.dt, "polished": True, "per_impulse": True},
+    )
+    lo, hi = solver.req.amplitude_bounds
+    text = (
+        f"{shaper.n_impulses} impulses, each within the amplitude bounds [{lo:g}, {hi:g}] "
+        "(optimal for its impulse count and sign pattern)"
+    )
+    if objective.time_optimal:
+        return Outcome(
+            DesignStatus.OPTIMAL,
+            shaper,
+            report,
+            f"time-optimal shaper: {text}, duration {shaper.duration:.6g} s",
+            shaper.duration,
+            stats,
+        )
+    return shaper, report, stats, text
+
+
+_ADVICE = "add partial_sums bounds, or a sample_time (bounds per sample), see design.runs"
+
+
+def unbounded_outcome(ctx, solver, grid, limit, objective) -> Outcome:
+    """No shaper with every impulse within the amplitude bounds: a failure, never a success.
+
+    The grid optimum's runs of adjacent slots add up past the bounds (see the module docstring)
+    and no per-impulse polish verified. The result carries the best shaper found whose impulses
+    are each within the bounds (a least-vibration polish within ``limit`` s) and its vibration,
+    or, when there is none, the per-slot grid shaper; its status is ``INFEASIBLE``.
+
+    Parameters
+    ----------
+    ctx : Context
+        The design's settings and counters.
+    solver : GridSolver
+        The grid solver of the problem (requirements, backend, statistics).
+    grid : GridSolution
+        The grid optimum whose runs break the bounds.
+    limit : float
+        How long the best-effort shaper may be, s.
+    objective : Objective
+        What the design minimises (the outcome's value: duration or worst vibration ratio).
+    """
+    lo, hi = solver.req.amplitude_bounds
+    runs = merge_runs(grid.amplitudes, grid.times)
+    text = (
+        f"no shaper with every impulse within the amplitude bounds [{lo:g}, {hi:g}] was found: "
+        f"the grid optimum's runs of adjacent slots add up to impulses of "
+        f"{runs.amplitudes.min():.4g} to {runs.amplitudes.max():.4g}"
+    )
+    best = best_effort(ctx, polish_points(solver), grid, True, limit)
+    stats = {"grid_steps": grid.n_steps, "time_step": grid.dt, "per_impulse": best is not None}
+    if best is not None:
+        shaper, report = best
+        text += (
+            f"; the best shaper found with every impulse within them ({shaper.n_impulses} "
+            f"impulses, {shaper.duration:.6g} s) leaves worst vibration "
+            f"{report.worst_vibration:.4g}"
+        )
+        status = DesignStatus.OPTIMAL if report.passed else DesignStatus.INFEASIBLE
+        if report.passed:
+            text = f"{shaper.n_impulses} impulses within the bounds, {shaper.duration:.6g} s "
+            text += "(a least-vibration shaper: shorter ones were not found)"
+    else:
+        sol = sparsify(solver, grid)
+        shaper = grid_shaper(sol.amplitudes, sol.times)
+        report = verify_shaper(shaper, ctx.spec)
+        text += "; returned: the per-slot grid shaper, whose runs break the bounds; " + _ADVICE
+        status = DesignStatus.INFEASIBLE
+    value = (
+        shaper.duration if Objective(objective).time_optimal else worst_ratio(shaper, solver.req)
+    )
+    return Outcome(status, shaper, report, text, value, solve_stats(solver, stats))
