@@ -76,6 +76,11 @@ def test_library_damped_mzv_is_never_written_as_marlins_mzv_at_the_same_numbers(
     assert "C8 A40 I0.1" not in (text or "")
     if text is not None:
         assert np.max(np.abs(executed.amplitudes - target.amplitudes)) < 1e-6
+    # At other numbers Marlin's own mzv is the library's: both are [1, sqrt2 K, K^2] spaced by
+    # 0.375 damped periods, with Marlin's K(I) = exp(-I pi / sqrt(1 - I^2)) in place of MZV's
+    # exp(-0.75 zeta pi / sqrt(1 - zeta^2)), so I = 0.0752 and A = 39.91 Hz give MZV(40, 0.1).
+    marlin_mzv = firmware.get_target("marlin-ft").named_type("mzv")
+    assert marlin_mzv.shaper(39.912404087, 0.075164603, clocked=False).isclose(target, atol=1e-8)
 
 
 @pytest.mark.parametrize("target", ["rrf-3.5", "rrf-3.6"])

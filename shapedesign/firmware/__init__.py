@@ -58,7 +58,20 @@ TARGETS: Mapping[str, Target] = MappingProxyType(
 
 
 def get_target(target: str | Target) -> Target:
-    """The target named ``target`` (or ``target`` itself), or ``ValueError`` listing the names."""
+    """The target named ``target`` (or ``target`` itself), or ``ValueError`` listing the names.
+
+    Parameters
+    ----------
+    target : str or Target
+        A key of :data:`TARGETS` (case-insensitive: ``klipper``, ``kalico``, ``rrf-3.5``,
+        ``rrf-3.6``, ``marlin-ft``), or a :class:`Target`, returned as it is. The bare ``rrf``
+        is refused: RepRapFirmware 3.5 and 3.6 read the same ``M593`` line as different
+        shapers, so the release must be named.
+
+    Returns
+    -------
+    Target
+    """
     if isinstance(target, Target):
         return target
     key = str(target).strip().lower()
@@ -73,7 +86,21 @@ def get_target(target: str | Target) -> Target:
 
 
 def carriers(shaper: Shaper, exclude: str | None = None) -> list[str]:
-    """Names of the firmware targets that can load ``shaper`` (named form or custom list)."""
+    """Names of the firmware targets that can load ``shaper`` (named form or custom list).
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The intended shaper.
+    exclude : str, optional
+        A target name left out (the one that just refused ``shaper``).
+
+    Returns
+    -------
+    list of str
+        In :data:`TARGETS` order; each is a target whose :meth:`Target.emit` writes and
+        verifies ``shaper``.
+    """
     return [name for name, t in TARGETS.items() if name != exclude and t.can_load(shaper)]
 
 
@@ -115,6 +142,23 @@ def emit(shaper: Shaper, target: str | Target, axis: str = "x") -> str:
 def parse(text: str, target: str | Target, axis: str | None = None) -> Shaper:
     """The shaper ``target`` executes for config ``text`` (ΣA = 1, first impulse at t = 0).
 
+    Parameters
+    ----------
+    text : str
+        Config text in the target's syntax: a Klipper/Kalico ``[input_shaper]`` section or
+        ``SET_INPUT_SHAPER`` command, RepRapFirmware ``M593`` lines, Marlin ``M493`` lines.
+    target : str or Target
+        Whose semantics to read it with (:func:`get_target`); the same ``M593`` text is a
+        different shaper on ``rrf-3.5`` and ``rrf-3.6``.
+    axis : str, optional
+        The axis to read (``x``/``y``); ``None`` reads the one the text configures (x first
+        for Marlin). RepRapFirmware applies one shaper to all axes.
+
+    Returns
+    -------
+    Shaper
+        Rebuilt by the target's own formulas for named types and its clock rounding.
+
     Raises
     ------
     FirmwareConfigError
@@ -124,8 +168,34 @@ def parse(text: str, target: str | Target, axis: str | None = None) -> Shaper:
 
 
 def named(target: str | Target, name: str, frequency: float, damping_ratio: float, **extra):
-    """What ``target`` executes for its named shaper ``name`` (``frequency`` in Hz).
+    """What ``target`` executes for its named shaper ``name`` (ΣA = 1, first impulse at 0).
 
-    ``extra`` holds further parameters of the type (Marlin's ``vtol`` for its EI types).
+    The firmware's own formula, which need not be the published shaper of that name:
+    RepRapFirmware's ``mzv`` puts the smallest amplitude first, Marlin's damps with the ZV
+    factor (the target modules name the releases and the papers).
+
+    Parameters
+    ----------
+    target : str or Target
+        The firmware (:func:`get_target`).
+    name : str
+        One of the target's named types as its config spells it (``2hump_ei`` on Klipper,
+        ``ei2`` on RepRapFirmware, ``2hei`` on Marlin), case-insensitive.
+    frequency : float
+        The frequency the config writes, Hz.
+    damping_ratio : float
+        The damping ratio the config writes (dimensionless).
+    **extra : float
+        Further parameters of the type: Marlin's ``vtol`` (``M493 Q``, 0 to 1) for its EI
+        types.
+
+    Returns
+    -------
+    Shaper
+
+    Raises
+    ------
+    ValueError
+        An unknown type, or a parameter outside what the firmware accepts.
     """
     return get_target(target).named(name, frequency, damping_ratio, **extra)

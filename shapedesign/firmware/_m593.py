@@ -58,6 +58,42 @@ def float_array(text: str, letter: str, pad: bool) -> np.ndarray:
     return values
 
 
+def custom_t(state: dict, count: int, rejection: str, what: str) -> np.ndarray | None:
+    """The ``T`` values of a custom line as RRF reads them (``None`` when the line has none).
+
+    Parameters
+    ----------
+    state : dict
+        The ``M593`` state (:func:`m593_state`).
+    count : int
+        How many ``H`` values the line has; ``T`` must have as many after padding.
+    rejection : str
+        The release's own message for a count mismatch.
+    what : str
+        What the values are in that release (``intervals``, ``delays``), for the messages.
+
+    Returns
+    -------
+    ndarray, shape (count,), or None
+        Seconds, as written (the caller applies the release's meaning and rounding).
+
+    Raises
+    ------
+    FirmwareConfigError
+        More than four values, a count unlike ``H``'s after padding, or a negative value.
+    """
+    if state["T"] is None:
+        return None
+    values = float_array(state["T"], "T", pad=True)
+    if values.size != count:
+        raise FirmwareConfigError(
+            f"{rejection} (H has {count}, T has {values.size} after padding a single value)"
+        )
+    if np.any(values < 0):
+        raise FirmwareConfigError(f"T {what} must not be negative")
+    return values
+
+
 def m593_state(text: str) -> dict:
     """The shaping state after the ``M593`` lines of ``text`` run from power-on.
 

@@ -1,9 +1,10 @@
-"""What every firmware target shares: named types, the named-form search, the emit check.
+"""What every firmware target shares: the limits, the config-text helpers, the emit check.
 
 A :class:`Target` is a small model of one firmware release: the forms it loads (its named
-shaper types, each a :class:`NamedType` built by *that firmware's* formulas, and optionally a
-custom impulse list with its limits), a writer of config text, and a reader that rebuilds the
-shaper the firmware will execute from such text (its own formulas, its own clock rounding).
+shaper types, each a :class:`~.named_types.NamedType` built by *that firmware's* formulas, and
+optionally a custom impulse list with its limits), a writer of config text, and a reader that
+rebuilds the shaper the firmware will execute from such text (its own formulas, its own clock
+rounding).
 :meth:`Target.emit` only returns text whose executed shaper it has read back and compared with
 the intended one. No solver is imported here.
 """
@@ -12,13 +13,12 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from ..shaper import Shaper
+from .named_types import NamedForm, NamedType, fit_named
 
 __all__ = [
     "FirmwareLimitError",
@@ -66,78 +66,6 @@ class FirmwareConfigError(ValueError):
     """Config text the firmware would reject (the message says what the firmware objects to)."""
 
 
-@dataclass(frozen=True)
-class NamedType:
-    """One of a firmware's own shaper types, as that firmware computes it.
-
-    Attributes
-    ----------
-    name : str
-        The name as the firmware's config spells it (``"2hump_ei"``, ``"ei2"``, ...).
-    n_impulses : int
-        Impulses it produces.
-    build : callable
-        ``build(frequency, damping_ratio, clocked, **extra) -> (amplitudes, times)``: the
-        firmware's formula (amplitudes normalised as the firmware applies them, times in
-        seconds from the first impulse); ``clocked=False`` leaves out the firmware's clock
-        rounding (used by the parameter search, whose objective must be smooth).
-    frequency_range : tuple of float
-        Accepted ``frequency`` (Hz), inclusive.
-    damping_range : tuple of float
-        Accepted ``damping_ratio``, inclusive.
-    extra : mapping
-        Further parameters -> ``(minimum, maximum, default)`` (e.g. Marlin's ``vtol``).
-    code : str
-        What the config line writes for the type (Marlin's mode number); the name otherwise.
-    """
-
-    name: str
-    n_impulses: int
-    build: Callable[..., tuple[np.ndarray, np.ndarray]]
-    frequency_range: tuple[float, float]
-    damping_range: tuple[float, float]
-    extra: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
-    code: str = ""
-
-    def check(self, frequency: float, damping_ratio: float, **extra) -> list[str]:
-        """Reasons the firmware rejects these parameters ([] when it accepts them)."""
-        out = []
-        for label, value, (lo, hi) in (
-            ("frequency", frequency, self.frequency_range),
-            ("damping_ratio", damping_ratio, self.damping_range),
-            *((k, extra.get(k, v[2]), v[:2]) for k, v in self.extra.items()),
-        ):
-            if not (np.isfinite(value) and lo <= value <= hi):
-                out.append(f"{self.name}: {label} must be in [{lo:g}, {hi:g}], got {value!r}")
-        unknown = sorted(set(extra) - set(self.extra))
-        if unknown:
-            out.append(f"{self.name} takes no parameter {', '.join(unknown)}")
-        return out
-
-    def shaper(self, frequency: float, damping_ratio: float, clocked: bool = True, **extra):
-        """The executed shaper for these parameters (raises ``ValueError`` if rejected)."""
-        problems = self.check(frequency, damping_ratio, **extra)
-        if problems:
-            raise ValueError("; ".join(problems))
-        values = {k: extra.get(k, v[2]) for k, v in self.extra.items()}
-        amps, times = self.build(float(frequency), float(damping_ratio), clocked, **values)
-        return Shaper.from_impulses(amps, times, name=self.name)
-
-
-@dataclass(frozen=True)
-class NamedForm:
-    """A named type with the parameters that reproduce a shaper (what a named line writes)."""
-
-    type: NamedType
-    frequency: float
-    damping_ratio: float
-    extra: Mapping[str, float] = field(default_factory=dict)
-
-    def shaper(self, clocked: bool = True) -> Shaper:
-        """The shaper the firmware executes for this form."""
-        return self.type.shaper(self.frequency, self.damping_ratio, clocked, **self.extra)
-
-
 def number(x: float, digits: int = 9) -> str:
     """Fixed-point text without exponent (G-code and config parsers do not all read ``1e-5``)."""
     text = f"{x:.{digits}f}".rstrip("0").rstrip(".")
@@ -175,51 +103,6 @@ def mismatch(
     if dt > time_tolerance:
         return f"an executed impulse time differs by {dt:.3g} s (limit {time_tolerance:.3g} s)"
     return None
-
-
-def _fit_named(nt: NamedType, shaper: Shaper) -> tuple[np.ndarray, float] | None:
-    """Parameters ``[frequency, damping_ratio, *extra]`` of ``nt`` closest to ``shaper``.
-
-    Least squares over the type's parameters on its unclocked formula (amplitude errors and
-    time errors relative to the duration), started from several damping ratios with the
-    frequency that gives the right duration (every formula's times scale as 1 / frequency).
-    """
-    if nt.n_impulses != shaper.n_impulses or shaper.duration <= 0:
-        return None
-    keys = list(nt.extra)
-    lo = np.array([nt.frequency_range[0], nt.damping_range[0], *(nt.extra[k][0] for k in keys)])
-    hi = np.array([nt.frequency_range[1], nt.damping_range[1], *(nt.extra[k][1] for k in keys)])
-    defaults = [nt.extra[k][2] for k in keys]
-    duration = shaper.duration
-
-    def impulses(p):
-        return nt.build(p[0], p[1], False, **dict(zip(keys, p[2:], strict=True)))
-
-    def residual(p):
-        a, t = impulses(p)
-        r = np.concatenate([a - shaper.amplitudes, (t - shaper.times) / duration])
-        return np.where(np.isfinite(r), r, 1e3)
-
-    starts = np.linspace(lo[1], min(hi[1], 0.5), 6)
-    if not keys:
-        # Amplitudes depend on the damping ratio only: screen a grid of it, start from the best.
-        grid = np.linspace(lo[1], hi[1], 41)
-        errors = np.array([np.max(np.abs(impulses([1.0, z])[0] - shaper.amplitudes)) for z in grid])
-        if not np.nanmin(errors) < 0.1:
-            return None
-        starts = grid[np.argsort(errors)[:2]]
-    best = None
-    for z0 in starts:
-        x0 = np.array([1.0, z0, *defaults])
-        unit_duration = impulses(x0)[1][-1]
-        x0[0] = np.clip(unit_duration / duration, lo[0], hi[0])
-        fit = least_squares(residual, x0, bounds=(lo, hi + 1e-300), xtol=1e-15, ftol=1e-15)
-        cost = float(np.max(np.abs(fit.fun)))
-        if best is None or cost < best[1]:
-            best = (fit.x, cost)
-        if cost < 1e-12:
-            break
-    return best
 
 
 class Target:
@@ -262,11 +145,44 @@ class Target:
 
     # -- the firmware's own shapers -----------------------------------------------------------
     def named(self, name: str, frequency: float, damping_ratio: float, **extra) -> Shaper:
-        """What this firmware executes for its named type ``name`` (ΣA = 1, first at 0)."""
+        """What this firmware executes for its named type ``name`` (ΣA = 1, first at 0).
+
+        Parameters
+        ----------
+        name : str
+            One of :attr:`named_types`, case-insensitive (``"mzv"``, ``"2hump_ei"``, ...).
+        frequency : float
+            The type's frequency parameter as the config writes it, Hz.
+        damping_ratio : float
+            The type's damping parameter as the config writes it (dimensionless).
+        **extra : float
+            Further parameters of the type (Marlin's ``vtol`` for its EI types).
+
+        Returns
+        -------
+        Shaper
+            Built by the firmware's own formula and clock rounding, which need not be the
+            published shaper of that name (see the target's module docstring).
+
+        Raises
+        ------
+        ValueError
+            An unknown name, or a parameter the firmware rejects.
+        """
         return self.named_type(name).shaper(frequency, damping_ratio, **extra).normalized()
 
     def named_type(self, name: str) -> NamedType:
-        """The named type ``name`` (case-insensitive), or ``ValueError`` listing the valid ones."""
+        """The named type ``name`` (case-insensitive), or ``ValueError`` listing the valid ones.
+
+        Parameters
+        ----------
+        name : str
+            A type name as this firmware's config spells it; surrounding blanks are ignored.
+
+        Returns
+        -------
+        NamedType
+        """
         key = str(name).strip().lower()
         if key not in self.named_types:
             raise ValueError(
@@ -275,14 +191,51 @@ class Target:
         return self.named_types[key]
 
     def time_tolerance(self, shaper: Shaper) -> float:
-        """Time difference (s) within which an executed impulse counts as the intended one."""
+        """Time difference (s) within which an executed impulse counts as the intended one.
+
+        The larger of one period of the firmware's :attr:`clock` and
+        ``TIME_RELATIVE_TOLERANCE`` times the duration (counted as at least 1 ms), the slack
+        of a firmware that computes times in doubles.
+
+        Parameters
+        ----------
+        shaper : Shaper
+            The intended shaper; its duration (s) sets the slack.
+
+        Returns
+        -------
+        float
+            Seconds.
+        """
         floor = TIME_RELATIVE_TOLERANCE * max(shaper.duration, 1e-3)
         return max(self.clock or 0.0, floor) * (1.0 + 1e-9)
 
     def match_named(self, shaper: Shaper, tolerance: float = NAMED_TOLERANCE) -> NamedForm | None:
-        """The named form that reproduces ``shaper`` (amplitudes to ``tolerance``), if any."""
+        """The named form that reproduces ``shaper`` (amplitudes to ``tolerance``), if any.
+
+        Each named type with as many impulses as ``shaper`` is fitted by least squares over
+        its parameters (frequency, damping ratio and any extra ones) on its unclocked formula;
+        the fit's parameters, rounded to the digits the writer prints, must be accepted by the
+        firmware and reproduce ``shaper`` after the firmware's clock rounding (times to
+        :meth:`time_tolerance`). A type of another name counts: a shaper is written in
+        whichever of the firmware's forms executes it.
+
+        Parameters
+        ----------
+        shaper : Shaper
+            The intended shaper (ΣA = 1, first impulse at 0).
+        tolerance : float
+            Largest amplitude difference accepted, dimensionless (default
+            :data:`NAMED_TOLERANCE`).
+
+        Returns
+        -------
+        NamedForm or None
+            The first type, in :attr:`named_types` order, that reproduces ``shaper``;
+            ``None`` when none does.
+        """
         for nt in self.named_types.values():
-            fit = _fit_named(nt, shaper)
+            fit = fit_named(nt, shaper)
             if fit is None or fit[1] > 100 * tolerance:
                 continue
             p = [float(number(v)) for v in fit[0]]  # the digits the writer prints
@@ -300,7 +253,22 @@ class Target:
 
     # -- the custom impulse list --------------------------------------------------------------
     def check(self, shaper: Shaper) -> list[str]:
-        """Reasons this firmware cannot load ``shaper`` as a custom list ([] when it can)."""
+        """Reasons this firmware cannot load ``shaper`` as a custom list ([] when it can).
+
+        The common limits (a custom list at all, ΣA = 1, :attr:`max_impulses`,
+        :attr:`max_duration`, :attr:`min_duration`, :attr:`min_amplitude`), then
+        :meth:`check_custom`.
+
+        Parameters
+        ----------
+        shaper : Shaper
+            The intended shaper.
+
+        Returns
+        -------
+        list of str
+            One message per limit broken, with the shaper's value and the firmware's limit.
+        """
         if not self.accepts_custom:
             names = ", ".join(self.named_types)
             return [f"{self.name} loads only its named shapers ({names}), no custom impulse list"]
@@ -334,11 +302,34 @@ class Target:
         return out + self.check_custom(shaper)
 
     def check_custom(self, shaper: Shaper) -> list[str]:
-        """Firmware-specific reasons beyond the common limits (subclasses extend)."""
+        """Firmware-specific reasons beyond the common limits (subclasses extend).
+
+        Parameters
+        ----------
+        shaper : Shaper
+            The intended shaper; :meth:`check` adds these reasons to those of the common
+            limits.
+
+        Returns
+        -------
+        list of str
+            Messages saying what the firmware would reject or misread (none in the base).
+        """
         return []
 
     def can_load(self, shaper: Shaper) -> bool:
-        """True when :meth:`emit` would write ``shaper`` (named form or custom list)."""
+        """True when :meth:`emit` would write ``shaper`` (named form or custom list).
+
+        Parameters
+        ----------
+        shaper : Shaper
+            The intended shaper, tried as :meth:`emit` writes it for the ``x`` axis (the
+            forms and limits are the same on every axis).
+
+        Returns
+        -------
+        bool
+        """
         try:
             self.emit(shaper)
         except FirmwareLimitError:
@@ -347,7 +338,17 @@ class Target:
 
     # -- text ---------------------------------------------------------------------------------
     def check_axis(self, axis: str) -> str:
-        """``axis`` lower-cased, or ``ValueError`` naming the axes this firmware configures."""
+        """``axis`` lower-cased, or ``ValueError`` naming the axes this firmware configures.
+
+        Parameters
+        ----------
+        axis : str
+            Axis name as a user types it (``"X"``, ``" y"``); must be one of :attr:`axes`.
+
+        Returns
+        -------
+        str
+        """
         key = str(axis).strip().lower()
         if key not in self.axes:
             raise ValueError(
@@ -356,13 +357,65 @@ class Target:
         return key
 
     def write_named(self, form: NamedForm, axis: str) -> str:  # pragma: no cover - abstract
+        """Config text selecting the firmware's named type ``form`` on ``axis``.
+
+        The syntax is the target's (its module docstring); :meth:`emit` reads it back.
+
+        Parameters
+        ----------
+        form : NamedForm
+            The type and the parameter values to write (printed with :func:`number`).
+        axis : str
+            An axis of :attr:`axes`, lower case (:meth:`check_axis`); RepRapFirmware's one
+            shaper serves every axis, so its line does not name one.
+
+        Returns
+        -------
+        str
+            One or more lines ending in a newline; a comment names the target and the type.
+        """
         raise NotImplementedError
 
     def write_custom(self, shaper: Shaper, axis: str) -> str:  # pragma: no cover - abstract
+        """Config text loading ``shaper`` as the firmware's custom impulse list on ``axis``.
+
+        The syntax is the target's (its module docstring); :meth:`emit` reads it back.
+
+        Parameters
+        ----------
+        shaper : Shaper
+            The intended shaper, within the limits of :meth:`check` (ΣA = 1, times in
+            seconds from 0). A form the firmware's parser rejects is rewritten into one it
+            accepts that executes the same (RepRapFirmware's two-impulse lines).
+        axis : str
+            As for :meth:`write_named`.
+
+        Returns
+        -------
+        str
+            Lines ending in a newline; a comment says how the firmware reads the lists.
+        """
         raise NotImplementedError
 
     def read(self, text: str, axis: str | None = None) -> Shaper:  # pragma: no cover
-        """The shaper the firmware executes for config ``text`` (ΣA = 1, first impulse at 0)."""
+        """The shaper the firmware executes for config ``text`` (ΣA = 1, first impulse at 0).
+
+        Parameters
+        ----------
+        text : str
+            Config text in the firmware's own syntax (a config section or G-code lines).
+        axis : str, optional
+            The axis to read; ``None`` reads the one the text configures.
+
+        Returns
+        -------
+        Shaper
+
+        Raises
+        ------
+        FirmwareConfigError
+            Text the firmware would reject.
+        """
         raise NotImplementedError
 
     def emit(self, shaper: Shaper, axis: str = "x", carriers: Callable | None = None) -> str:
@@ -370,6 +423,21 @@ class Target:
 
         The named form is preferred when a named type reproduces the shaper; otherwise the
         custom list when the firmware has one and the shaper fits its limits.
+
+        Parameters
+        ----------
+        shaper : Shaper
+            The intended shaper (ΣA = 1, first impulse at 0, times in seconds).
+        axis : str
+            The axis the text configures, one of :attr:`axes` (case-insensitive).
+        carriers : callable, optional
+            ``carriers(shaper) -> list of str``: the other targets that can load ``shaper``,
+            named in a refusal (:func:`shapedesign.firmware.carriers`); ``None`` names none.
+
+        Returns
+        -------
+        str
+            Config text that the firmware's reader turns back into ``shaper``.
 
         Raises
         ------

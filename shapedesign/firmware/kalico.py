@@ -47,7 +47,30 @@ class Kalico(Klipper):
         )
 
     def read(self, text: str, axis: str | None = None) -> Shaper:
-        """The shaper Kalico executes for an ``[input_shaper]`` section or ``SET_INPUT_SHAPER``."""
+        """The shaper Kalico executes for an ``[input_shaper]`` section or ``SET_INPUT_SHAPER``.
+
+        Parameters
+        ----------
+        text : str
+            Klipper's named-type entries, or ``shaper_type_<axis>: custom`` with
+            ``shaper_a_<axis>`` (amplitudes) and ``shaper_t_<axis>`` (times, s), comma
+            separated; a list may continue on indented lines.
+        axis : str, optional
+            ``x`` or ``y``; ``None`` reads the first axis the text configures.
+
+        Returns
+        -------
+        Shaper
+            For ``custom``: the amplitudes divided by their sum and the times shifted to the
+            first, as Kalico's step generator applies them; otherwise Klipper's named type.
+
+        Raises
+        ------
+        FirmwareConfigError
+            A list Kalico rejects (module docstring: counts, order, ``|a| >= 0.001``,
+            ``sum(a) >= 0.001``, 1 ms to 0.2 s, at most 25 impulses), or as
+            :meth:`Klipper.read`.
+        """
         entries = config_entries(text)
         if axis is None:
             found = [

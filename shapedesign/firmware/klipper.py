@@ -160,13 +160,56 @@ class Klipper(Target):
         raise FirmwareConfigError(f"no {key}_x or {key}_y entry found (an [input_shaper] section)")
 
     def read(self, text: str, axis: str | None = None) -> Shaper:
-        """The shaper Klipper executes for an ``[input_shaper]`` section or ``SET_INPUT_SHAPER``."""
+        """The shaper Klipper executes for an ``[input_shaper]`` section or ``SET_INPUT_SHAPER``.
+
+        Parameters
+        ----------
+        text : str
+            Config lines ``shaper_type_<axis>: ...`` (or ``=``), or a ``SET_INPUT_SHAPER``
+            command; ``#`` and ``;`` start comments. ``shaper_type`` defaults to ``mzv`` and
+            ``damping_ratio_<axis>`` to 0.1, as in Klipper.
+        axis : str, optional
+            ``x`` or ``y``; ``None`` reads the first axis the text sets a type for.
+
+        Returns
+        -------
+        Shaper
+            Klipper's formula for the type (module docstring), ΣA = 1, first impulse at 0.
+
+        Raises
+        ------
+        FirmwareConfigError
+            No ``shaper_type`` entry while ``axis`` is ``None``, a type Klipper does not have
+            (``custom`` included), no frequency, or a damping ratio outside [0, 1).
+        """
         entries = config_entries(text)
         axis = self._axis_of(entries, axis, "shaper_type")
         kind = entries.get(f"shaper_type_{axis}", entries.get("shaper_type", "mzv")).lower()
         return self.read_entries(entries, axis, kind)
 
     def read_entries(self, entries: dict, axis: str, kind: str) -> Shaper:
+        """The named shaper ``kind`` that Klipper builds from parsed config entries.
+
+        Parameters
+        ----------
+        entries : dict of str to str
+            Lower-case keys and their text values (:func:`config_entries`); the per-axis
+            ``shaper_freq_<axis>`` / ``damping_ratio_<axis>`` win over the axis-less ones.
+        axis : str
+            ``x`` or ``y``, lower case.
+        kind : str
+            The type, lower case, as ``shaper_type_<axis>`` names it.
+
+        Returns
+        -------
+        Shaper
+            ΣA = 1, first impulse at 0.
+
+        Raises
+        ------
+        FirmwareConfigError
+            As :meth:`read`.
+        """
         if kind not in self.named_types:
             raise FirmwareConfigError(f"Unsupported shaper type: {kind}")
         freq = _float(entries, f"shaper_freq_{axis}", entries.get("shaper_freq"))

@@ -122,7 +122,30 @@ class MarlinFT(Target):
         )
 
     def read(self, text: str, axis: str | None = None) -> Shaper:
-        """The shaper Marlin executes on ``axis`` (default x) after the ``M493`` lines."""
+        """The shaper Marlin executes on ``axis`` (default x) after the ``M493`` lines.
+
+        Parameters
+        ----------
+        text : str
+            G-code; the ``M493`` lines run in order from the power-on state (no shaper,
+            ``A`` 37 Hz, ``I`` 0.1, ``Q`` 0.05), ``;`` starts a comment. A line flagging
+            axes (``X``, ``Y``) changes only those.
+        axis : str, optional
+            ``x`` or ``y`` (default ``x``).
+
+        Returns
+        -------
+        Shaper
+            The ``C`` mode's amplitudes (the ZV damping factor for every type) with impulse
+            ``i`` at ``i`` whole periods of the ``FTM_FS`` clock; one impulse when no shaper
+            is selected.
+
+        Raises
+        ------
+        FirmwareConfigError
+            No ``M493`` line, or a value ``M493.cpp`` rejects (a ``C`` outside 0..8, ``A``,
+            ``I`` or ``Q`` out of range, or one given while the axis has no shaper).
+        """
         axis = self.check_axis(axis or "x")
         lines = [ln for ln in strip_comments(text, ";") if re.match(r"M493\b", ln, re.I)]
         if not lines:

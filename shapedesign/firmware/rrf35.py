@@ -22,7 +22,7 @@ import numpy as np
 
 from ..shaper import Shaper
 from . import _m593 as m
-from .base import FirmwareConfigError, number
+from .base import number
 from .rrf36 import RRF36
 
 __all__ = ["RRF35"]
@@ -45,6 +45,19 @@ class RRF35(RRF36):
     named_types = MappingProxyType(m.named_types(_build))
 
     def check_custom(self, shaper: Shaper) -> list[str]:
+        """Why RRF 3.5 would misread ``shaper``'s running sums ([] when it would not).
+
+        Parameters
+        ----------
+        shaper : Shaper
+            The intended shaper, within the common limits of :meth:`Target.check`.
+
+        Returns
+        -------
+        list of str
+            A message when a running sum leaves [0, 1]: the 3.5 planner applies each as a
+            fraction of the acceleration.
+        """
         sums = shaper.partial_sums
         if np.any(sums < -1e-12) or np.any(sums > 1.0 + 1e-12):
             return [
@@ -68,19 +81,32 @@ class RRF35(RRF36):
         )
 
     def read_custom(self, state: dict) -> Shaper:
-        """The executed shaper of a ``P"custom"`` state (3.5: running sums and intervals)."""
+        """The executed shaper of a ``P"custom"`` state (3.5: running sums and intervals).
+
+        Parameters
+        ----------
+        state : dict
+            The ``M593`` state (:func:`._m593.m593_state`): ``F`` (Hz) and ``S`` for the
+            intervals when ``T`` is absent (half the damped period each), ``H`` the running
+            sums of impulses 1..N-1 and ``T`` the intervals between impulses (s), both as the
+            line's raw text.
+
+        Returns
+        -------
+        Shaper
+            Amplitudes the differences of the sums (the last sum is 1), times the cumulated
+            intervals, unrounded.
+
+        Raises
+        ------
+        FirmwareConfigError
+            More than four values, a ``T`` count unlike ``H``'s after padding, or a negative
+            interval.
+        """
         f, z = state["F"], state["S"]
         sums = m.float_array(state["H"], "H", pad=False)
-        if state["T"] is not None:
-            intervals = m.float_array(state["T"], "T", pad=True)
-            if intervals.size != sums.size:
-                raise FirmwareConfigError(
-                    f"Too few durations given (H has {sums.size}, T has {intervals.size} "
-                    "after padding a single value)"
-                )
-            if np.any(intervals < 0):
-                raise FirmwareConfigError("T intervals must not be negative")
-        else:
+        intervals = m.custom_t(state, sums.size, "Too few durations given", "intervals")
+        if intervals is None:
             intervals = np.full(sums.size, 0.5 / (f * np.sqrt(1.0 - z * z)))
         amps = np.diff(np.concatenate([[0.0], sums, [1.0]]))
         times = np.concatenate([[0.0], np.cumsum(intervals)])

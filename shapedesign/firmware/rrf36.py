@@ -23,7 +23,7 @@ import numpy as np
 
 from ..shaper import Shaper
 from . import _m593 as m
-from .base import FirmwareConfigError, NamedForm, Target, number
+from .base import NamedForm, Target, number
 
 __all__ = ["RRF36"]
 
@@ -82,7 +82,27 @@ class RRF36(Target):
         )
 
     def read(self, text: str, axis: str | None = None) -> Shaper:
-        """The shaper RRF 3.6 executes after the ``M593`` lines of ``text`` (all axes)."""
+        """The shaper RRF 3.6 executes after the ``M593`` lines of ``text`` (all axes).
+
+        Parameters
+        ----------
+        text : str
+            G-code; the ``M593`` lines run in order from power-on (no shaping, F = 40 Hz,
+            S = 0.1), ``;`` starts a comment.
+        axis : str, optional
+            Not used: RepRapFirmware applies one shaper to every axis.
+
+        Returns
+        -------
+        Shaper
+            A named type by this release's formulas on the 750 kHz step clock, or the
+            custom list (:meth:`read_custom`); one impulse for ``P"none"``.
+
+        Raises
+        ------
+        FirmwareConfigError
+            What ``M593`` rejects (:func:`._m593.m593_state`, :meth:`read_custom`).
+        """
         state = m.m593_state(text)
         kind, f, z = state["type"], state["F"], state["S"]
         if kind == "none":
@@ -93,18 +113,31 @@ class RRF36(Target):
         return self.read_custom(state)
 
     def read_custom(self, state: dict) -> Shaper:
-        """The executed shaper of a ``P"custom"`` state (3.6: amplitudes and delays)."""
+        """The executed shaper of a ``P"custom"`` state (3.6: amplitudes and delays).
+
+        Parameters
+        ----------
+        state : dict
+            The ``M593`` state (:func:`._m593.m593_state`): ``F`` (Hz) and ``S`` for the
+            delays when ``T`` is absent, ``H`` the amplitudes of impulses 1..N-1 and ``T``
+            their delays from the first (s), both as the line's raw text.
+
+        Returns
+        -------
+        Shaper
+            The last amplitude is ``1 - sum(H)``; delays rounded to whole step clocks.
+
+        Raises
+        ------
+        FirmwareConfigError
+            More than four values, a ``T`` count unlike ``H``'s after padding, or a negative
+            delay.
+        """
         f, z = state["F"], state["S"]
         amps = m.float_array(state["H"], "H", pad=False)
-        if state["T"] is not None:
-            raw = m.float_array(state["T"], "T", pad=True)
-            if raw.size != amps.size:
-                raise FirmwareConfigError(
-                    "Number of delays must be same as number of amplitudes "
-                    f"(H has {amps.size}, T has {raw.size} after padding a single value)"
-                )
-            if np.any(raw < 0):
-                raise FirmwareConfigError("T delays must not be negative")
+        same = "Number of delays must be same as number of amplitudes"
+        raw = m.custom_t(state, amps.size, same, "delays")
+        if raw is not None:
             delays = np.rint(raw * m.STEP_CLOCK_RATE)
         else:
             dp = int(np.rint(m.damped(f, z)[1]))
