@@ -195,7 +195,19 @@ class OutputPlan:
             self.add_input(path)
 
     def add_input(self, path) -> None:
-        """Declare that the command reads ``path``; raises if an output already claimed it."""
+        """Declare that the command reads ``path``; raises if an output already claimed it.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            An input file. It is compared with every output by its resolved name and, when it
+            exists, by device and inode (so a hard link or another spelling is caught too).
+
+        Raises
+        ------
+        OutputError
+            When an already claimed output is this file.
+        """
         path = Path(path)
         entry = (path, Path(os.path.realpath(path)), _stat(path))
         self._inputs.append(entry)
@@ -210,8 +222,26 @@ class OutputPlan:
     def claim(self, path, option: str, formats: Iterable[str] | None = None):
         """Check ``path`` (see :func:`check_target`) and reserve it for this command.
 
-        Returns ``None`` for ``path=None`` (the output was not asked for), else the
-        :class:`OutputTarget` to pass to the transaction.
+        Parameters
+        ----------
+        path : str or os.PathLike or None
+            The output file; ``None`` when the option was not given.
+        option : str
+            The option or argument that named it (``"--json"``), for messages.
+        formats : iterable of str, optional
+            Allowed extensions without the dot (case-insensitive), e.g.
+            :func:`figure_formats` for ``--plot``.
+
+        Returns
+        -------
+        OutputTarget or None
+            The target to pass to the transaction; ``None`` for ``path=None``.
+
+        Raises
+        ------
+        OutputError
+            When the file must not or cannot be written, is one of the inputs, or is the same
+            file as an output already claimed.
         """
         if path is None:
             return None
@@ -376,14 +406,43 @@ def atomic_path(path, suffix: str | None = None):
 
 
 def write_text(path, text: str, encoding: str = "utf-8") -> Path:
-    """Write ``text`` to ``path`` atomically; returns the path."""
+    """Write ``text`` to ``path`` atomically; returns the path.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file, checked as by :func:`check_target`; a symbolic link is written through and
+        an existing file keeps its mode. Nothing changes if the write fails.
+    text : str
+        The whole new content.
+    encoding : str
+        Text encoding of the file.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path`` as given.
+    """
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding=encoding)
     return Path(path)
 
 
 def write_bytes(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; returns the path."""
+    """Write ``data`` to ``path`` atomically; returns the path.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file, as for :func:`write_text`.
+    data : bytes
+        The whole new content.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path`` as given.
+    """
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return Path(path)

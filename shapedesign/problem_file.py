@@ -170,6 +170,19 @@ def parse_yaml(text: str, path=None):
 def read_yaml(path):
     """Read and parse a YAML problem file: ``(data, node)`` (see :func:`parse_yaml`).
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The problem file: UTF-8 text (a byte-order mark is allowed) of at most
+        ``MAX_FILE_BYTES`` bytes, read as YAML 1.2 core schema.
+
+    Returns
+    -------
+    data : object
+        The plain data (usually a dict); ``None`` for an empty file.
+    node : yaml.Node or None
+        The document's node tree, for the lines of later errors (:func:`node_line`).
+
     Raises
     ------
     ProblemError
@@ -194,7 +207,22 @@ def read_yaml(path):
 
 # -- validation errors -----------------------------------------------------------------------
 def node_line(node, loc) -> int | None:
-    """1-based line of the YAML node at ``loc`` (a pydantic error location), if it exists."""
+    """1-based line of the YAML node at ``loc`` (a pydantic error location), if it exists.
+
+    Parameters
+    ----------
+    node : yaml.Node or None
+        The document's node tree (:func:`read_yaml`).
+    loc : sequence of str or int
+        Keys and list indices from the root. The descent stops at the first part the file
+        does not hold (a missing key, a pydantic union member's name, an index past the end).
+
+    Returns
+    -------
+    int or None
+        The line of the deepest node reached (the parent's for a missing required field);
+        ``None`` without a node tree.
+    """
     line = node.start_mark.line + 1 if node is not None else None
     for key in loc:
         if isinstance(node, yaml.MappingNode):
@@ -222,7 +250,18 @@ def _is_branch(part) -> bool:
 
 
 def field_path(loc) -> str:
-    """The dotted field path of a pydantic location, without pydantic's union members."""
+    """The dotted field path of a pydantic location, without pydantic's union members.
+
+    Parameters
+    ----------
+    loc : sequence of str or int
+        A pydantic error location, e.g. ``("modes", 0, "Range", "min")``.
+
+    Returns
+    -------
+    str
+        The path as the file spells it, e.g. ``"modes.0.min"``.
+    """
     return ".".join(str(p) for p in loc if not _is_branch(p))
 
 
@@ -333,8 +372,25 @@ def _admits_bool(annotation) -> bool:
 def reject_bool_numbers(model, data):
     """Refuse ``true``/``false`` given for a numeric field (pydantic would read it as 1/0).
 
-    For a model's ``mode="before"`` validator: returns ``data`` unchanged, or raises a
-    ``ValueError`` whose ``field`` attribute names the key.
+    For a model's ``mode="before"`` validator.
+
+    Parameters
+    ----------
+    model : type of pydantic.BaseModel
+        The model being validated; a field whose annotation admits ``bool`` may hold one.
+    data : object
+        The raw input; only a dict is checked (its values, and the items of list values).
+
+    Returns
+    -------
+    object
+        ``data`` unchanged.
+
+    Raises
+    ------
+    ValueError
+        For a boolean in a field that does not admit one; its ``field`` attribute is the
+        location (``(key,)`` or ``(key, index)``), for :func:`problem_error`.
     """
     if not isinstance(data, dict):
         return data

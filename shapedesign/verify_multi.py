@@ -222,6 +222,20 @@ def _joint_insensitivity(shapers, spec, index, max_ratio=4.0, steps=4000):
 def as_shapers(shapers, spec: ShaperSpec) -> tuple[Shaper, ...]:
     """One :class:`Shaper` per input from shapers, their plain data or a result mapping.
 
+    Parameters
+    ----------
+    shapers : Shaper, mapping or sequence of them
+        One shaper per input: :class:`Shaper` objects or their plain data
+        ``{"amplitudes", "times"}``, or a result mapping with a ``"shapers"`` list. A single
+        shaper (or mapping) stands for a one-input problem.
+    spec : ShaperSpec
+        The problem; ``spec.inputs`` is the count required.
+
+    Returns
+    -------
+    tuple of Shaper
+        In input order.
+
     Raises
     ------
     ValueError

@@ -113,10 +113,6 @@ TARGETS = dict(_targets())
 # here), so this list only shrinks.
 PENDING = frozenset(
     [
-        "shapedesign.atomic.OutputPlan.add_input",
-        "shapedesign.atomic.OutputPlan.claim",
-        "shapedesign.atomic.write_bytes",
-        "shapedesign.atomic.write_text",
         "shapedesign.design.columns.columns_apply",
         "shapedesign.design.columns.generate_columns",
         "shapedesign.design.limits.design_within_limits",
@@ -132,22 +128,12 @@ PENDING = frozenset(
         "shapedesign.design.resources.check_count",
         "shapedesign.design.resources.estimate",
         "shapedesign.design.resources.slot_limit",
-        "shapedesign.measure.peaks.half_power_damping",
-        "shapedesign.measure.problem.problem_text",
-        "shapedesign.measure.problem.run_identify",
-        "shapedesign.measure.read.PowerSpectrum.series",
-        "shapedesign.measure.ringdown.matrix_pencil_poles",
         "shapedesign.plants.base.Plant.hold_matrices",
         "shapedesign.plants.interop.LTIPlant.hold_matrices",
         "shapedesign.plants.interop.LTIPlant.vibration_amplitude",
         "shapedesign.plants.interop.ModeList",
         "shapedesign.plants.interop.as_plant",
         "shapedesign.plants.interop.system_modes",
-        "shapedesign.problem_file.field_path",
-        "shapedesign.problem_file.node_line",
-        "shapedesign.problem_file.read_yaml",
-        "shapedesign.problem_file.reject_bool_numbers",
-        "shapedesign.problems.find",
         "shapedesign.spec.ShaperSpec.input_weights",
         "shapedesign.tuning.builtins.best_named",
         "shapedesign.tuning.builtins.calibrate",
@@ -162,7 +148,6 @@ PENDING = frozenset(
         "shapedesign.tuning.score.max_accel",
         "shapedesign.tuning.score.smoothing_rows",
         "shapedesign.tuning.score.vibration_curve",
-        "shapedesign.verify_multi.as_shapers",
     ]
 )
 

@@ -53,6 +53,20 @@ def half_power_damping(frequencies, psd, index) -> float:
 
     The crossings of half the peak power are linearly interpolated on either side;
     ``zeta = (f_2 - f_1) / (2 f_0)``. A side that never drops to half is mirrored.
+
+    Parameters
+    ----------
+    frequencies : array_like, shape (n,)
+        Bin frequencies, Hz, increasing.
+    psd : array_like, shape (n,)
+        Power spectral density at those bins (any unit; only ratios are used).
+    index : int
+        The bin of the peak.
+
+    Returns
+    -------
+    float
+        The damping ratio, clipped to [0.001, 0.6] (0.6 when neither side reaches half).
     """
     f = np.asarray(frequencies, dtype=float)
     p = np.asarray(psd, dtype=float)

@@ -63,7 +63,21 @@ def _identify(data, axis, max_modes) -> Identification:
 
 
 def problem_text(ident: Identification, name: str | None = None) -> str:
-    """YAML problem text for the identified modes (min-duration, 5 % over each box)."""
+    """YAML problem text for the identified modes (min-duration, 5 % over each box).
+
+    Parameters
+    ----------
+    ident : Identification
+        The modes; each one's ``frequency_range`` (Hz) and ``damping_range`` become the
+        mode's ranges, its fit a comment.
+    name : str, optional
+        The problem's ``name``; default ``identified-<file stem>``.
+
+    Returns
+    -------
+    str
+        A problem file with ``objective: min-duration`` and tolerance 0.05 on every mode.
+    """
     stem = Path(ident.source).stem or "measurement"
     lines = [
         f"# Modes identified from {ident.source} by {ident.method}:",
@@ -87,7 +101,25 @@ def problem_text(ident: Identification, name: str | None = None) -> str:
 
 
 def run_identify(data, output, axis, out, err) -> bool:
-    """The ``shapedesign identify`` command: table on stdout, problem YAML to ``output``."""
+    """The ``shapedesign identify`` command: table on stdout, problem YAML to ``output``.
+
+    Parameters
+    ----------
+    data : str or os.PathLike
+        The measurement file (:func:`.read.read_measurement`).
+    output : str or os.PathLike or None
+        Where the problem YAML goes, checked before any work and written atomically; ``None``
+        prints it on ``out``.
+    axis : str
+        Spectrum series (``xyz``, ``x``, ``y``, ``z``).
+    out, err : rich.console.Console
+        Where the table (and the YAML without ``output``) and the error go.
+
+    Returns
+    -------
+    bool
+        ``False`` when no mode was found (nothing written), else ``True``.
+    """
     from rich.table import Table
 
     from ..cli.output import output_plan, write_outputs

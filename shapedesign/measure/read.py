@@ -88,6 +88,16 @@ class PowerSpectrum:
     def series(self, axis: str = "xyz") -> np.ndarray:
         """The PSD of ``axis`` (``x``, ``y``, ``z`` or ``xyz``; a plain spectrum has one series).
 
+        Parameters
+        ----------
+        axis : str
+            A key of :attr:`psd`; ``xyz`` also names the only series of a plain spectrum.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Aligned with :attr:`frequencies`.
+
         Raises
         ------
         ValueError

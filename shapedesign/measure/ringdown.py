@@ -49,10 +49,15 @@ def matrix_pencil_poles(values, sample_time, order=None, max_order=20) -> np.nda
     order : int, optional
         Model order (number of poles; two per oscillating mode). Default: the singular values
         above ``max(10 x median, 1e-8 x largest)``, at most ``max_order``.
+    max_order : int
+        Largest model order chosen when ``order`` is ``None``.
 
     Returns
     -------
-    ndarray of complex
+    ndarray of complex, shape (order,)
+        ``log(z_i) / sample_time`` for the eigenvalues ``z_i`` of the signal-subspace pencil
+        (Hua & Sarkar 1990): a damped mode of natural frequency ``w`` (rad/s) and damping
+        ratio ``zeta`` gives the pair ``-zeta w ± j w sqrt(1 - zeta^2)``.
     """
     y = np.asarray(values, dtype=float)
     n = y.size

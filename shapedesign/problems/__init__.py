@@ -27,6 +27,17 @@ def find(name: str) -> Path | None:
 
     ``crane`` finds ``crane.yaml``; a problem in a subfolder is found by its own name
     (``crane_move``) or with its folder (``commands/crane_move``).
+
+    Parameters
+    ----------
+    name : str
+        A name from :func:`names`, with or without ``.yaml``; an absolute path or one with
+        ``..`` finds nothing (only the shipped folder is searched).
+
+    Returns
+    -------
+    pathlib.Path or None
+        The file; the top folder is searched before the subfolders (in name order).
     """
     stem = name.removesuffix(".yaml")
     if not stem or Path(stem).is_absolute() or ".." in Path(stem).parts:
