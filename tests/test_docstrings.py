@@ -134,7 +134,6 @@ PENDING = frozenset(
         "shapedesign.plants.interop.ModeList",
         "shapedesign.plants.interop.as_plant",
         "shapedesign.plants.interop.system_modes",
-        "shapedesign.spec.ShaperSpec.input_weights",
         "shapedesign.tuning.builtins.best_named",
         "shapedesign.tuning.builtins.calibrate",
         "shapedesign.tuning.builtins.recommend",
