@@ -21,7 +21,6 @@ _spec.loader.exec_module(rules)
 # Open exceptions (lines today): modules grown this round by the hardening, firmware,
 # multi-input, interop and designer-performance work (command.optimal: the short-move grid).
 LONG_MODULES = {
-    "shapedesign.library": 645,
     "shapedesign.command.optimal": 516,
     "shapedesign.plants.interop": 514,
 }
