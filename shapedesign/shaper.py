@@ -1,9 +1,10 @@
 """The :class:`Shaper` value type: an impulse sequence ``(A_i, t_i)``.
 
-Pure data and the operations on it (convolution, normalisation, alignment checks, serialisation).
-It imports nothing of ours but :mod:`._checks`; shaping sampled commands and moving impulses onto
-a sample grid live in :mod:`shapedesign.discretize` (``Shaper.shape`` and ``Shaper.discretize``
-call it).
+Pure data and the operations on it (convolution, normalisation, alignment checks, shaping of
+sampled commands, serialisation). It imports nothing of ours but the ground-floor helpers
+:mod:`._checks` and :mod:`._sample_grid` (the arithmetic that moves impulses onto a sample
+grid); :mod:`shapedesign.discretize` offers :meth:`Shaper.discretize` and :meth:`Shaper.shape`
+as functions and depends on this module only.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import _checks
+from . import _checks, _sample_grid
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -266,38 +267,46 @@ class Shaper:
     ) -> Shaper:
         """Move every impulse onto the sample grid ``k * sample_time``.
 
-        See :func:`shapedesign.discretize.discretize`, which this calls.
+        A controller running at ``sample_time`` can only delay by whole samples, so a
+        continuous-time shaper's impulses must be on this grid before it shapes a sampled
+        command (:meth:`shape` does this itself).
 
         Parameters
         ----------
         sample_time : float
-            The grid's step (the controller's sample period), seconds.
+            Controller sample period in seconds.
         method : {"round", "linear", "phase"}
-            Nearest sample, split between the two neighbouring samples, or the
-            phase-preserving split of Murphy & Watanabe (1992).
+            ``"round"``: each impulse to its nearest sample (what some firmware does; leaves
+            vibration at the design mode). ``"linear"``: each impulse split between its two
+            neighbouring samples in proportion to its distance from them (keeps ``sum A`` and the
+            amplitude-weighted mean time). ``"phase"``: the phase-preserving split of Murphy &
+            Watanabe (IEEE T-RA 8(2), 1992): each impulse is split between its two neighbouring
+            samples so that its vibration vector at the mode ``(frequency, damping_ratio)`` is
+            unchanged; then the smallest change of the grid amplitudes that keeps that vector
+            restores ``sum A`` exactly. Zero vibration at the mode stays zero.
         frequency : float, optional
-            Hz of the mode the ``"phase"`` split preserves (required for it).
+            Mode in Hz; required for ``"phase"``.
         damping_ratio : float
-            That mode's damping ratio.
+            Damping ratio of that mode.
 
         Returns
         -------
         Shaper
-            On the grid, one impulse per occupied sample.
+            Aligned to the grid; impulses on the same sample are merged.
         """
-        from .discretize import discretize
-
-        return discretize(self, sample_time, method, frequency, damping_ratio)
+        grid = _sample_grid.grid_impulses(
+            self.amplitudes, self.times, sample_time, method, frequency, damping_ratio
+        )
+        return Shaper.from_impulses(*grid, name=self.name)
 
     def shape(self, command, sample_time: float, method: str = "linear") -> np.ndarray:
-        """Convolve a sampled command with the shaper (held at its last value afterwards).
-
-        See :func:`shapedesign.discretize.shape`, which this calls.
+        """Convolve a sampled command with the shaper.
 
         Parameters
         ----------
         command : array_like, shape (n,) or (n, n_axes)
-            Command samples at ``sample_time`` spacing, starting at ``t = 0``.
+            Command samples at ``sample_time`` spacing, starting at ``t = 0``. After its last
+            sample the command is held at its final value (a controller's setpoint stays put).
         sample_time : float
             Seconds.
         method : str
@@ -306,11 +315,20 @@ class Shaper:
         Returns
         -------
         ndarray, shape (n + d,) or (n + d, n_axes)
-            The shaped command, ``d`` the shaper's delay in samples.
+            The shaped command, ``d`` the shaper's delay in samples, so the full transition
+            (including the shaper's tail) is returned.
         """
-        from .discretize import shape
-
-        return shape(self, command, sample_time, method)
+        u = np.asarray(command, dtype=float)
+        if u.ndim not in (1, 2) or u.shape[0] == 0:
+            raise ValueError(f"command must be a non-empty 1-D or 2-D array, got shape {u.shape}")
+        aligned = self if self.is_aligned(sample_time) else self.discretize(sample_time, method)
+        delays = aligned.sample_indices(sample_time)
+        d = int(delays[-1])
+        held = np.concatenate([u, np.repeat(u[-1:], d, axis=0)], axis=0)
+        out = np.zeros_like(held)
+        for amp, k in zip(aligned.amplitudes, delays, strict=True):
+            out[k:] += amp * held[: held.shape[0] - k]
+        return out
 
     def to_lti(self, sample_time: float, method: str = "linear", form: str = "scipy"):
         """The shaper as the FIR filter it is on a sample grid: ``H(z) = sum_i A_i z^-k_i``.
