@@ -53,22 +53,36 @@ def finish(ctx, solver, grid, objective):
         return (*tidy(shaper, verify_shaper(shaper, ctx.spec), ctx.spec), stats)
     if ctx.polish and objective.weighted:
         return _finish_weighted(ctx, solver, grid, stats)
+    polished = None
+    req = solver.req
     if ctx.polish:
         polished = polish_grid(ctx, polish_points(solver), grid, objective)
-        if polished is not None:
-            shaper, report = polished
-            if objective.time_optimal:
-                better = shaper.duration <= grid.duration * (1 + 1e-9) + 1e-12
-            else:
-                # The grid's level is its minimax value over every design point.
-                better = worst_ratio(shaper, solver.req) <= grid.level * (1 + 1e-7) + 1e-12
-            if better:
-                stats["polished"] = True
-                return shaper, report, stats
+        no_worse = polished is not None and _no_worse(
+            polished[0], grid.duration, grid.level, req, objective
+        )
+        if no_worse:
+            stats["polished"] = True
+            return (*polished, stats)
     shaper, report, final = grid_exchange(ctx, solver, grid, objective)
     if final is not None:
         stats["grid_steps"] = final.n_steps
+    # The grid optimum is optimistic between its points: its exchange may end worse than the
+    # (verified) polish that was not better than the grid optimum itself.
+    if polished is not None and (
+        not report.passed
+        or _no_worse(polished[0], shaper.duration, worst_ratio(shaper, req), req, objective)
+    ):
+        stats["polished"] = True
+        return (*polished, stats)
     return shaper, report, stats
+
+
+def _no_worse(shaper, duration, level, req, objective) -> bool:
+    """A polished shaper no longer (time-optimal) or no worse (minimax) than a grid one."""
+    if objective.time_optimal:
+        return shaper.duration <= duration * (1 + 1e-9) + 1e-12
+    # The grid's level is its minimax value over every design point.
+    return worst_ratio(shaper, req) <= level * (1 + 1e-7) + 1e-12
 
 
 def _finish_weighted(ctx, solver, grid, stats):

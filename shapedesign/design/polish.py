@@ -41,6 +41,17 @@ _ATTEMPTS = (
     {"mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6},
     {"mu_init": 1e-3, "mu_strategy": "adaptive", "max_iter": 150},
 )
+# An exchange round re-solves from the previous optimum with a few points added: its primal and
+# dual solution start IPOPT next to the new optimum, which a cold start (multipliers from a
+# least-squares estimate) reaches only after 40-100 iterations at 17 impulses.
+_WARM = {
+    "mu_init": 1e-7,
+    "warm_start_init_point": "yes",
+    "warm_start_bound_push": 1e-9,
+    "warm_start_bound_frac": 1e-9,
+    "warm_start_mult_bound_push": 1e-9,
+    "max_iter": 150,
+}
 
 #: Largest impulse count whose polish is retried with the later IPOPT attempts.
 RETRY_IMPULSES = 12
@@ -87,15 +98,18 @@ def _build(m: int, capacity: int, minimax: bool, orders: tuple, n_spectrum: int 
     """
     import casadi as ca
 
+    # MX: each kernel line is one matrix node, so the graph (and IPOPT's Hessian of it) stays
+    # of constant size in m and capacity. Element-wise SX took O(capacity m^2) nodes to build
+    # (1.5 s at 17 impulses and 80 points, 4.8 s at 25 and 112) for the same iteration cost.
     maths = casadi_maths()
-    a = ca.SX.sym("a", m)
-    gaps = ca.SX.sym("d", m - 1)
+    a = ca.MX.sym("a", m)
+    gaps = ca.MX.sym("d", m - 1)
     t = ca.vertcat(0, ca.cumsum(gaps))
     t_end = t[m - 1]
-    w = ca.SX.sym("w") if minimax else None
-    pts = ca.SX.sym("pts", capacity, 3)
-    modes = ca.SX.sym("modes", len(orders), 2)
-    t_ref = ca.SX.sym("t_ref")
+    w = ca.MX.sym("w") if minimax else None
+    pts = ca.MX.sym("pts", capacity, 3)
+    modes = ca.MX.sym("modes", len(orders), 2)
+    t_ref = ca.MX.sym("t_ref")
     # The kernel of shapedesign.sensitivity, built over CasADi: V^2 with the true last time.
     v2 = squared_vibration(a, t, *mode_rates(pts[:, 0], pts[:, 1], maths), t_end, maths)
     ratio = v2 / (pts[:, 2] * pts[:, 2])
@@ -109,7 +123,7 @@ def _build(m: int, capacity: int, minimax: bool, orders: tuple, n_spectrum: int 
     p = ca.vertcat(ca.vec(pts), ca.vec(modes), t_ref)
     f = w if minimax else t_end
     if n_spectrum:
-        spectrum = ca.SX.sym("spectrum", n_spectrum, 2)
+        spectrum = ca.MX.sym("spectrum", n_spectrum, 2)
         undamped = mode_rates(spectrum[:, 0], 0.0 * spectrum[:, 0], maths)
         f = maths.dot(spectrum[:, 1], squared_vibration(a, t, *undamped, t_end, maths))
         p = ca.vertcat(p, ca.vec(spectrum))
@@ -159,6 +173,7 @@ class Polisher:
         self.slots = int(slots)
         self.extra: list = []
         self.added: list = []  # the points as given to add_points
+        self._warm = None  # (x, lam_x, lam_g) of the last successful solve
         self._dropped: set = set()  # design-grid points replaced by exchange points
         minimax = objective.minimax
         sel = np.ones(req.frequency.size, bool) if minimax else req.hard
@@ -217,7 +232,7 @@ class Polisher:
         self._lbx = np.array(lbx, dtype=float)
         self._ubx = np.array(ubx, dtype=float)
 
-    def _solver(self, attempt: int):
+    def _solver(self, attempt):
         import casadi as ca
 
         entry = _CACHE.get(self._key)
@@ -227,9 +242,31 @@ class Polisher:
             entry = _CACHE[self._key] = {"nlp": _build(*self._key)}
         if attempt not in entry:
             opts = dict(IPOPT_OPTIONS)
-            opts.update({f"ipopt.{k}": v for k, v in _ATTEMPTS[attempt].items()})
+            settings = _WARM if attempt == "warm" else _ATTEMPTS[attempt]
+            opts.update({f"ipopt.{k}": v for k, v in settings.items()})
             entry[attempt] = ca.nlpsol("polish", "ipopt", entry["nlp"], opts)
         return entry[attempt]
+
+    def adopt_warm_start(self, other: Polisher) -> None:
+        """Start the next solve from ``other``'s last optimum and multipliers.
+
+        For a problem rebuilt with more exchange slots: the variables are the same, and the
+        constraint rows are the points (the fixed ones, then the exchange points, in order)
+        followed by the same tail, so ``other``'s multipliers map row for row.
+
+        Parameters
+        ----------
+        other : Polisher
+            A problem of the same requirements, impulse count and objective, with fewer slots.
+        """
+        if other._warm is None or other.m != self.m or other._capacity > self._capacity:
+            return
+        x, lam_x, lam_g = other._warm
+        n_points = other._fixed_points.size + len(other.extra)
+        rows = np.zeros(self._lbg.size)
+        rows[:n_points] = lam_g[:n_points]
+        rows[self._capacity :] = lam_g[other._capacity :]
+        self._warm = (x, lam_x, rows)
 
     def add_points(self, points) -> bool:
         """Add ``[(mode_index, frequency, damping_ratio), ...]``; False if the slots are full.
@@ -296,10 +333,16 @@ class Polisher:
         # Fail fast: a start of many impulses that the first attempt cannot settle is not
         # settled by the slower ones either (measured: 3 x 80-150 iterations spent, then the
         # grid shaper anyway), so only few-impulse starts get the retries.
-        attempts = len(_ATTEMPTS) if self.m <= RETRY_IMPULSES else 1
-        for attempt in range(attempts):
+        attempts = list(range(len(_ATTEMPTS) if self.m <= RETRY_IMPULSES else 1))
+        warm = self._warm
+        n = 2 * self.m - 1
+        if warm is not None and np.allclose(warm[0][:n], x0[:n], rtol=1e-9, atol=1e-12):
+            attempts.insert(0, "warm")
+            x0 = warm[0]
+        for attempt in attempts:
             solver = self._solver(attempt)
-            out = solver(x0=x0, lbx=self._lbx, ubx=self._ubx, lbg=self._lbg, ubg=ubg, p=p)
+            duals = {"lam_x0": warm[1], "lam_g0": warm[2]} if attempt == "warm" else {}
+            out = solver(x0=x0, lbx=self._lbx, ubx=self._ubx, lbg=self._lbg, ubg=ubg, p=p, **duals)
             stats = solver.stats()
             status = str(stats.get("return_status", ""))
             iterations += int(stats.get("iter_count", 0))
@@ -307,6 +350,11 @@ class Polisher:
             if ok or status == "Infeasible_Problem_Detected":
                 break
         x = np.asarray(out["x"], dtype=float).ravel()
+        self._warm = None
+        if ok:
+            # Kept for the next exchange round, which starts from this optimum.
+            lam_x = np.asarray(out["lam_x"], dtype=float).ravel()
+            self._warm = (x, lam_x, np.asarray(out["lam_g"], dtype=float).ravel())
         m = self.m
         amps = x[:m]
         times = np.concatenate([[0.0], np.cumsum(x[m : 2 * m - 1])]) * self._time_unit

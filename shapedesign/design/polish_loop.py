@@ -88,11 +88,13 @@ def polish_exchange(ctx, req, start: Shaper, objective, max_duration, keep_signs
     floor = 0  # collapsing below this count was tried and failed
     for _ in range(EXCHANGE_ROUNDS):
         m = current.n_impulses
+        previous = None  # a smaller problem this round's rebuild replaces
         if m < 2 or m > MAX_POLISH_IMPULSES or ctx.polish_rounds >= _POLISH_BUDGET:
             return None
         if m not in polishers or len(added) > polishers[m].slots:
             # (Re)built with room for every exchange point so far and as many again.
             slots = max(_SLOTS, 2 * len(added))
+            previous = polishers.get(m)
             try:
                 polishers[m] = Polisher(
                     req,
@@ -107,6 +109,8 @@ def polish_exchange(ctx, req, start: Shaper, objective, max_duration, keep_signs
                 return None
         polisher = polishers[m]
         polisher.add_points([p for p in added if p not in polisher.added])
+        if previous is not None:
+            polisher.adopt_warm_start(previous)
         try:
             result = polisher.solve(current)
         except RuntimeError:  # a CasADi evaluation error: fall back to the grid shaper

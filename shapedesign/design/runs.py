@@ -131,6 +131,11 @@ def per_impulse_starts(grid, req):
             offsets = np.concatenate([np.arange(k) - 0.5 * (k - 1) for k in parts]) * grid.dt
             t = np.repeat(merged.times, parts) + offsets
             yield Shaper.from_impulses(a, t - t.min())
+        # And the fewest impulses the bound admits, equal and evenly spread: the split runs
+        # can converge to coincident pairs (one impulse past the bound) instead.
+        fewest = int(np.ceil(1.0 / hi - 1e-9))
+        if 2 <= fewest <= MAX_POLISH_IMPULSES and hi < 1.0:
+            yield Shaper(np.full(fewest, 1.0 / fewest), np.linspace(0.0, merged.duration, fewest))
 
 
 def alternating_starts(duration, req, counts=_COUNTS):

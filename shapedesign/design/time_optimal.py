@@ -103,7 +103,10 @@ def min_duration(ctx, spec) -> Outcome:
             # The polish frees the times, so a coarse grid that finds the impulse structure is
             # enough; the fine grid is the fallback.
             polished = polish_grid(ctx, polish_points(solver), coarse.best, Objective.MIN_DURATION)
-            if polished is not None and polished[0].duration <= coarse.best.duration + 1e-12:
+            # The polish may end a little longer than the coarse start: the exchange adds the
+            # points between the grid's, at which the grid shaper was optimistic. The
+            # certificate, not the start's length, decides.
+            if polished is not None:
                 shaper, report = polished
                 # Certificate: no design-grid shaper a step shorter exists, so the polished one
                 # is the global optimum to within a design-grid step (the polish alone is

@@ -75,8 +75,9 @@ def casadi_maths():
     """The kernel's maths namespace over CasADi expressions (imports CasADi).
 
     With it, :func:`mode_rates`, :func:`kernel_parts`, :func:`squared_vibration` and
-    :func:`moment_parts` build symbolic expressions (``casadi.SX``) from the same lines of code
-    that evaluate them with numpy, which is how the CasADi polish gets its constraints.
+    :func:`moment_parts` build symbolic expressions (CasADi ``MX`` or ``SX``) from the same
+    lines of code that evaluate them with numpy, which is how the CasADi polish gets its
+    constraints.
     """
     return _CasadiMaths()
 
