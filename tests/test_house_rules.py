@@ -19,9 +19,8 @@ rules = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(rules)
 
 # Open exceptions (lines today): modules grown this round by the hardening, firmware,
-# multi-input, interop and designer-performance work (command.optimal: the short-move grid).
+# multi-input, interop and designer-performance work.
 LONG_MODULES = {
-    "shapedesign.command.optimal": 516,
     "shapedesign.plants.interop": 514,
 }
 LONG_FUNCTIONS = {
