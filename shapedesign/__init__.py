@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import importlib
 
-from . import library
+from . import _spec_mode, library, spec
 from .design import DesignResult, DesignStatus, design
 from .library import get_shaper
 from .sensitivity import (
@@ -23,6 +23,9 @@ from .sensitivity import (
 from .shaper import Shaper
 from .spec import ShaperSpec, load_problem
 from .verify import VerificationReport, verify
+
+# The plants rooms build spec modes (modes_from) without importing the spec, which imports them.
+_spec_mode.bind(spec.Mode)
 
 __version__ = "0.1.0"
 

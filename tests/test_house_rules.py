@@ -21,7 +21,6 @@ _spec.loader.exec_module(rules)
 # Open exceptions (lines today): modules grown this round by the hardening, firmware,
 # multi-input, interop and designer-performance work.
 LONG_MODULES = {
-    "shapedesign.plants.interop": 514,
 }
 LONG_FUNCTIONS = {
     ("shapedesign.realtime.codegen", "generate_schedule_c"): 133,

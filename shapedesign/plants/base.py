@@ -68,7 +68,20 @@ class Plant:
         return int(self.B.shape[1])
 
     def hold_matrices(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """``(Phi, Gamma)`` of one input sample held for ``dt`` seconds (:func:`zoh_matrices`)."""
+        """``(Phi, Gamma)`` of one input sample held for ``dt`` seconds (:func:`zoh_matrices`).
+
+        ``x[k+1] = Phi x[k] + Gamma u[k]`` steps the linear model from one sample to the next.
+
+        Parameters
+        ----------
+        dt : float
+            Hold interval in seconds (> 0).
+
+        Returns
+        -------
+        phi : ndarray, shape (n_states, n_states)
+        gamma : ndarray, shape (n_states, n_inputs)
+        """
         return zoh_matrices(self.A, self.B, dt)
 
     def state_space(self):

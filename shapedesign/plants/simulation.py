@@ -219,7 +219,7 @@ def simulate(
         length.
     """
     if not isinstance(plant, Plant):
-        from .interop import as_plant
+        from .lti import as_plant
 
         try:
             plant = as_plant(plant)
