@@ -207,6 +207,14 @@ def _piecewise_polynomial(durations, top, order, t):
     return pos, v0 + a0 * s + u * s * s / 2, a0 + u * s
 
 
+def _move_limits(distance, max_velocity, max_acceleration):
+    """``(sign, |distance|, max_velocity, max_acceleration)`` of a move, checked."""
+    d = _checks.real("distance", distance)
+    v = _checks.positive("max_velocity", max_velocity)
+    a = _checks.positive("max_acceleration", max_acceleration)
+    return np.sign(d) or 1.0, abs(d), v, a
+
+
 def trapezoid_segments(distance: float, max_velocity: float, max_acceleration: float):
     """Durations (s) and accelerations of the fastest trapezoidal-velocity move.
 
@@ -215,20 +223,16 @@ def trapezoid_segments(distance: float, max_velocity: float, max_acceleration: f
     Parameters
     ----------
     distance : float
-        Move length, in the plant's position unit.
-    max_velocity : float
-        Speed limit (position unit per second).
-    max_acceleration : float
-        Acceleration limit (position unit per second squared).
+        Signed move length (any unit: the plant's position unit).
+    max_velocity, max_acceleration : float
+        Limits in that unit per second and per second squared (> 0).
 
     Returns
     -------
     durations, accelerations : ndarray, shape (3,)
+        Seconds of each phase and its acceleration (signed like ``distance``).
     """
-    d = _checks.real("distance", distance)
-    v = _checks.positive("max_velocity", max_velocity)
-    a = _checks.positive("max_acceleration", max_acceleration)
-    sign, d = np.sign(d) or 1.0, abs(d)
+    sign, d, v, a = _move_limits(distance, max_velocity, max_acceleration)
     ta = v / a
     if d < v * ta:  # the cruise speed is never reached
         ta, tv = np.sqrt(d / a), 0.0
@@ -262,11 +266,8 @@ def s_curve_segments(
     -------
     durations, jerks : ndarray, shape (7,)
     """
-    d = _checks.real("distance", distance)
-    v = _checks.positive("max_velocity", max_velocity)
-    a = _checks.positive("max_acceleration", max_acceleration)
+    sign, d, v, a = _move_limits(distance, max_velocity, max_acceleration)
     j = _checks.positive("max_jerk", max_jerk)
-    sign, d = np.sign(d) or 1.0, abs(d)
 
     def accel_phase(speed):
         """(jerk time, constant-acceleration time) to go from rest to ``speed``."""
@@ -291,8 +292,10 @@ def s_curve_segments(
 
 
 def _move(durations, top, order, sample_time, start, name, settle):
-    total = float(np.sum(durations))
-    t = _grid(total + settle, sample_time)
+    """The position command of a rest-to-rest move's segments, sampled (arguments checked)."""
+    sample_time = _checks.positive("sample_time", sample_time)
+    start = _checks.real("start", start)
+    t = _grid(float(np.sum(durations)) + settle, sample_time)
     pos, _, _ = _piecewise_polynomial(durations, top, order, t)
     return Command(start + pos, sample_time, "position", name)
 
@@ -321,8 +324,7 @@ def trapezoid(
         Initial position.
     """
     durations, acc = trapezoid_segments(distance, max_velocity, max_acceleration)
-    st = _checks.positive("sample_time", sample_time)
-    return _move(durations, acc, 2, st, _checks.real("start", start), "trapezoid", settle)
+    return _move(durations, acc, 2, sample_time, start, "trapezoid", settle)
 
 
 def s_curve(
@@ -339,23 +341,18 @@ def s_curve(
     Parameters
     ----------
     distance : float
-        Move length, in the plant's position unit.
-    max_velocity : float
-        Speed limit (position unit per second).
-    max_acceleration : float
-        Acceleration limit (position unit per second squared).
-    max_jerk : float
-        Jerk limit (position unit per second cubed).
+        Signed move length (any unit: the plant's position unit).
+    max_velocity, max_acceleration, max_jerk : float
+        Limits in that unit per second, per second squared and per second cubed (> 0).
     sample_time : float
         Sample period in seconds.
     settle : float
-        Seconds held at the end after the move.
+        Seconds held at the end after the move (to watch residual vibration).
     start : float
         Starting position.
     """
     durations, jerk = s_curve_segments(distance, max_velocity, max_acceleration, max_jerk)
-    st = _checks.positive("sample_time", sample_time)
-    return _move(durations, jerk, 3, st, _checks.real("start", start), "s-curve", settle)
+    return _move(durations, jerk, 3, sample_time, start, "s-curve", settle)
 
 
 def polyline_path(

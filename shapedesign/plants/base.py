@@ -127,12 +127,16 @@ class Plant:
 
         Parameters
         ----------
-        t : float or ndarray
-            Time in seconds.
-        x : ndarray
-            State vector (or one column per time).
-        u : float
-            Input at ``t``.
+        t : float
+            Time in seconds (a nonlinear plant's dynamics may change with it).
+        x : ndarray, shape (n_states,)
+            The state at ``t``.
+        u : ndarray, shape (n_inputs,)
+            The input held at ``t``.
+
+        Returns
+        -------
+        ndarray, shape (n_states,)
         """
         return self.A @ x + self.B @ u
 
@@ -160,8 +164,8 @@ class Plant:
 
         Parameters
         ----------
-        u : float or ndarray
-            Input (the plant's input unit).
+        u : ndarray, shape (n, n_inputs)
+            Constant inputs, one row per sample (the plant's input unit).
         """
         return np.zeros((u.shape[0], self.deflection_C.shape[0]))
 

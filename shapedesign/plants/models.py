@@ -260,14 +260,15 @@ class Crane(FirstMode, Plant):
         return 12.0 * self.velocity_time_constant if self.input == "velocity" else 0.0
 
     def trolley_acceleration(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Trolley acceleration for states ``x`` (..., 4) and inputs ``u`` (..., 1).
+        """Trolley acceleration in m/s^2 for states ``x`` and inputs ``u``, shape (...,).
 
         Parameters
         ----------
-        x : ndarray
-            State vector (or one column per time).
-        u : float or ndarray
-            Input (the plant's input unit).
+        x : ndarray, shape (..., 4)
+            States ``[x, v, theta, theta_rate]``.
+        u : ndarray, shape (..., 1)
+            The trolley acceleration in m/s^2 (``input="acceleration"``) or the speed loop's
+            velocity command in m/s (``input="velocity"``).
         """
         if self.input == "acceleration":
             return u[..., 0]
@@ -285,10 +286,10 @@ class Crane(FirstMode, Plant):
 
         Parameters
         ----------
-        t : float or ndarray
-            Time in seconds.
-        x : ndarray
-            State vector (or one column per time).
+        t : ndarray, shape (n,)
+            Sample times in seconds, at which the cable length is read.
+        x : ndarray, shape (n, 4)
+            The states at those times, one row each.
         """
         lengths = np.array([self.length(ti) for ti in np.atleast_1d(t)])
         return x[:, 0] + lengths * np.sin(x[:, 2])
@@ -302,12 +303,17 @@ class Crane(FirstMode, Plant):
 
         Parameters
         ----------
-        t : float or ndarray
-            Time in seconds.
-        x : ndarray
-            State vector (or one column per time).
-        u : float or ndarray
-            Input (the plant's input unit).
+        t : ndarray, shape (n,)
+            Sample times in seconds (the cable may be hoisted in between).
+        x : ndarray, shape (n, 4)
+            States ``[x, v, theta, theta_rate]``, one row per sample.
+        u : ndarray, shape (n, 1)
+            Inputs, as :meth:`trolley_acceleration` reads them.
+
+        Returns
+        -------
+        ndarray, shape (n, 1)
+            Sway amplitude in metres.
         """
         t = np.atleast_1d(t)
         acc = self.trolley_acceleration(x, u)
