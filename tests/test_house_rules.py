@@ -18,10 +18,8 @@ _spec = importlib.util.spec_from_file_location("house_rules", _SCRIPT)
 rules = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(rules)
 
-# Open exceptions (lines today): modules grown this round by the hardening, firmware,
-# multi-input, interop and designer-performance work.
-LONG_MODULES = {
-}
+# Open exceptions (lines today): none left; a module grown past the limit is split, not listed.
+LONG_MODULES: dict[str, int] = {}
 LONG_FUNCTIONS = {
     ("shapedesign.realtime.codegen", "generate_schedule_c"): 133,
 }
