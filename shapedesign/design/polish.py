@@ -52,6 +52,9 @@ _WARM = {
     "warm_start_mult_bound_push": 1e-9,
     "max_iter": 150,
 }
+#: Fewest impulses whose exchange rounds are warm-started: below, a cold start converges in a
+#: few milliseconds, less than building the second IPOPT instance costs.
+WARM_IMPULSES = 8
 
 #: Largest impulse count whose polish is retried with the later IPOPT attempts.
 RETRY_IMPULSES = 12
@@ -336,7 +339,8 @@ class Polisher:
         attempts = list(range(len(_ATTEMPTS) if self.m <= RETRY_IMPULSES else 1))
         warm = self._warm
         n = 2 * self.m - 1
-        if warm is not None and np.allclose(warm[0][:n], x0[:n], rtol=1e-9, atol=1e-12):
+        close = warm is not None and np.allclose(warm[0][:n], x0[:n], rtol=1e-9, atol=1e-12)
+        if close and self.m >= WARM_IMPULSES:
             attempts.insert(0, "warm")
             x0 = warm[0]
         for attempt in attempts:

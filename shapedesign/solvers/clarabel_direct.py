@@ -60,16 +60,18 @@ def to_clarabel(program):
     soc[:, 1:, :] = -p.body
     soc_b = np.zeros((k, 3))
     soc_b[:, 0] = p.offset
-    A = sparse.vstack(
+    # One COO assembly of the stacked blocks: scipy's block stacking costs ~1 ms per call
+    # whatever the size, which on small programs is most of a solve.
+    A = _stack(
         [
-            sparse.csr_matrix(p.A_eq),
+            p.A_eq,
             _unit_rows(fix_rows, n),
-            sparse.csr_matrix(p.A_ub),
+            p.A_ub,
             -_unit_rows(lo_rows, n),
             _unit_rows(hi_rows, n),
-            sparse.csr_matrix(soc.reshape(3 * k, n)),
+            soc.reshape(3 * k, n),
         ],
-        format="csc",
+        n,
     )
     b = np.concatenate(
         [p.b_eq, p.lower[fix_rows], p.b_ub, -p.lower[lo_rows], p.upper[hi_rows], soc_b.ravel()]
@@ -94,7 +96,31 @@ def _unit_rows(columns, n):
     from scipy import sparse
 
     m = columns.size
-    return sparse.csr_matrix((np.ones(m), (np.arange(m), columns)), shape=(m, n))
+    return sparse.coo_matrix((np.ones(m), (np.arange(m), columns)), shape=(m, n))
+
+
+def _stack(blocks, n):
+    """The blocks (dense arrays or scipy.sparse matrices, ``n`` columns each) stacked, CSC."""
+    from scipy import sparse
+
+    rows, cols, vals = [], [], []
+    offset = 0
+    for block in blocks:
+        if sparse.issparse(block):
+            coo = block.tocoo()
+            r, c, v = coo.row, coo.col, coo.data
+        else:
+            block = np.asarray(block, dtype=float).reshape(-1, n)
+            r, c = np.nonzero(block)
+            v = block[r, c]
+        rows.append(r + offset)
+        cols.append(c)
+        vals.append(v)
+        offset += block.shape[0]
+    shape = (offset, n)
+    return sparse.csc_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=shape
+    )
 
 
 def solve(program, max_iter: int = 200, **options) -> Solution:
