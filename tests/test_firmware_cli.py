@@ -2,7 +2,7 @@
 
 import pytest
 
-from shapedesign import firmware, residual_vibration
+from shapedesign import firmware, library, residual_vibration
 from tests.cli_helpers import assert_bad_input, run, write
 
 PROBLEM = """\
@@ -34,6 +34,15 @@ def test_klipper_section_and_marlin_line_verify(tmp_path):
     strict = write(tmp_path / "s.yaml", PROBLEM.format(f=40).replace("0.05", "0.02"))
     marlin = run("verify", "--firmware", "marlin-ft", m493, strict)
     assert marlin.exit_code == 1 and "0.04679" in marlin.stdout  # Marlin's MZV on its 1 ms clock
+
+
+def test_export_writes_a_library_mzv_as_marlins_mzv(tmp_path):
+    shaper = tmp_path / "mzv.json"
+    assert run("shaper", "mzv", "-f", 40, "--damping-ratio", 0.1, "--json", shaper).exit_code == 0
+    exported = run("export", shaper, "--format", "marlin-ft")
+    assert exported.exit_code == 0, exported.output
+    assert exported.stdout == firmware.emit(library.mzv(40.0, 0.1), "marlin-ft")
+    assert exported.stdout.startswith("M493 S1 X C8 A39.912404087 I0.075164603 ;")
 
 
 def test_verify_firmware_bad_input(tmp_path):

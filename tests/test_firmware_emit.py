@@ -56,7 +56,7 @@ def test_named_forms_are_written_when_a_named_type_reproduces_the_shaper():
             shaper = firmware.named(target, kind, 45.0, 0.08)
             text, executed = round_trip(shaper, target)
             assert text is not None, (target, kind)
-            assert kind in text.lower() or target == "marlin-ft"
+            assert kind in text.lower()  # its own name first, though another type may fit
 
 
 def test_marlin_refuses_shapers_its_named_types_cannot_reproduce():
@@ -67,20 +67,42 @@ def test_marlin_refuses_shapers_its_named_types_cannot_reproduce():
         firmware.emit(library.zvd(40.0, 0.0), "marlin-ft")  # M493 I takes 0.01 at least
 
 
-def test_library_damped_mzv_is_never_written_as_marlins_mzv_at_the_same_numbers():
-    # Marlin's mzv(40, 0.1) is a different shaper; the search finds Marlin parameters whose
-    # executed amplitudes are the library's MZV (its EI at vtol = 3 - 2 sqrt 2 has them),
-    # or refuses.
-    target = library.mzv(40.0, 0.1)
-    text, executed = round_trip(target, "marlin-ft")
-    assert "C8 A40 I0.1" not in (text or "")
-    if text is not None:
-        assert np.max(np.abs(executed.amplitudes - target.amplitudes)) < 1e-6
-    # At other numbers Marlin's own mzv is the library's: both are [1, sqrt2 K, K^2] spaced by
+def test_library_damped_mzv_is_written_as_marlins_mzv_at_other_numbers():
+    # Marlin's mzv(40, 0.1) is a different shaper, but both are [1, sqrt2 K, K^2] spaced by
     # 0.375 damped periods, with Marlin's K(I) = exp(-I pi / sqrt(1 - I^2)) in place of MZV's
     # exp(-0.75 zeta pi / sqrt(1 - zeta^2)), so I = 0.0752 and A = 39.91 Hz give MZV(40, 0.1).
+    target = library.mzv(40.0, 0.1)
     marlin_mzv = firmware.get_target("marlin-ft").named_type("mzv")
     assert marlin_mzv.shaper(39.912404087, 0.075164603, clocked=False).isclose(target, atol=1e-8)
+    # Marlin's EI at vtol = 3 - 2 sqrt 2 executes the same impulses; the shaper's own name wins.
+    text, executed = round_trip(target, "marlin-ft")
+    line = text.split(";")[0].split()
+    assert line[:4] == ["M493", "S1", "X", "C8"] and "C8 A40 I0.1" not in text
+    assert float(line[4][1:]) == pytest.approx(39.912404, abs=1e-6)
+    assert float(line[5][1:]) == pytest.approx(0.075165, abs=1e-6)
+    assert executed.name == "mzv" and executed.n_impulses == 3
+    assert np.max(np.abs(executed.amplitudes - target.amplitudes)) < 1e-6
+    assert np.max(np.abs(executed.times - target.times)) < 1e-3  # Marlin's 1 ms clock
+
+
+def test_a_shaper_without_its_own_type_keeps_the_firmware_order():
+    mzv = library.mzv(40.0, 0.1)
+    ei_line = "M493 S1 X C5 A53.216538783 I0.075164603 Q0.171572875"
+    for name in ("", "EI", "ZVD", "designed"):  # unnamed, EI, a type that cannot carry it ...
+        shaper = Shaper(mzv.amplitudes, mzv.times, name=name)
+        text, executed = round_trip(shaper, "marlin-ft")
+        assert text.startswith(ei_line + " ;"), name
+        assert executed.name == "ei"
+
+
+def test_name_first_on_klipper():
+    mzv = library.mzv(40.0, 0.1)
+    for name in ("MZV", "mzv", "", "ZVD"):  # ZVD's type does not carry it: the others are tried
+        text, executed = round_trip(Shaper(mzv.amplitudes, mzv.times, name=name), "klipper")
+        assert "shaper_type_x: mzv\nshaper_freq_x: 40\ndamping_ratio_x: 0.1\n" in text, name
+        assert executed.name == "mzv"
+    ei = library.ei(40.0, 0.1)
+    assert "shaper_type_x: ei\n" in round_trip(ei, "klipper")[0]
 
 
 @pytest.mark.parametrize("target", ["rrf-3.5", "rrf-3.6"])

@@ -108,7 +108,9 @@ def emit(shaper: Shaper, target: str | Target, axis: str = "x") -> str:
     """Config text that makes ``target`` execute ``shaper`` — verified before it is returned.
 
     The firmware's named form is written when one of its named types reproduces the shaper
-    (amplitudes to :data:`NAMED_TOLERANCE`, found by a search over the type's parameters);
+    (amplitudes to :data:`NAMED_TOLERANCE`, found by a search over the type's parameters),
+    the type of the shaper's own name first (the library's ``MZV`` goes to Marlin as ``C8``,
+    though its ``C5`` EI executes the same impulses), then the others in the firmware's order;
     otherwise its custom impulse list when it has one and the shaper fits its limits. The text
     is then read back by the target's own reader (its formulas, its clock) and the executed
     shaper compared with ``shaper``: amplitudes to :data:`AMPLITUDE_TOLERANCE`, times to the

@@ -218,7 +218,10 @@ class Target:
         the fit's parameters, rounded to the digits the writer prints, must be accepted by the
         firmware and reproduce ``shaper`` after the firmware's clock rounding (times to
         :meth:`time_tolerance`). A type of another name counts: a shaper is written in
-        whichever of the firmware's forms executes it.
+        whichever of the firmware's forms executes it. The type of the shaper's own name
+        (``shaper.name``, case-insensitive: the library's ``"MZV"``) is tried first, so a user
+        who asked for MZV reads MZV in the config even where another type executes the same
+        impulses (Marlin's EI at vtol = 3 - 2√2 does).
 
         Parameters
         ----------
@@ -231,10 +234,12 @@ class Target:
         Returns
         -------
         NamedForm or None
-            The first type, in :attr:`named_types` order, that reproduces ``shaper``;
-            ``None`` when none does.
+            The type of the shaper's name when it reproduces ``shaper``, else the first in
+            :attr:`named_types` order that does; ``None`` when none does.
         """
-        for nt in self.named_types.values():
+        own = str(shaper.name).strip().lower()
+        # A stable sort: the type of the shaper's name first, the others in the firmware's order.
+        for nt in sorted(self.named_types.values(), key=lambda t: t.name != own):
             fit = fit_named(nt, shaper)
             if fit is None or fit[1] > 100 * tolerance:
                 continue
@@ -421,8 +426,9 @@ class Target:
     def emit(self, shaper: Shaper, axis: str = "x", carriers: Callable | None = None) -> str:
         """Config text that makes the firmware execute ``shaper``, verified by :meth:`read`.
 
-        The named form is preferred when a named type reproduces the shaper; otherwise the
-        custom list when the firmware has one and the shaper fits its limits.
+        The named form is preferred when a named type reproduces the shaper (the type of the
+        shaper's own name first, :meth:`match_named`); otherwise the custom list when the
+        firmware has one and the shaper fits its limits.
 
         Parameters
         ----------
