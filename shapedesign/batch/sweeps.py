@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._ranges import parse_range
 from .expressions import ExpressionError, evaluate, names_in
 from .rows import UNBUILT
 
@@ -62,8 +63,6 @@ def _spec_fields() -> set[str]:
 
 def _axis(values, where: str, path, node) -> list:
     """One grid axis: a list, ``{start, stop, num}`` or ``"START:STOP:COUNT"``."""
-    from ..sweep import parse_range
-
     if isinstance(values, str):
         try:
             return parse_range(values).tolist()
