@@ -22,7 +22,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from .. import __version__
+from .._version import __version__
 from .errors import EXIT_FAILED, EXIT_OK, InputError, guard
 from .inputs import find_problems_dir, load_input_shapers, load_shaper_file, shaper_format
 from .kinds import KINDS, load_problem_file, load_shaper_problem, solve_with_progress

@@ -128,7 +128,7 @@ class ProblemKind:
         source : Path, optional
             The problem file, echoed under ``problem.path``.
         """
-        from .. import __version__
+        from .._version import __version__
 
         return {
             "shapedesign_version": __version__,
