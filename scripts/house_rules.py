@@ -42,27 +42,100 @@ def _resolve(module: str, is_package: bool, node: ast.ImportFrom) -> str:
     return ".".join(base + ([node.module] if node.module else []))
 
 
-def import_graph(package: Path = PACKAGE, top_level_only: bool = True):
+def _is_type_checking(test: ast.expr) -> bool:
+    """``TYPE_CHECKING`` or ``typing.TYPE_CHECKING``: a block that never runs."""
+    if isinstance(test, ast.Attribute):
+        return test.attr == "TYPE_CHECKING"
+    return isinstance(test, ast.Name) and test.id == "TYPE_CHECKING"
+
+
+def _executed_nodes(tree: ast.Module):
+    """Every node that can run: at module level, in classes and in functions alike, but not in
+    the body of an ``if TYPE_CHECKING:`` block (its ``else`` does run)."""
+    todo = [tree]
+    while todo:
+        node = todo.pop()
+        if isinstance(node, ast.If) and _is_type_checking(node.test):
+            todo.extend(node.orelse)
+            continue
+        yield node
+        todo.extend(ast.iter_child_nodes(node))
+
+
+def _imported_modules(module: str, is_package: bool, node, mods) -> set[str]:
+    """The package modules one import statement names.
+
+    ``import a.b`` names ``a.b``; ``from a import b`` names the submodule ``a.b`` when there is
+    one, else the package ``a`` (``b`` is one of its attributes). The parents Python imports
+    first, unwritten, are not counted: a child that reads none of its parent's names does not
+    care how far the parent's ``__init__`` has run, so a package importing its own submodules is
+    no circle; a child reading one of its parent's names (``from .. import name``) is, and counts.
+    """
+    if isinstance(node, ast.Import):
+        return {alias.name for alias in node.names if alias.name in mods}
+    base = _resolve(module, is_package, node)
+    out = set()
+    for alias in node.names:
+        sub = f"{base}.{alias.name}"
+        out.add(sub if sub in mods else base)
+    return out & set(mods)
+
+
+def _is_dotted_name(text: str) -> bool:
+    return all(part.isidentifier() for part in text.split("."))
+
+
+def _is_import_module(node) -> bool:
+    if not (isinstance(node, ast.Call) and node.args):
+        return False
+    func = node.func
+    name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", "")
+    return name == "import_module"
+
+
+def _dynamic_modules(module: str, is_package: bool, call: ast.Call, strings, mods) -> set[str]:
+    """The package modules an ``importlib.import_module`` call may load.
+
+    A constant name is resolved (a leading dot against the caller's package). A computed one, as
+    in a lazy ``__getattr__`` (``import_module(_LAZY[name])``, ``f"pkg.{name}"``), may be any
+    string constant of the calling module after the f-string's fixed head: more than it loads,
+    never less.
+    """
+    arg = call.args[0]
+    if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
+        names = [arg.value]
+    else:
+        parts = arg.values if isinstance(arg, ast.JoinedStr) else []
+        head = parts[0].value if parts and isinstance(parts[0], ast.Constant) else ""
+        names = [head + s for s in strings]
+    out = set()
+    for name in names:
+        level = len(name) - len(name.lstrip("."))
+        node = ast.ImportFrom(module=name[level:] or None, names=[], level=level)
+        out.add(_resolve(module, is_package, node))
+    return out & set(mods)
+
+
+def import_graph(package: Path = PACKAGE) -> dict[str, set[str]]:
     """``{module: {imported module, ...}}`` over the package's own modules.
 
-    With ``top_level_only`` only imports executed when the module is imported count (not those
-    inside functions, nor under ``if TYPE_CHECKING``): the ones that can form a cycle at import.
+    Every import that can run counts, those inside functions too (a lazy import closes a circle
+    as surely as one at the top, only later), and ``importlib.import_module`` calls; only those
+    under ``if TYPE_CHECKING:`` do not.
     """
     mods = modules(package)
     graph: dict[str, set[str]] = {name: set() for name in mods}
     for name, path in mods.items():
         tree = ast.parse(path.read_text(encoding="utf-8"))
-        nodes = tree.body if top_level_only else list(ast.walk(tree))
-        for node in nodes:
-            targets = []
-            if isinstance(node, ast.Import):
-                targets = [alias.name for alias in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = _resolve(name, path.name == "__init__.py", node)
-                targets = [base] + [f"{base}.{alias.name}" for alias in node.names]
-            for target in targets:
-                if target in mods and target != name:
-                    graph[name].add(target)
+        is_package = path.name == "__init__.py"
+        strings = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)}
+        strings = {s for s in strings if isinstance(s, str) and _is_dotted_name(s)}
+        for node in _executed_nodes(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                graph[name] |= _imported_modules(name, is_package, node, mods)
+            elif _is_import_module(node):
+                graph[name] |= _dynamic_modules(name, is_package, node, strings, mods)
+        graph[name].discard(name)
     return graph
 
 
@@ -100,17 +173,9 @@ def import_cycles(graph) -> list[list[str]]:
     return out
 
 
-def _is_parent_package_edge(a: str, b: str) -> bool:
-    """A package's ``__init__`` importing its own submodules (and they its siblings) is how a
-    package exports names, not a cycle between rooms."""
-    return b.startswith(a + ".") or a.startswith(b + ".")
-
-
 def room_cycles(package: Path = PACKAGE) -> list[list[str]]:
-    """Import cycles, ignoring the edges between a package and its own submodules."""
-    graph = import_graph(package)
-    trimmed = {v: {w for w in ws if not _is_parent_package_edge(v, w)} for v, ws in graph.items()}
-    return import_cycles(trimmed)
+    """Import cycles among the package's modules, every import that can run counted."""
+    return import_cycles(import_graph(package))
 
 
 def long_modules(package: Path = PACKAGE, limit: int = MAX_MODULE_LINES):

@@ -20,9 +20,7 @@ _spec.loader.exec_module(rules)
 
 # Open exceptions (lines today): none left; a module grown past the limit is split, not listed.
 LONG_MODULES: dict[str, int] = {}
-LONG_FUNCTIONS = {
-    ("shapedesign.realtime.codegen", "generate_schedule_c"): 133,
-}
+LONG_FUNCTIONS: dict[tuple[str, str], int] = {}
 # No private name crosses a module boundary.
 PRIVATE_IMPORTS: set[tuple[str, str, str]] = set()
 
@@ -36,6 +34,60 @@ def test_the_cycle_finder_finds_a_cycle():
     assert rules.import_cycles(graph) == [["a", "b", "c"]]
 
 
+def _package(root: Path, files: dict[str, str]) -> Path:
+    """A package ``pkg`` under ``root`` with these files (relative path -> source)."""
+    for name, text in {"__init__.py": "", **files}.items():
+        path = root / "pkg" / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+    return root / "pkg"
+
+
+def test_an_import_inside_a_function_closes_a_cycle(tmp_path):
+    pkg = _package(
+        tmp_path,
+        {"a.py": "def f():\n    from .b import g\n", "b.py": "from .a import f\n"},
+    )
+    assert rules.room_cycles(pkg) == [["pkg.a", "pkg.b"]]
+
+
+def test_an_import_under_type_checking_does_not(tmp_path):
+    a = "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .b import g\n"
+    pkg = _package(tmp_path, {"a.py": a, "b.py": "from .a import f\n"})
+    assert rules.room_cycles(pkg) == []
+
+
+def test_from_a_package_import_a_submodule_names_the_submodule(tmp_path):
+    # The package's __init__ importing its submodules is no cycle; reading one of its own names
+    # (NAME, not a module) from a submodule is.
+    files = {
+        "__init__.py": "from .a import f\nNAME = 1\n",
+        "a.py": "from . import b\n",
+        "b.py": "",
+        "sub/__init__.py": "from .. import a\n",
+    }
+    pkg = _package(tmp_path, files)
+    graph = rules.import_graph(pkg)
+    assert graph["pkg.a"] == {"pkg.b"}
+    assert graph["pkg.sub"] == {"pkg.a"}
+    assert rules.room_cycles(pkg) == []
+    (pkg / "b.py").write_text("def g():\n    from . import NAME\n", encoding="utf-8")
+    assert rules.room_cycles(pkg) == [["pkg", "pkg.a", "pkg.b"]]
+
+
+def test_a_lazy_getattr_import_counts(tmp_path):
+    init = (
+        "import importlib\n"
+        "VERSION = 1\n"
+        '_LAZY = {"g": "c"}\n'
+        "def __getattr__(name):\n"
+        '    return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)\n'
+    )
+    pkg = _package(tmp_path, {"__init__.py": init, "c.py": "from . import VERSION\n"})
+    assert rules.import_graph(pkg)["pkg"] == {"pkg.c"}
+    assert rules.room_cycles(pkg) == [["pkg", "pkg.c"]]
+
+
 def test_modules_are_at_most_500_lines():
     for name, lines in rules.long_modules():
         assert name in LONG_MODULES, f"{name} has {lines} lines (limit {rules.MAX_MODULE_LINES})"
@@ -43,10 +95,12 @@ def test_modules_are_at_most_500_lines():
 
 
 def test_function_bodies_are_at_most_80_lines():
-    for module, function, lines in rules.long_functions():
-        key = (module, function)
-        assert key in LONG_FUNCTIONS, f"{module}.{function} has a {lines}-line body"
-        assert lines <= LONG_FUNCTIONS[key], f"{module}.{function} grew to {lines} lines"
+    found = {(module, function): lines for module, function, lines in rules.long_functions()}
+    for key, lines in found.items():
+        assert key in LONG_FUNCTIONS, f"{'.'.join(key)} has a {lines}-line body"
+        assert lines <= LONG_FUNCTIONS[key], f"{'.'.join(key)} grew to {lines} lines"
+    # A function back under the limit leaves the list.
+    assert set(LONG_FUNCTIONS) <= set(found), sorted(set(LONG_FUNCTIONS) - set(found))
 
 
 def test_private_names_stay_inside_their_modules():
