@@ -113,21 +113,6 @@ TARGETS = dict(_targets())
 # here), so this list only shrinks.
 PENDING = frozenset(
     [
-        "shapedesign.design.columns.columns_apply",
-        "shapedesign.design.columns.generate_columns",
-        "shapedesign.design.limits.design_within_limits",
-        "shapedesign.design.limits.merge_to",
-        "shapedesign.design.multi_input.independent_specs",
-        "shapedesign.design.multi_input.input_shapers",
-        "shapedesign.design.multi_input.shared_shapers",
-        "shapedesign.design.multi_program.MultiGridSolver.solve",
-        "shapedesign.design.multi_program.MultiRequirements.with_points",
-        "shapedesign.design.multi_program.multi_requirements",
-        "shapedesign.design.resources.budget_bytes",
-        "shapedesign.design.resources.check",
-        "shapedesign.design.resources.check_count",
-        "shapedesign.design.resources.estimate",
-        "shapedesign.design.resources.slot_limit",
         "shapedesign.tuning.builtins.best_named",
         "shapedesign.tuning.builtins.calibrate",
         "shapedesign.tuning.builtins.recommend",

@@ -64,6 +64,13 @@ def merge_to(shaper: Shaper, n_impulses: int) -> Shaper:
     The adjacent pair of smallest total ``|A|`` merges into one impulse at its
     amplitude-weighted time (the time of the larger one when the signs differ), so the big
     impulses that carry the cancellation keep their places.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The impulses (amplitudes, times in seconds).
+    n_impulses : int
+        Most impulses to keep (at least 1).
     """
     a, t = list(shaper.amplitudes), list(shaper.times)
     while len(a) > max(1, int(n_impulses)):
@@ -316,6 +323,15 @@ def design_within_limits(spec, backend: str | None = None, **options) -> DesignR
     See the module docstring for the search; returns a :class:`DesignResult` whose shaper
     (when there is one) loads on ``spec.firmware`` and has at most ``spec.max_impulses``
     impulses.
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem, with ``firmware`` and/or ``max_impulses`` set.
+    backend : str, optional
+        Cone-program backend; default ``spec.solver.backend``.
+    **options
+        As for :func:`shapedesign.design` (the unlimited design and the polish use them).
     """
     from ..firmware import get_target
     from ..verify import verify

@@ -57,6 +57,13 @@ def input_shapers(sol: MultiGridSolution, merge: bool) -> list[Shaper]:
     ``merge`` joins runs of adjacent grid impulses (the polish's start, :func:`.merge_runs`);
     otherwise every non-zero grid amplitude is an impulse (a sample-grid shaper). An input whose
     first impulse is late keeps the delay as a zero-amplitude impulse at 0.
+
+    Parameters
+    ----------
+    sol : MultiGridSolution
+        A multi-input grid solution (amplitudes of shape ``(J, N + 1)``).
+    merge : bool
+        Join runs of adjacent grid impulses into one impulse each.
     """
     out = []
     t = sol.times
@@ -181,6 +188,13 @@ def shared_shapers(shapers, spec):
     a gantry moved straight) the design is free to make the inputs' shapers differ a little.
     Identical shapers keep the commands in step during the move too; the mean of a group's
     amplitudes at their common times is tried, and kept when the verification still passes.
+
+    Parameters
+    ----------
+    shapers : sequence of Shaper
+        One shaper per input.
+    spec : ShaperSpec
+        The multi-input problem the shared shapers must still pass.
     """
     out = list(shapers)
     groups: dict = {}
@@ -392,6 +406,11 @@ def independent_specs(spec) -> list:
     machine (each mode it excites held to its limits by its own shaper). The independent shapers
     also meet the joint spec (``|sum_j w_j z_j| <= sum_j |w_j| |z_j|``, ``sum_j |w_j| = 1``), so
     a joint design is never longer.
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+        A multi-input problem (``inputs > 1``).
 
     Returns
     -------

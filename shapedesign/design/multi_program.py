@@ -68,12 +68,24 @@ class MultiRequirements:
         return self.weights[self.req.mode_index]
 
     def with_points(self, points) -> MultiRequirements:
-        """A copy with extra band points ``[(mode_index, frequency, damping_ratio), ...]``."""
+        """A copy with extra band points ``[(mode_index, frequency, damping_ratio), ...]``.
+
+        Parameters
+        ----------
+        points : list of (mode_index, frequency, damping_ratio)
+            Constraint points (Hz, ratio), each taking the limit of its mode.
+        """
         return replace(self, req=self.req.with_points(points))
 
 
 def multi_requirements(spec) -> MultiRequirements:
-    """Collect the requirements and input weights of a (multi-input) spec."""
+    """Collect the requirements and input weights of a (multi-input) spec.
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem (``inputs`` and each mode's ``participation``).
+    """
     weights = np.array([spec.input_weights(i) for i in range(len(spec.modes))], dtype=float)
     owner = tuple(i for i, m in enumerate(spec.modes) if m.zero_vibration)
     return MultiRequirements(requirements(spec), weights, owner)
@@ -306,6 +318,24 @@ class MultiGridSolver:
         :class:`.search.GridSolver`: solve on an active subset, add the points the solution
         violates, repeat (the answer is the full program's); ``exact=False`` stops as soon as a
         subset proves the length infeasible.
+
+        Parameters
+        ----------
+        n_steps : int
+            Grid length ``N`` (``N + 1`` slots per input).
+        dt : float
+            Grid spacing, s.
+        kind : {"minimax", "sparse"}, optional
+            Program kind (:func:`build_multi_program`); default ``"minimax"`` with a band,
+            else ``"sparse"``.
+        exact : bool
+            False: stop as soon as a subset proves the length infeasible.
+        last : (int, int), optional
+            ``(input, sign)``: hold that input's last grid amplitude away from zero.
+        zero_mask : array_like of bool, shape (J, N + 1), optional
+            Amplitudes fixed at zero.
+        level : float, optional
+            ``"sparse"`` only: band limits at ``level Vtol_k``; default ``1 - MARGIN``.
         """
         if kind is None:
             kind = "minimax" if self.mreq.req.has_band else "sparse"

@@ -109,7 +109,13 @@ class ResourceEstimate:
 
 
 def budget_bytes(spec) -> float:
-    """The memory budget of ``spec``'s design, bytes."""
+    """The memory budget of ``spec``'s design, bytes.
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem (its ``resources.memory_limit``, MB, if set).
+    """
     resources = getattr(spec, "resources", None)
     limit = getattr(resources, "memory_limit", None)
     return float(limit if limit is not None else DEFAULT_MEMORY_LIMIT_MB) * _MB
@@ -136,7 +142,13 @@ def _step_text(spec, dt) -> tuple[str, str]:
 
 
 def estimate(spec) -> ResourceEstimate:
-    """The resource estimate of ``spec``'s design (nothing is built)."""
+    """The resource estimate of ``spec``'s design (nothing is built).
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem.
+    """
     req = requirements(spec)
     dt = base_time_step(spec)
     longest, why = _longest(spec)
@@ -186,6 +198,11 @@ def estimate(spec) -> ResourceEstimate:
 def check(spec) -> ResourceEstimate:
     """:func:`estimate`, raising :class:`ResourceError` when the design would not fit.
 
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem.
+
     Raises
     ------
     ResourceError
@@ -232,6 +249,11 @@ def slot_limit(spec) -> int:
     On a grid every slot is an impulse within the amplitude bounds, and the amplitudes sum to
     one, so with ``amplitudes.min > 0`` no grid longer than ``floor(1 / min)`` slots is
     feasible: the search stops there instead of growing to its cap.
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem.
     """
     a_min = float(spec.amplitudes.min)
     if a_min <= 0:
@@ -240,7 +262,19 @@ def slot_limit(spec) -> int:
 
 
 def check_count(count, limit, what: str, advice: str) -> int:
-    """``count`` as an int, or :class:`ResourceError` naming ``what`` when over ``limit``."""
+    """``count`` as an int, or :class:`ResourceError` naming ``what`` when over ``limit``.
+
+    Parameters
+    ----------
+    count : float
+        The size to check (an infinite or NaN count is over any limit).
+    limit : int
+        The largest count allowed.
+    what : str
+        What is counted, for the message.
+    advice : str
+        What to change, for the message.
+    """
     if not math.isfinite(count) or count > limit:
         raise ResourceError(f"{what}: {count:,.0f} exceeds the limit of {limit:,}; {advice}")
     return int(count)
