@@ -1,8 +1,9 @@
 """What one design carries and how its shapers are checked.
 
 :class:`Context` holds the spec, the backend and whether to polish, and counts the polish and
-exchange work; :func:`verify_shaper` is the independent verification, :func:`violations` the
-worst points an exchange loop adds, :func:`tidy` the last clean-up of a finished shaper.
+exchange work (:class:`PolishWork`, which the multi-input designer counts too);
+:func:`verify_shaper` is the independent verification, :func:`violations` the worst points an
+exchange loop adds, :func:`tidy` the last clean-up of a finished shaper.
 """
 
 from __future__ import annotations
@@ -14,7 +15,15 @@ import numpy as np
 from ..spec import ShaperSpec
 from .extract import grid_shaper
 
-__all__ = ["Context", "verify_shaper", "violations", "tidy", "EXCHANGE_ROUNDS", "TIDY_ZERO"]
+__all__ = [
+    "PolishWork",
+    "Context",
+    "verify_shaper",
+    "violations",
+    "tidy",
+    "EXCHANGE_ROUNDS",
+    "TIDY_ZERO",
+]
 
 # Exchange rounds (worst points added, re-solved) before giving up on verification.
 EXCHANGE_ROUNDS = 10
@@ -38,17 +47,31 @@ def verify_shaper(shaper, spec):
     return verify(shaper, spec)
 
 
+@dataclass(kw_only=True)
+class PolishWork:
+    """The polish and exchange work of one design, counted for its statistics."""
+
+    polish_rounds: int = 0
+    polish_iterations: int = 0
+    exchange_points: int = 0
+
+    def counts(self) -> dict:
+        """The counters as ``DesignResult.statistics`` entries."""
+        return {
+            "polish_rounds": self.polish_rounds,
+            "polish_iterations": self.polish_iterations,
+            "exchange_points": self.exchange_points,
+        }
+
+
 @dataclass
-class Context:
+class Context(PolishWork):
     """What one design needs and counts: the spec, the backend, whether to polish."""
 
     spec: ShaperSpec
     backend: object
     backend_options: dict
     polish: bool
-    polish_rounds: int = 0
-    polish_iterations: int = 0
-    exchange_points: int = 0
 
 
 def violations(report):

@@ -35,13 +35,13 @@ def finish(ctx, solver, grid, objective):
     Parameters
     ----------
     ctx : Context
-        The design's settings: the spec, the backend and whether to polish.
+        The design's settings (``polish`` chooses the polish or the grid exchange).
     solver : GridSolver
-        The grid solver of the problem (requirements, backend, statistics).
+        The grid solver of the problem; its requirements gain any exchanged points.
     grid : GridSolution
-        A grid optimum (amplitudes on the grid ``j dt``).
+        The grid optimum to finish.
     objective : Objective or str
-        What the design minimises.
+        ``min-duration``, ``min-vibration`` or ``min-weighted-vibration``.
     """
     objective = Objective(objective)
     stats = {"grid_steps": grid.n_steps, "time_step": grid.dt, "polished": False}

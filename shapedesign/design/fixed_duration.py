@@ -23,7 +23,7 @@ def fixed_duration(ctx, spec, objective) -> Outcome:
     Parameters
     ----------
     ctx : Context
-        The design's settings: the spec, the backend and whether to polish.
+        The design's settings (backend, polish) and counters.
     spec : ShaperSpec
         The problem (with ``max_duration``).
     objective : Objective

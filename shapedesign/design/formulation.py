@@ -199,22 +199,10 @@ def build_program(
         b_ub = np.concatenate(ub_rhs)
     else:
         A_ub, b_ub = sparse.csr_matrix((0, n)), np.zeros(0)
-    head, offset, body = _cones(req, times, t_end, kind, n, index)
+    cones = _cones(req, times, t_end, kind, n, index)  # (head, offset, body)
+    # In the order of ConeProgram's fields: objective, equalities, inequalities, bounds, cones.
     program = ConeProgram(
-        q=q,
-        A_eq=A_eq,
-        b_eq=b_eq,
-        A_ub=A_ub,
-        b_ub=b_ub,
-        lower=lower,
-        upper=upper,
-        head=head,
-        offset=offset,
-        body=body,
-        times=times,
-        L=L,
-        index=index,
-        kind=kind,
+        q, A_eq, b_eq, A_ub, b_ub, lower, upper, *cones, times=times, L=L, index=index, kind=kind
     )
     return in_partial_sums(program, req) if cumulative else program
 

@@ -99,11 +99,11 @@ def sparsify(solver, sol, last_sign=0, kind=None):
     Parameters
     ----------
     solver : GridSolver
-        The grid solver of the problem (requirements, backend, statistics).
+        Runs the re-solve (requirements, backend) and counts it.
     sol : GridSolution
-        A grid solution.
+        The grid solution whose support is fixed.
     last_sign : int
-        Sign the last grid amplitude is held to (0: free).
+        Sign the last grid amplitude is held to in the re-solve (0: free).
     kind : str, optional
         Program kind of the re-solve (default: the time-optimal oracle).
     """
@@ -133,11 +133,11 @@ def prune_weighted(solver, sol, last_sign=0, tolerance=PRUNE_TOLERANCE):
     Parameters
     ----------
     solver : GridSolver
-        The grid solver of the problem (requirements, backend, statistics).
+        Runs the re-solve of each cut support.
     sol : GridSolution
-        A grid solution.
+        A weighted-vibration grid optimum.
     last_sign : int
-        Sign the last grid amplitude is held to (0: free).
+        As for :func:`sparsify`.
     tolerance : float
         Relative growth of the weighted objective allowed.
     """
@@ -186,7 +186,7 @@ def lengthen(solver, sol, last_sign, n_max):
     Parameters
     ----------
     solver : GridSolver
-        The grid solver of the problem (requirements, backend, statistics).
+        Solves each longer grid (requirements, backend, statistics).
     sol : GridSolution
         The time-optimal grid solution, infeasible once its last amplitude is held.
     last_sign : {1, -1}

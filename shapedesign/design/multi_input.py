@@ -28,9 +28,11 @@ import numpy as np
 
 from ..shaper import Shaper
 from ..verify_multi import verify_inputs
+from .context import PolishWork, violations
 from .extract import merge_runs, support
 from .formulation import MARGIN, base_time_step
 from .multi_program import MultiGridSolution, MultiGridSolver, multi_requirements
+from .outcome import Outcome, design_result
 from .result import DesignResult, DesignStatus
 from .runs import fit_bounds
 from .search import COARSE_STEPS_PER_PERIOD, max_steps, refine, shortest
@@ -98,14 +100,6 @@ def _sparsify(solver, sol, last=None):
     return again if again.status == "optimal" else sparse
 
 
-def _violations(report):
-    return [
-        (p.mode_index, p.frequency, p.damping_ratio)
-        for p in report.worst_points
-        if p.tolerance is not None and p.vibration > p.tolerance * (1.0 - 1e-7)
-    ]
-
-
 def _last_input(shapers) -> int:
     return int(np.argmax([s.duration for s in shapers]))
 
@@ -121,7 +115,7 @@ def _grid_path(ctx, solver, sol, n_max):
         report = verify_inputs(shapers, ctx.spec, simulate=False)
         if report.passed:
             return shapers, cur
-        points = _violations(report)
+        points = violations(report)
         end = max(s.duration for s in shapers)
         if damped and last is None and end < cur.duration - 1e-12:
             # The grid's end hid empty trailing slots (optimistic for damped modes): hold the
@@ -213,13 +207,10 @@ def shared_shapers(shapers, spec):
 
 
 @dataclass
-class _Context:
+class _Context(PolishWork):
     spec: object
     objective: str
     max_duration: float | None
-    polish_rounds: int = 0
-    polish_iterations: int = 0
-    exchange_points: int = 0
 
 
 def _identity_passes(spec):
@@ -350,26 +341,11 @@ def design_inputs(spec, backend_name: str, solve, options: dict, polish: bool) -
         shapers, stats, text = _time_optimal(ctx, solver, spec, polish)
     else:
         shapers, stats, text = _min_vibration(ctx, solver, spec, polish)
-    stats.update(
-        solves=solver.solves,
-        iterations=solver.iterations,
-        solver_time=solver.solver_time,
-        polish_rounds=ctx.polish_rounds,
-        polish_iterations=ctx.polish_iterations,
-        exchange_points=ctx.exchange_points,
-    )
-    stats.setdefault("polished", False)
+    stats.update(solves=solver.solves, iterations=solver.iterations, solver_time=solver.solver_time)
     if shapers is None:
         stats.pop("infeasible", None)
-        return DesignResult(
-            status=DesignStatus.INFEASIBLE,
-            shaper=None,
-            verification=None,
-            solve_time=time.perf_counter() - begin,
-            backend=backend_name,
-            message=text,
-            statistics=stats,
-        )
+        outcome = Outcome(DesignStatus.INFEASIBLE, None, None, text, stats=stats)
+        return design_result(outcome, ctx, backend_name, begin)
     shapers = shared_shapers(shapers, spec)
     report = verify_inputs(shapers, spec)
     duration = max(s.duration for s in shapers)
@@ -386,17 +362,8 @@ def design_inputs(spec, backend_name: str, solve, options: dict, polish: bool) -
     elif not report.passed:
         status = DesignStatus.VERIFICATION_FAILED
         message += "; failed: " + ", ".join(c.name for c in report.failed)
-    return DesignResult(
-        status=status,
-        shaper=shapers[0],
-        verification=report,
-        solve_time=time.perf_counter() - begin,
-        backend=backend_name,
-        message=message,
-        objective_value=value,
-        statistics=stats,
-        shapers=tuple(shapers),
-    )
+    outcome = Outcome(status, shapers[0], report, message, value, stats)
+    return design_result(outcome, ctx, backend_name, begin, shapers=tuple(shapers))
 
 
 def independent_specs(spec) -> list:

@@ -4,14 +4,15 @@ statistics and messages the designers share."""
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..shaper import Shaper
-from .result import DesignStatus
+from .result import DesignResult, DesignStatus
 
-__all__ = ["Outcome", "solve_stats", "tolerance_text", "optimal_text"]
+__all__ = ["Outcome", "design_result", "solve_stats", "tolerance_text", "optimal_text"]
 
 
 @dataclass
@@ -65,3 +66,34 @@ def optimal_text(shaper):
         The designed shaper.
     """
     return f"time-optimal shaper: {shaper.n_impulses} impulses, duration {shaper.duration:.6g} s"
+
+
+def design_result(outcome, work, backend, start, shapers=()) -> DesignResult:
+    """``outcome`` as a :class:`DesignResult`, with the polish counters and the time taken.
+
+    Parameters
+    ----------
+    outcome : Outcome
+        The design's status, shaper, report, message, value and statistics.
+    work : PolishWork
+        The design's polish and exchange counters (its context).
+    backend : str
+        Name of the backend used.
+    start : float
+        ``time.perf_counter()`` when the design began, s.
+    shapers : tuple of Shaper
+        One shaper per input (multi-input designs); empty otherwise.
+    """
+    stats = {**outcome.stats, **work.counts()}
+    stats.setdefault("polished", False)
+    return DesignResult(
+        status=outcome.status,
+        shaper=outcome.shaper,
+        verification=outcome.report,
+        solve_time=time.perf_counter() - start,
+        backend=backend,
+        message=outcome.message,
+        objective_value=outcome.objective_value,
+        statistics=stats,
+        shapers=shapers,
+    )

@@ -66,13 +66,13 @@ def polish_exchange(ctx, req, start: Shaper, objective, max_duration, keep_signs
     Parameters
     ----------
     ctx : Context
-        The design's settings: the spec, the backend and whether to polish.
+        The design's settings (``spec``) and counters; the polish budget is spent on it.
     req : Requirements
-        The problem's numbers: constraint points, zero-vibration modes, bounds.
+        Constraint points and bounds of the polish; the worst points are added to them.
     start : Shaper
         The start (its impulse count is kept).
     objective : Objective or str
-        What the design minimises.
+        What the polish minimises.
     max_duration : float or None
         Longest shaper allowed, s.
     keep_signs : bool
@@ -161,7 +161,7 @@ def polish_points(solver):
     Parameters
     ----------
     solver : GridSolver
-        The grid solver of the problem (requirements, backend, statistics).
+        The grid solver, with its requirements and the active subset of its last solve.
     """
     if solver.active is None or solver.active.size != solver.req.frequency.size:
         return solver.req
@@ -177,20 +177,18 @@ def polish_grid(ctx, req, grid, objective):
     Parameters
     ----------
     ctx : Context
-        The design's settings: the spec, the backend and whether to polish.
+        The design's settings (``spec.max_duration`` limits the polish) and counters.
     req : Requirements
-        The problem's numbers: constraint points, zero-vibration modes, bounds.
+        Constraint points (:func:`polish_points`) and bounds of the polish.
     grid : GridSolution
-        A grid optimum (amplitudes on the grid ``j dt``).
+        The grid optimum whose merged runs start the polish (``dt`` spaces a split).
     objective : Objective or str
-        What the design minimises.
+        What the polish minimises.
     """
     start = merge_runs(grid.amplitudes, grid.times)
     if start.n_impulses < 2:
         return None
-    a_lo, a_hi = req.amplitude_bounds
-    slack = 1e-6 * max(1.0, abs(a_lo), abs(a_hi))
-    if np.any(start.amplitudes > a_hi + slack) or np.any(start.amplitudes < a_lo - slack):
+    if req.outside_bounds(start.amplitudes):
         # Runs of saturated amplitudes (bang-bang, signed shapers): the optimum is spread over
         # the grid, not a few impulses, and merging it would break the bounds.
         return None

@@ -17,6 +17,9 @@ from ..objective import Objective
 
 __all__ = ["Requirements", "requirements"]
 
+# Relative slack on the amplitude bounds when judging a solution (the solvers' round-off).
+_BOUND_SLACK = 1e-6
+
 
 @dataclass(frozen=True)
 class Requirements:
@@ -58,6 +61,22 @@ class Requirements:
     @property
     def positive(self) -> bool:
         return self.amplitude_bounds[0] >= 0.0
+
+    def outside_bounds(self, amplitudes) -> bool:
+        """Whether an amplitude lies outside ``amplitude_bounds`` by more than round-off.
+
+        The slack is ``1e-6`` of the largest bound magnitude (at least 1): the solvers'
+        round-off, not a real excess.
+
+        Parameters
+        ----------
+        amplitudes : array_like
+            Impulse (or grid) amplitudes.
+        """
+        lo, hi = self.amplitude_bounds
+        slack = _BOUND_SLACK * max(1.0, abs(lo), abs(hi))
+        a = np.asarray(amplitudes, dtype=float)
+        return bool(np.any(a > hi + slack) or np.any(a < lo - slack))
 
     def subset(self, mask) -> Requirements:
         """A copy with only the band points where ``mask`` is true.

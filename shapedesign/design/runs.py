@@ -48,8 +48,6 @@ __all__ = [
     "unbounded_outcome",
 ]
 
-# Relative slack on the bounds when judging merged runs (the solvers' round-off).
-_SLACK = 1e-6
 # Time stretches of the start: a grid optimum that saturates runs is shorter than the
 # per-impulse optimum, so longer starts are also tried.
 _STRETCHES = (1.0, 1.5, 2.5)
@@ -64,14 +62,11 @@ def runs_break_bounds(grid, req) -> bool:
     Parameters
     ----------
     grid : GridSolution
-        A grid optimum (amplitudes on the grid ``j dt``).
+        The grid optimum whose runs of adjacent slots are merged.
     req : Requirements
-        The problem's numbers: constraint points, zero-vibration modes, bounds.
+        Its ``amplitude_bounds`` are the limits each merged run is held to.
     """
-    start = merge_runs(grid.amplitudes, grid.times)
-    lo, hi = req.amplitude_bounds
-    slack = _SLACK * max(1.0, abs(lo), abs(hi))
-    return bool(np.any(start.amplitudes > hi + slack) or np.any(start.amplitudes < lo - slack))
+    return req.outside_bounds(merge_runs(grid.amplitudes, grid.times).amplitudes)
 
 
 def fit_bounds(amplitudes, lo, hi):
@@ -108,9 +103,9 @@ def per_impulse_starts(grid, req):
     Parameters
     ----------
     grid : GridSolution
-        A grid optimum (amplitudes on the grid ``j dt``).
+        The grid optimum whose runs give the starts' count, signs and times.
     req : Requirements
-        The problem's numbers: constraint points, zero-vibration modes, bounds.
+        Its ``amplitude_bounds`` are fitted (and, for positive bounds, split) into.
     """
     merged = merge_runs(grid.amplitudes, grid.times)
     if merged.n_impulses < 2:
@@ -178,13 +173,13 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
     Parameters
     ----------
     ctx : Context
-        The design's settings: the spec, the backend and whether to polish.
+        The design's settings (``spec.max_duration`` limits the polish) and counters.
     req : Requirements
-        The problem's numbers: constraint points, zero-vibration modes, bounds.
+        The points and bounds the polish enforces, the bounds per impulse.
     grid : GridSolution
-        A grid optimum (amplitudes on the grid ``j dt``).
-    objective : Objective or str
-        What the design minimises.
+        The grid optimum whose runs start the polish (and set the starts' durations).
+    objective : Objective
+        ``min-duration``: the shortest result wins; otherwise the least vibration.
     polish : callable
         The exchange-loop polish, ``polish(ctx, req, start, objective, max_duration, keep_signs)``.
     """
@@ -235,11 +230,11 @@ def best_effort(ctx, req, grid, per_impulse, limit=None):
     Parameters
     ----------
     ctx : Context
-        The design's settings: the spec, the backend and whether to polish.
+        The design's settings (``spec``, ``max_duration``) and polish counters.
     req : Requirements
-        The problem's numbers: constraint points, zero-vibration modes, bounds.
+        The points and bounds of the min-vibration polish.
     grid : GridSolution
-        A grid optimum (amplitudes on the grid ``j dt``).
+        The grid optimum of the infeasible spec, whose runs start the polish.
     per_impulse : bool
         Keep each impulse's sign (per-impulse bounds).
     limit : float, optional
@@ -256,8 +251,6 @@ def best_effort(ctx, req, grid, per_impulse, limit=None):
             starts += list(alternating_starts(0.9 * limit, req))
     else:
         starts = [merge_runs(grid.amplitudes, grid.times)]
-    lo, hi = req.amplitude_bounds
-    slack = _SLACK * max(1.0, abs(lo), abs(hi))
     best = None
     for start in starts:
         if not 2 <= start.n_impulses <= MAX_POLISH_IMPULSES:
@@ -281,7 +274,7 @@ def best_effort(ctx, req, grid, per_impulse, limit=None):
             continue
         if abs(float(shaper.amplitudes.sum()) - 1.0) > 1e-6:
             continue  # IPOPT stopped short of the unity-gain constraint
-        if np.any(shaper.amplitudes > hi + slack) or np.any(shaper.amplitudes < lo - slack):
+        if req.outside_bounds(shaper.amplitudes):
             continue
         report = verify_shaper(shaper, ctx.spec)
         if best is None or report.worst_vibration < best[1].worst_vibration:
@@ -351,13 +344,13 @@ def per_impulse_outcome(ctx, solver, grid, objective):
     Parameters
     ----------
     ctx : Context
-        The design's settings and counters.
+        The design's settings and its polish counters.
     solver : GridSolver
-        The grid solver of the problem (requirements, backend, statistics).
+        Its polish points and bounds; its work goes into the statistics.
     grid : GridSolution
-        The grid optimum whose runs break the bounds.
+        The grid optimum whose runs start the per-impulse polish.
     objective : Objective
-        What the design minimises.
+        ``min-duration`` gives an :class:`Outcome`, a minimax objective the tuple.
     """
     got = polish_per_impulse(ctx, polish_points(solver), grid, objective, polish_exchange)
     if got is None:
@@ -398,11 +391,11 @@ def unbounded_outcome(ctx, solver, grid, limit, objective) -> Outcome:
     Parameters
     ----------
     ctx : Context
-        The design's settings and counters.
+        The design's settings and counters (the best-effort polish adds to them).
     solver : GridSolver
-        The grid solver of the problem (requirements, backend, statistics).
+        Bounds and points of the problem; its work goes into the statistics.
     grid : GridSolution
-        The grid optimum whose runs break the bounds.
+        The grid optimum whose runs add up past the bounds.
     limit : float
         How long the best-effort shaper may be, s.
     objective : Objective

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 from .. import solvers as backends
 from ..objective import Objective
 from .context import Context, tidy
 from .fixed_duration import fixed_duration
 from .formulation import requirements
+from .outcome import design_result
 from .result import DesignResult
 from .time_optimal import convolved, min_duration
 
@@ -103,26 +105,10 @@ def design_unlimited(spec, backend: str | None = None, **options) -> DesignResul
             out = min_duration(ctx, spec)
     else:
         out = fixed_duration(ctx, spec, Objective(spec.objective))
-    shaper, report = out.shaper, out.report
-    objective_value = out.objective_value
-    if shaper is not None:
-        shaper, report = tidy(shaper, report, spec)
-        if shaper is not out.shaper and not math.isnan(objective_value):
-            objective_value = _objective(spec, shaper)
-    stats = dict(out.stats)
-    stats.update(
-        polish_rounds=ctx.polish_rounds,
-        polish_iterations=ctx.polish_iterations,
-        exchange_points=ctx.exchange_points,
-    )
-    stats.setdefault("polished", False)
-    return DesignResult(
-        status=out.status,
-        shaper=shaper,
-        verification=report,
-        solve_time=time.perf_counter() - start,
-        backend=name,
-        message=out.message,
-        objective_value=objective_value,
-        statistics=stats,
-    )
+    if out.shaper is not None:
+        shaper, report = tidy(out.shaper, out.report, spec)
+        value = out.objective_value
+        if shaper is not out.shaper and not math.isnan(value):
+            value = _objective(spec, shaper)
+        out = replace(out, shaper=shaper, report=report, objective_value=value)
+    return design_result(out, ctx, name, start)
