@@ -39,7 +39,15 @@ __all__ = ["Polisher", "PolishResult"]
 _ATTEMPTS = (
     {"mu_init": 1e-5},
     {"mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6},
-    {"mu_init": 1e-3, "mu_strategy": "adaptive", "max_iter": 150},
+    # Bounds pushed by IPOPT's default 1e-2 move the small impulses of a start (a -1e-3 impulse
+    # of a signed start becomes -1e-2) far enough to lose the structure.
+    {
+        "mu_init": 1e-3,
+        "mu_strategy": "adaptive",
+        "max_iter": 200,
+        "bound_push": 1e-9,
+        "bound_frac": 1e-9,
+    },
 )
 # An exchange round re-solves from the previous optimum with a few points added: its primal and
 # dual solution start IPOPT next to the new optimum, which a cold start (multipliers from a
