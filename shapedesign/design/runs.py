@@ -163,9 +163,9 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
     """The best verified per-impulse polish, or ``None``.
 
     ``polish(ctx, req, start, objective, max_duration, keep_signs)`` is the exchange-loop
-    polish of :mod:`.finish`. First the grid's own runs start it (:func:`per_impulse_starts`);
-    when none of those verifies, alternating sequences of 3, 5, 7 and 9 impulses do
-    (:func:`alternating_starts`), each first spread to a feasible point by a min-vibration
+    polish of :mod:`.finish`. First the grid's own runs start it (:func:`per_impulse_starts`, in
+    turn until one verifies); when none does, alternating sequences of 3, 5, 7 and 9 impulses
+    do (:func:`alternating_starts`), each first spread to a feasible point by a min-vibration
     polish over a duration somewhat longer than the grid optimum (which, with bounds per slot,
     is a lower bound), then shortened. The shortest (``min-duration``) or least-vibration
     result that passes verification, per-impulse amplitude bounds included, wins.
@@ -187,8 +187,11 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
     limit = ctx.spec.max_duration
     for start in per_impulse_starts(grid, req):
         got = polish(ctx, req, start, objective, limit, True)
-        if got is not None and got[1].passed and objective.better(got, best):
+        if got is not None and got[1].passed:
+            # The later starts (stretched, split) are for a grid structure the first cannot
+            # settle; from a settled one they cost up to 360 IPOPT iterations each, in vain.
             best = got
+            break
     if best is not None or req.positive:
         return best
     lengths = [grid.duration * f for f in _LONGER]
