@@ -17,7 +17,7 @@ from ..solvers import bisect
 from .context import EXCHANGE_ROUNDS, TIDY_ZERO, verify_shaper, violations
 from .extract import grid_shaper, support
 
-__all__ = ["grid_exchange", "sparsify", "prune_weighted", "lengthen", "PRUNE_TOLERANCE"]
+__all__ = ["grid_exchange", "condense", "sparsify", "prune_weighted", "lengthen", "PRUNE_TOLERANCE"]
 
 # Pruning of a weighted-vibration optimum: support thresholds (relative to the largest
 # amplitude) tried in turn, and how much the weighted objective may grow for a smaller support.
@@ -71,6 +71,8 @@ def grid_exchange(ctx, solver, sol, objective):
         clean = grid_shaper(amps, sol.times, zero=TIDY_ZERO)
         report = verify_shaper(clean, spec)
         if report.passed:
+            if time_optimal:
+                return condense(ctx, solver, sol, last_sign) or (clean, report, sol)
             return clean, report, sol
         if clean.n_impulses != shaper.n_impulses:
             report = verify_shaper(shaper, spec)
@@ -87,6 +89,52 @@ def grid_exchange(ctx, solver, sol, objective):
     if report is None or report.shaper is not shaper:
         report = verify_shaper(shaper, spec)
     return shaper, report, sol
+
+
+def condense(ctx, solver, sol, last_sign=0):
+    """The same grid length with each run of adjacent impulses narrowed to two slots, or None.
+
+    A run of adjacent grid impulses of one sign is the program's picture of one impulse
+    between grid times, and the two slots around the run's centre of amplitude place such an
+    impulse as well, to first order in the time step, with fewer samples (on a 1 ms grid a
+    crane shaper's runs of 4-5 slots become pairs: 11 impulses to 6). The narrowed support is
+    re-solved; ``(shaper, report, solution)`` when it is still feasible and verifies, else
+    ``None`` (and the caller keeps the wider runs).
+
+    Parameters
+    ----------
+    ctx : Context
+        The design's settings (the spec the shaper is verified against).
+    solver : GridSolver
+        Runs the re-solve and counts it.
+    sol : GridSolution
+        A verified time-optimal grid solution.
+    last_sign : int
+        Sign the last grid amplitude is held to in the re-solve (0: free).
+    """
+    amps = sol.amplitudes
+    slots = np.flatnonzero(support(amps, 1e-6))
+    runs = np.split(slots, np.flatnonzero(np.diff(slots) > 1) + 1)
+    keep = np.zeros(amps.size, dtype=bool)
+    narrowed = False
+    for run in runs:
+        if run.size <= 2 or np.ptp(np.sign(amps[run])) != 0:
+            keep[run] = True  # already a pair, or a signed run that is not one impulse
+            continue
+        centre = float(np.dot(amps[run], run) / amps[run].sum())
+        # The grid's last slot stays an impulse (the damped normalisation, design.md §2).
+        first = amps.size - 2 if run[-1] == amps.size - 1 else int(math.floor(centre))
+        first = min(max(first, int(run[0])), int(run[-1]) - 1)
+        keep[first : first + 2] = True
+        narrowed = True
+    if not narrowed:
+        return None
+    new = solver.solve(sol.n_steps, sol.dt, last_sign=last_sign, zero_mask=~keep)
+    if not new.feasible:
+        return None
+    shaper = grid_shaper(new.amplitudes, new.times, zero=TIDY_ZERO)
+    report = verify_shaper(shaper, ctx.spec)
+    return (shaper, report, new) if report.passed else None
 
 
 def sparsify(solver, sol, last_sign=0, kind=None):
