@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import importlib
 
-from . import _spec_mode, library, spec
+from . import library
 from ._version import __version__ as __version__
 from .design import DesignResult, DesignStatus, design
 from .library import get_shaper
@@ -24,9 +24,6 @@ from .sensitivity import (
 from .shaper import Shaper
 from .spec import ShaperSpec, load_problem
 from .verify import VerificationReport, verify
-
-# The plants rooms build spec modes (modes_from) without importing the spec, which imports them.
-_spec_mode.bind(spec.Mode)
 
 # Names whose modules load scipy's ODE machinery, CasADi or compilers: imported on first use.
 # (Solvers themselves are imported inside the backends, so even `design` is light to import.)

@@ -12,15 +12,15 @@ recurrence, or a discrete model's own steps) and measures each mode's residual v
 The rooms behind it: :mod:`.realisation` (a model's state-space matrices), :mod:`.modal` (its
 poles, residues and step amplitudes: every :class:`SystemMode`), :mod:`.lti` (:class:`LTIPlant`).
 Frequencies are in Hz (``|p| / 2 pi``), damping ratios are ``-Re p / |p|``. The spec calls
-:func:`modes_from` for a problem file's ``plant``, so this module does not import the spec: it
-builds each mode from its plain fields through :func:`shapedesign._spec_mode.spec_mode`.
+:func:`modes_from` for a problem file's ``plant``; the modes are built with the spec's mode
+room alone (:mod:`shapedesign.spec.modes`, which imports no plant), so no import circle forms.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from .._spec_mode import spec_mode
+from ..spec.modes import Mode
 from .lti import LTIPlant, as_plant
 from .modal import SystemMode, system_modes
 from .realisation import state_space_of
@@ -140,9 +140,7 @@ or Plant
         raise ValueError("give a tolerance, or zero_vibration=True")
     found = system_modes(system, max_damping_ratio, min_participation)
     modes = [
-        spec_mode(**_mode_fields(m, tolerance, uncertainty, zero_vibration))
-        for m in found
-        if m.included
+        Mode(**_mode_fields(m, tolerance, uncertainty, zero_vibration)) for m in found if m.included
     ]
     return ModeList(modes, found)
 
