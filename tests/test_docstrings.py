@@ -111,23 +111,7 @@ TARGETS = dict(_targets())
 # this round by the firmware, measurement, tuning, batch, hardening and multi-input work. Each
 # is expected to fail (strictly: documenting one makes its entry fail until it is removed
 # here), so this list only shrinks.
-PENDING = frozenset(
-    [
-        "shapedesign.tuning.builtins.best_named",
-        "shapedesign.tuning.builtins.calibrate",
-        "shapedesign.tuning.builtins.recommend",
-        "shapedesign.tuning.cone.solve_grid",
-        "shapedesign.tuning.core.printer_spectrum",
-        "shapedesign.tuning.optimize.Limits.admits",
-        "shapedesign.tuning.optimize.reduce_impulses",
-        "shapedesign.tuning.report.run_tune",
-        "shapedesign.tuning.report.tune_figure",
-        "shapedesign.tuning.report.tune_table",
-        "shapedesign.tuning.score.max_accel",
-        "shapedesign.tuning.score.smoothing_rows",
-        "shapedesign.tuning.score.vibration_curve",
-    ]
-)
+PENDING = frozenset([])
 
 
 @pytest.mark.parametrize(

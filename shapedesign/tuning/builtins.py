@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
+from ..firmware import get_target
 from .score import PrinterSpectrum, max_accel, smoothing, vibrations
 
 __all__ = [
@@ -68,12 +69,6 @@ class Fit:
         """Klipper's ranking score ``smoothing * (v^1.5 + 0.2 v + 0.01)``."""
         v = self.vibrations
         return self.smoothing * (v**1.5 + 0.2 * v + 0.01)
-
-
-def _firmware():
-    from .. import firmware
-
-    return firmware
 
 
 def _lowest(target, name) -> float:
@@ -131,14 +126,44 @@ def fit_named(target, name, spectrum: PrinterSpectrum, scv=5.0, max_smoothing=No
 
 
 def calibrate(target, spectrum: PrinterSpectrum, scv=5.0, max_smoothing=None) -> list[Fit]:
-    """Every type the target's calibration tries, fitted (:func:`fit_named`)."""
-    t = _firmware().get_target(target)
+    """Every type the target's calibration tries, fitted (:func:`fit_named`).
+
+    Parameters
+    ----------
+    target : str or shapedesign.firmware.Target
+        The firmware, by name or as its target.
+    spectrum : PrinterSpectrum
+        The measured spectrum the fits are scored against.
+    scv : float
+        Square-corner velocity, mm/s.
+    max_smoothing : float, optional
+        Smoothing bound of each type's frequency scan, mm (see :func:`fit_named`).
+
+    Returns
+    -------
+    list of Fit
+        In the calibration's order (what :func:`recommend` expects).
+    """
+    t = get_target(target)
     names = CALIBRATION_TYPES.get(t.name, tuple(t.named_types))
     return [fit_named(t, n, spectrum, scv, max_smoothing) for n in names if n in t.named_types]
 
 
 def recommend(fits: list[Fit]) -> Fit:
-    """The calibration's recommendation among ``fits`` (in the calibration's order)."""
+    """The calibration's recommendation among ``fits``.
+
+    A later fit replaces the pick when its score is 20 % lower, or 5 % lower with 10 % less
+    smoothing (Klipper's rule).
+
+    Parameters
+    ----------
+    fits : list of Fit
+        The fitted types, in the calibration's order (:func:`calibrate`).
+
+    Returns
+    -------
+    Fit
+    """
     best = None
     for fit in fits:
         if (
@@ -170,12 +195,23 @@ def best_named(target, spectrum: PrinterSpectrum, max_smoothing: float, scv=5.0)
     0.3) finds the best point of each type; Nelder-Mead then refines it, and only refined
     points that meet the bound count.
 
+    Parameters
+    ----------
+    target : str or shapedesign.firmware.Target
+        The firmware, by name or as its target; its named types are searched.
+    spectrum : PrinterSpectrum
+        The measured spectrum the shapers are scored against.
+    max_smoothing : float
+        Smoothing bound, mm.
+    scv : float
+        Square-corner velocity, mm/s.
+
     Returns
     -------
     Fit or None
         ``None`` when no named shaper of the target meets ``max_smoothing``.
     """
-    t = _firmware().get_target(target)
+    t = get_target(target)
     best = None
     for name, nt in t.named_types.items():
         z_lo, z_hi = nt.damping_range

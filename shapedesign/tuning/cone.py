@@ -149,6 +149,7 @@ def solve_grid(
     Parameters
     ----------
     spectrum : PrinterSpectrum
+        The measured spectrum the score weighs.
     times : array_like, shape (n,)
         Grid times in s, from 0, increasing; the last is the shaper's last impulse.
     centroid_index : int
@@ -157,6 +158,8 @@ def solve_grid(
         Smoothing bound in mm (both corner offsets).
     scv : float
         Square-corner velocity, mm/s.
+    last_amplitude : float
+        Least amplitude of the last grid slot (see :data:`LAST_AMPLITUDE`).
     backend : str
         Cone backend name (:mod:`shapedesign.solvers`).
     objective : {"vibrations", "smoothing"}

@@ -120,6 +120,16 @@ def vibration_curve(shaper, frequencies, damping_ratios=TEST_DAMPING_RATIOS) -> 
 
     A bin at 0 Hz passes everything (``V = 1``); the sensitivity function needs ``f > 0``.
 
+    Parameters
+    ----------
+    shaper : Shaper
+        Normalised to unit sum first.
+    frequencies : array_like, shape (n,)
+        Hz (0 allowed).
+    damping_ratios : sequence of float
+        The plant damping ratios the worst is taken over (default: the calibration's test
+        ratios 0.075, 0.1 and 0.15).
+
     Returns
     -------
     ndarray, shape (len(frequencies),)
@@ -166,6 +176,17 @@ def smoothing_rows(times, centroid, accel=SMOOTHING_ACCEL, scv=5.0):
     ``sum A_i accel/2 d_i^2``, with ``d_i = t_i - centroid``. With the centroid fixed both are
     linear in the amplitudes — what makes the design a cone program.
 
+    Parameters
+    ----------
+    times : array_like, shape (n,)
+        Impulse times, s.
+    centroid : float
+        The amplitude-weighted mean time, s.
+    accel : float
+        Acceleration in mm/s² (the calibration uses 5000).
+    scv : float
+        Square-corner velocity in mm/s.
+
     Returns
     -------
     r90, r180 : ndarray, shape (n,)
@@ -204,6 +225,20 @@ def max_accel(shaper, scv=5.0, target=TARGET_SMOOTHING) -> float:
     """Largest acceleration (mm/s²) at which the smoothing stays at or below ``target`` mm.
 
     Smoothing increases with acceleration, so a root bracket is searched then bisected.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        Normalised to unit sum first.
+    scv : float
+        Square-corner velocity in mm/s.
+    target : float
+        Smoothing allowed, mm (the calibration's 0.12).
+
+    Returns
+    -------
+    float
+        mm/s²: 0 when even a tiny acceleration exceeds ``target``, ``inf`` when none does.
     """
 
     def excess(accel):
