@@ -9,6 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .._blas import blas_threads
+from ..firmware import emit, get_target, parse
+from ..firmware.base import FirmwareLimitError
+from ..measure.read import PowerSpectrum, TimeResponse, read_measurement
 from ..shaper import Shaper
 from .builtins import Fit, best_named, calibrate, recommend
 from .optimize import Limits, design_shaper
@@ -78,6 +82,14 @@ class Candidate:
         return out
 
 
+def _of_best(name: str, empty=None) -> property:
+    """A read-only property: the best candidate's ``name``, or ``empty`` without one."""
+    return property(
+        lambda self: empty if self.best is None else getattr(self.best, name),
+        doc=f"The best candidate's ``{name}`` (``{empty!r}`` when there is none).",
+    )
+
+
 @dataclass(frozen=True)
 class TuneResult:
     """What :func:`tune` found.
@@ -117,25 +129,11 @@ class TuneResult:
     extra: dict = field(default_factory=dict)
 
     # The public contract (design.md §3) reads the best candidate's figures off the result.
-    @property
-    def shaper(self):
-        return None if self.best is None else self.best.shaper
-
-    @property
-    def vibrations(self):
-        return None if self.best is None else self.best.vibrations
-
-    @property
-    def smoothing(self):
-        return None if self.best is None else self.best.smoothing
-
-    @property
-    def max_accel(self):
-        return None if self.best is None else self.best.max_accel
-
-    @property
-    def config(self):
-        return "" if self.best is None else self.best.config
+    shaper = _of_best("shaper")
+    vibrations = _of_best("vibrations")
+    smoothing = _of_best("smoothing")
+    max_accel = _of_best("max_accel")
+    config = _of_best("config", empty="")
 
     def to_dict(self) -> dict:
         """JSON-ready: ``shaper``, ``vibrations``, ``smoothing``, ``max_accel``, ``firmware``,
@@ -162,9 +160,27 @@ class TuneResult:
 
 
 def printer_spectrum(data, axis: str = "xyz") -> tuple[PrinterSpectrum, str]:
-    """A :class:`PrinterSpectrum` from a path, a measurement or ``(frequencies, psd)``."""
-    from ..measure import PowerSpectrum, TimeResponse, read_measurement
+    """A :class:`PrinterSpectrum` from a path, a measurement or ``(frequencies, psd)``.
 
+    Parameters
+    ----------
+    data : str, os.PathLike, PowerSpectrum, PrinterSpectrum or (frequencies, psd)
+        A measurement file (:func:`shapedesign.measure.read_measurement`), a measurement read
+        already, or a spectrum in Hz and (mm/s²)²/Hz.
+    axis : {"xyz", "x", "y", "z"}
+        Series of a measurement with several (``xyz``: the sum of the three).
+
+    Returns
+    -------
+    spectrum : PrinterSpectrum
+    source : str
+        The measurement's file, or ``""``.
+
+    Raises
+    ------
+    TuneError, shapedesign.measure.MeasurementError
+        For a time response, a missing series or data that is no spectrum.
+    """
     source = ""
     if isinstance(data, (str, Path)):
         source = str(data)
@@ -196,8 +212,6 @@ def _config_axis(source: str, axis: str) -> str:
 
 
 def _candidate(shaper, spectrum, scv, target, axis, name, kind, fit=None) -> Candidate:
-    from ..firmware import FirmwareLimitError, emit, parse
-
     try:
         config = emit(shaper, target, axis)
         executed = parse(config, target, axis)
@@ -264,8 +278,6 @@ def tune(
     >>> r = sd.tune("problems/data/ender3_x.csv", firmware="kalico")  # doctest: +SKIP
     >>> r.vibrations, r.smoothing, r.config  # doctest: +SKIP
     """
-    from .._blas import blas_threads
-
     # One BLAS thread: these programs are small and dense, and worker threads only fight
     # the solvers on a busy machine (measured 10x slower SVDs and solves with the default).
     with blas_threads(1):
@@ -273,12 +285,10 @@ def tune(
 
 
 def _tune(data, firmware, max_smoothing, scv, axis, progress) -> TuneResult:
-    from .. import firmware as fw
-
     start = time.perf_counter()
     say = progress or (lambda text: None)
     try:
-        target = fw.get_target(firmware)
+        target = get_target(firmware)
     except ValueError as exc:
         raise TuneError(f"firmware: {exc}") from None
     if axis not in ("x", "y", "z", "xyz"):

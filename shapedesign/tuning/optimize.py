@@ -15,17 +15,19 @@ Three steps (design.md §2, applied to the printer score of :mod:`.score`):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+from scipy.optimize import brentq
 
 from ..design.extract import merge_runs
+from ..library import ei, ei2, mzv, zv
 from ..shaper import Shaper
 from . import cone
+from .limits import DEFAULT_LIMITS, Limits
 from .polish import polish
 from .score import SMOOTHING_ACCEL, PrinterSpectrum, smoothing, vibrations
 
 __all__ = ["Limits", "design_shaper", "reduce_impulses"]
+
 
 # Coarse grid step (s): 12 steps per period at the score's top bin (200 Hz); the polish frees
 # the times afterwards, so a finer grid buys little and costs much (measured 10x per halving).
@@ -45,37 +47,23 @@ _MERGE_ZERO = 1e-3
 _SLACK = 1e-9
 
 
-@dataclass(frozen=True)
-class Limits:
-    """What a firmware's custom shaper may hold.
-
-    Attributes
-    ----------
-    max_impulses : int
-    max_duration : float
-        Longest shaper, s.
-    min_amplitude : float
-        Smallest impulse amplitude.
-    """
-
-    max_impulses: int = 25
-    max_duration: float = 0.2
-    min_amplitude: float = 1e-3
-
-    def admits(self, shaper: Shaper) -> bool:
-        """True when ``shaper`` fits: count, duration and amplitudes."""
-        return bool(
-            shaper.n_impulses <= self.max_impulses
-            and shaper.duration <= self.max_duration + 1e-12
-            and np.all(shaper.amplitudes >= self.min_amplitude - 1e-12)
-        )
-
-
 def reduce_impulses(shaper: Shaper, count: int) -> Shaper:
     """Merge neighbours until ``count`` impulses remain.
 
     Each step merges the adjacent pair with the smallest ``gap * lighter amplitude`` into one
     impulse at their amplitude-weighted time, which keeps the sum and the centroid.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The impulses to merge (positive amplitudes).
+    count : int
+        Impulses to keep (at least one).
+
+    Returns
+    -------
+    Shaper
+        Starting at time 0, with ``shaper``'s name.
     """
     a, t = list(shaper.amplitudes), list(shaper.times)
     while len(a) > max(count, 1):
@@ -124,12 +112,8 @@ def _family_seeds(max_smoothing, scv, limits):
     frequency (found by root bracketing); as seeds they make the design never worse than the
     closed forms at the same smoothing.
     """
-    from scipy.optimize import brentq
-
-    from .. import library
-
     seeds = []
-    for family in (library.zv, library.mzv, library.ei, library.ei2):
+    for family in (zv, mzv, ei, ei2):
 
         def gap(log_f, family=family):
             return smoothing(family(float(np.exp(log_f)), 0.1), scv=scv) - max_smoothing
@@ -156,7 +140,7 @@ def _evaluate(shaper, spectrum, max_smoothing, scv, limits):
 def design_shaper(
     spectrum: PrinterSpectrum,
     max_smoothing: float,
-    limits: Limits = Limits(),
+    limits: Limits = DEFAULT_LIMITS,
     scv: float = 5.0,
     starts=(),
     backend: str = "clarabel",
@@ -219,12 +203,4 @@ def design_shaper(
 def _polish(spectrum, seed, max_smoothing, scv, limits, objective):
     if seed.n_impulses < 2:
         return None
-    return polish(
-        spectrum,
-        seed,
-        max_smoothing,
-        scv=scv,
-        max_duration=limits.max_duration,
-        min_amplitude=limits.min_amplitude,
-        objective=objective,
-    )
+    return polish(spectrum, seed, max_smoothing, scv=scv, limits=limits, objective=objective)

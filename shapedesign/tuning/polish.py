@@ -19,6 +19,7 @@ import numpy as np
 
 from ..shaper import Shaper
 from .cone import LAST_AMPLITUDE, ZERO_MARGIN
+from .limits import DEFAULT_LIMITS, Limits
 from .score import SMOOTHING_ACCEL, PrinterSpectrum, vibration_curve, vibrations
 
 __all__ = ["polish"]
@@ -62,8 +63,7 @@ def polish(
     start: Shaper,
     max_smoothing: float,
     scv: float = 5.0,
-    max_duration: float = 0.2,
-    min_amplitude: float = 1e-3,
+    limits: Limits = DEFAULT_LIMITS,
     last_amplitude: float = LAST_AMPLITUDE,
     objective: str = "vibrations",
 ):
@@ -78,10 +78,9 @@ def polish(
         Bound on both corner offsets, mm (for ``objective="vibrations"``).
     scv : float
         Square-corner velocity, mm/s.
-    max_duration : float
-        Longest shaper the firmware takes, s.
-    min_amplitude : float
-        Smallest amplitude of an impulse.
+    limits : Limits
+        The firmware's limits: the longest shaper (s) and the smallest amplitude it takes (the
+        impulse count is ``start``'s).
     last_amplitude : float
         Smallest amplitude of the last impulse (see :data:`.cone.LAST_AMPLITUDE`).
     objective : {"vibrations", "smoothing"}
@@ -157,9 +156,10 @@ def polish(
     )
     u0, w0 = _start_excess(unit, spectrum)
     x0 = np.r_[unit.amplitudes, unit.times[1:], u0, w0, max_smoothing]
-    lbx = np.r_[np.full(n, min_amplitude), np.zeros(n - 1), np.zeros(n_k * n_z), 0.0, 0.0]
-    lbx[n - 1] = max(min_amplitude, min(last_amplitude, unit.amplitudes[-1]))
-    ubx = np.r_[np.ones(n), np.full(n - 1, max_duration), np.full(n_k * n_z + 2, np.inf)]
+    low = limits.min_amplitude
+    lbx = np.r_[np.full(n, low), np.zeros(n - 1), np.zeros(n_k * n_z), 0.0, 0.0]
+    lbx[n - 1] = max(low, min(last_amplitude, unit.amplitudes[-1]))
+    ubx = np.r_[np.ones(n), np.full(n - 1, limits.max_duration), np.full(n_k * n_z + 2, np.inf)]
     sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     # IPOPT's last iterate is judged by the score itself (an iteration limit on a degenerate
     # optimum still leaves a good point); the caller keeps it only if it beats the start.
