@@ -23,6 +23,7 @@ __all__ = [
     "plot_design",
     "plot_command",
     "plot_inputs",
+    "plot_tune",
 ]
 
 SURFACE_KINDS = ("heatmap", "surface")
@@ -372,5 +373,57 @@ def plot_inputs(shapers, spec, frequencies, curves):
     ax_a.axhline(0.0, color="0.5", linewidth=0.6)
     ax_a.set(xlabel="Time (s)", ylabel="Amplitude")
     ax_a.legend()
+    fig.tight_layout()
+    return fig
+
+
+def plot_tune(result, frequencies, curves):
+    """A printer tune: the spectrum the calibration scores against, each candidate over it.
+
+    Left axis: the calibration PSD (divided by ``f + 0.1``, rolled off below 10 Hz) and its
+    threshold; right axis: each shaper's residual vibration, worst over the test damping
+    ratios, the designed shaper drawn bold — the layout of Klipper's ``calibrate_shaper.py``
+    graph.
+
+    Parameters
+    ----------
+    result : shapedesign.tuning.TuneResult
+        The tune (spectrum, candidates with their figures, firmware, bound, axis, source).
+    frequencies : ndarray, shape (n,)
+        Hz, from :func:`shapedesign.tuning.report.tune_curves`.
+    curves : sequence of ndarray, shape (n,)
+        Each candidate's vibration at ``frequencies``, in the order of ``result.candidates``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    sp = result.spectrum
+    fig, ax = plt.subplots(figsize=(10, 5.5))
+    ax.plot(sp.frequencies, sp.weights, color="black", lw=2, label=f"PSD ({result.axis})")
+    ax.axhline(sp.threshold, color="grey", ls=":", lw=1, label="threshold (max / 20)")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("power spectral density / (f + 0.1)")
+    ax.set_xlim(0, float(sp.frequencies.max()))
+    right = ax.twinx()
+    for c, v in zip(result.candidates, curves, strict=True):
+        designed = c.kind == "designed"
+        right.plot(
+            frequencies,
+            v,
+            lw=2.2 if designed else 1.0,
+            ls="-" if designed else "--",
+            label=f"{c.name}: vibr {100 * c.vibrations:.2f} %, sm {c.smoothing:.3f}, "
+            f"accel<={c.max_accel:.0f}",
+        )
+    right.set_ylabel("shaper vibration (worst over damping)")
+    right.set_ylim(0, 1.05)
+    lines = ax.get_legend_handles_labels()
+    more = right.get_legend_handles_labels()
+    ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=8, loc="upper right")
+    name = result.source.rsplit("/", 1)[-1] or "spectrum"
+    ax.set_title(f"{name}: {result.firmware} shapers at smoothing <= {result.max_smoothing:.3f} mm")
     fig.tight_layout()
     return fig

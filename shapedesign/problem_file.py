@@ -42,6 +42,8 @@ class ProblemError(ValueError):
 
     Attributes
     ----------
+    message : str
+        What is wrong, without the file and field.
     path : str or None
         Problem file.
     field : str or None
@@ -51,6 +53,7 @@ class ProblemError(ValueError):
     """
 
     def __init__(self, message: str, path=None, field=None, line=None):
+        self.message = message
         self.path = None if path is None else str(path)
         self.field = field
         self.line = line

@@ -58,7 +58,7 @@ def test_schema_prints_and_writes(tmp_path):
     assert json.loads(out.read_text()) == schema
     command = json.loads(run("schema", "--kind", "command").stdout)
     assert {"plant", "distance", "u_max", "robust_derivatives"} <= set(command["properties"])
-    assert_bad_input(run("schema", "--kind", "plant"), "--kind plant", "shaper or command")
+    assert_bad_input(run("schema", "--kind", "plant"), "--kind plant", "shaper, command or tune")
 
 
 def test_shaper_prints_and_writes_library_shaper(tmp_path):
@@ -365,7 +365,7 @@ def test_solve_plot_is_a_png_and_a_failed_plot_leaves_no_files(tmp_path, monkeyp
 def test_command_problem_bad_input(tmp_path):
     base = "kind: command\nplant: {type: two_mass, m1: 1, m2: 1, k: 1}\ndistance: 1\nu_max: 1\n"
     cases = [
-        (base.replace("command", "comand"), [":1: kind", "'shaper' (the default) or 'command'"]),
+        (base.replace("command", "comand"), [":1: kind", "'command' or 'tune'"]),
         (base.replace("two_mass", "three_mass"), [":2: plant", "two_mass, spring_mass or crane"]),
         (base.replace("k: 1", "k: -1"), [":2: plant.k", "greater than 0"]),
         (base.replace("u_max: 1\n", ""), ["u_max", "required field is missing"]),

@@ -26,7 +26,7 @@ from .._version import __version__
 from .errors import EXIT_FAILED, EXIT_OK, InputError, guard
 from .inputs import find_problems_dir, load_input_shapers, load_shaper_file, shaper_format
 from .kinds import KINDS, load_problem_file, load_shaper_problem, solve_with_progress
-from .output import emit, err, out, output_plan, plot_formats, use_agg, write_outputs
+from .output import emit, err, out, output_plan, plot_formats, write_outputs, write_result
 from .reports import impulse_table, print_shapers, print_verification
 
 __all__ = ["app", "main", "InputError", "find_problems_dir"]
@@ -67,7 +67,7 @@ def solve(
     ] = None,
     debug: Debug = False,
 ):
-    """Solve the problem a file describes (a shaper, or a command), verify it and report."""
+    """Solve the problem a file describes (a shaper, a command or a printer tune) and report."""
     with guard(debug):
         plan, to = output_plan(
             [problem], json=("--json", json_out), plot=("--plot", plot, plot_formats())
@@ -75,29 +75,12 @@ def solve(
         kind, spec = load_problem_file(problem, plan)
         if backend is not None:
             spec = kind.with_backend(spec, _known_backend(backend))
-        if memory_limit is not None and kind.name != "command":
-            spec = _with_memory_limit(spec, memory_limit)
+        if memory_limit is not None:
+            spec = kind.with_memory_limit(spec, memory_limit)
         result = solve_with_progress(kind, spec, problem, backend)
         kind.report(result, spec, problem)
-        # Build everything first, then write all or nothing: a plot that fails leaves no JSON.
-        data = None if json_out is None else kind.to_dict(result, spec, problem)
-        figure = None
-        if plot is not None:
-            use_agg()
-            figure = kind.figure(result, spec)
-        write_outputs(plan, (to["json"], data), (to["plot"], figure))
-        if plot is not None and figure is None:
-            err.print(f"no {kind.name} to plot; {plot} not written")
+        write_result(kind, result, spec, problem, plan, to)
         raise typer.Exit(EXIT_OK if kind.succeeded(result) else EXIT_FAILED)
-
-
-def _with_memory_limit(spec, memory_limit: float):
-    import math
-
-    if not math.isfinite(memory_limit) or memory_limit <= 0:
-        raise InputError(f"--memory-limit {memory_limit:g}: expected a positive number of MB")
-    limited = spec.resources.model_copy(update={"memory_limit": float(memory_limit)})
-    return spec.model_copy(update={"resources": limited})
 
 
 def _known_backend(name: str) -> str:
@@ -228,7 +211,7 @@ def list_all(debug: Debug = False):
             table = Table(title=f"Problems in {folder}")
             for col in ("file", "name", "objective", "modes (Hz)"):
                 table.add_column(col, overflow="fold")
-            paths = sorted(folder.glob("*.yaml")) + sorted(folder.glob("commands/*.yaml"))
+            paths = [p for k in KINDS.values() for p in sorted((folder / k.folder).glob("*.yaml"))]
             for path in paths:
                 shown = str(path.relative_to(folder))
                 try:
@@ -263,14 +246,15 @@ def list_all(debug: Debug = False):
 @app.command()
 def schema(
     output: Annotated[Path | None, typer.Option("--output", "-o", help="Write here.")] = None,
-    kind: Annotated[str, typer.Option(help="Problem kind: shaper or command.")] = "shaper",
+    kind: Annotated[str, typer.Option(help="Problem kind: shaper, command or tune.")] = "shaper",
     debug: Debug = False,
 ):
     """Print the JSON Schema of a problem file (for editor completion)."""
     with guard(debug):
         plan, to = output_plan(output=("--output", output))
         if kind not in KINDS:
-            raise InputError(f"--kind {kind}: expected {' or '.join(KINDS)}")
+            *others, last = KINDS
+            raise InputError(f"--kind {kind}: expected {', '.join(others)} or {last}")
         data = KINDS[kind].schema()
         text = json.dumps(data, indent=2) + "\n"
         emit(text, plan, to["output"])

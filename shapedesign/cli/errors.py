@@ -26,7 +26,20 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
 class InputError(ValueError):
-    """Bad input to a command: the message already names the file or option and the field."""
+    """Bad input to a command: the message already names the file or option and the field.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and what was expected.
+    field : str, optional
+        The problem-file field to blame, when the message does not name it yet (the command
+        names it with the file: ``problem.yaml: field measurement: ...``).
+    """
+
+    def __init__(self, message: str, field: str | None = None):
+        super().__init__(message)
+        self.field = field
 
 
 @contextlib.contextmanager

@@ -1,9 +1,12 @@
-"""Problem kinds: one handler per ``kind`` a problem file can declare.
+"""Problem kinds: one handler per ``kind`` a problem file can declare, and their registry.
 
-A handler knows how to ``parse`` its kind's YAML, ``solve`` the problem, ``report`` the result
-on the console, give the result's JSON (``to_dict``) and its ``figure``. The kind is read once
-from the file's ``kind`` field (``shaper`` when absent) by :func:`load_problem_file`, and
-:func:`register_kind` lets another kind plug in.
+Each handler (a :class:`~shapedesign.cli.problem_kind.ProblemKind`) knows how to ``parse`` its
+kind's YAML, ``solve`` the problem, ``report`` the result on the console, give the result's JSON
+(``to_dict``) and its ``figure`` (:func:`~shapedesign.cli.output.write_result` writes them).
+The kinds: ``shaper`` (:class:`ShaperKind`, the default), ``command`` (:class:`CommandKind`)
+and ``tune`` (:class:`TuneKind`, also behind ``shapedesign tune``). The kind is read once from
+the file's ``kind`` field by :func:`load_problem_file`; :func:`register_kind` lets another kind
+plug in.
 """
 
 from __future__ import annotations
@@ -13,146 +16,18 @@ from pathlib import Path
 from .errors import InputError
 from .inputs import problem_path
 from .output import err, out
+from .problem_kind import ProblemKind
 from .reports import print_command, print_shapers, print_verification, status_text
 
 __all__ = [
     "ProblemKind",
     "ShaperKind",
     "CommandKind",
+    "TuneKind",
     "KINDS",
     "register_kind",
     "load_problem_file",
 ]
-
-
-class ProblemKind:
-    """What the command line does with one kind of problem file (subclass and register it).
-
-    Attributes
-    ----------
-    name : str
-        The ``kind`` value in the YAML file.
-    summary : str
-        What a problem of this kind asks for (``shapedesign list``).
-    verb : str
-        Progress line while solving (``"designing"``).
-    """
-
-    name = ""
-    summary = ""
-    verb = "solving"
-
-    def parse(self, data: dict, path: Path, node):
-        """The validated spec of a parsed YAML mapping (``ProblemError`` naming the field).
-
-        Parameters
-        ----------
-        data : dict
-            The parsed YAML.
-        path : Path
-            The file, for messages.
-        node : yaml.Node
-            The YAML node tree, for line numbers.
-        """
-        raise NotImplementedError
-
-    def schema(self) -> dict:
-        """JSON Schema of this kind's problem files."""
-        raise NotImplementedError
-
-    def solve(self, spec):
-        """Solve the problem; raise :class:`InputError` for a spec the solver cannot use.
-
-        Parameters
-        ----------
-        spec : pydantic model
-            What :meth:`parse` returned.
-        """
-        raise NotImplementedError
-
-    def report(self, result, spec, source: Path) -> None:
-        """Print the readable report of ``result``.
-
-        Parameters
-        ----------
-        result : object
-            What :meth:`solve` returned.
-        spec : pydantic model
-            The problem.
-        source : Path
-            The problem file.
-        """
-        raise NotImplementedError
-
-    def succeeded(self, result) -> bool:
-        """Whether ``result`` is a success (exit 0) rather than a failure status (exit 1).
-
-        Parameters
-        ----------
-        result : object
-            What :meth:`solve` returned.
-        """
-        return bool(result.success)
-
-    def figure(self, result, spec):
-        """The result's figure, or ``None`` when there is nothing to draw.
-
-        Parameters
-        ----------
-        result : object
-            The solved problem, whose data the figure draws.
-        spec : pydantic model
-            The problem (bands, targets, names for the figure).
-        """
-        return None
-
-    def describe(self, spec) -> tuple[str, str]:
-        """``(objective, modes)`` columns of ``shapedesign list``.
-
-        Parameters
-        ----------
-        spec : pydantic model
-            The problem.
-        """
-        return self.summary, "-"
-
-    def to_dict(self, result, spec, source: Path | None = None) -> dict:
-        """The JSON written by ``solve --json``: the result's own JSON with the spec echoed.
-
-        Parameters
-        ----------
-        result : object
-            What :meth:`solve` returned; its ``to_dict()`` is the body.
-        spec : pydantic model
-            The problem, echoed under ``problem.spec``.
-        source : Path, optional
-            The problem file, echoed under ``problem.path``.
-        """
-        from .._version import __version__
-
-        return {
-            "shapedesign_version": __version__,
-            "kind": self.name,
-            **result.to_dict(),
-            "problem": {
-                "path": None if source is None else str(source),
-                "spec": spec.model_dump(mode="json"),
-            },
-        }
-
-    def with_backend(self, spec, backend: str):
-        """``spec`` with its ``solver.backend`` replaced.
-
-        Parameters
-        ----------
-        spec : pydantic model
-            The problem.
-        backend : str
-            A registered backend name (:func:`shapedesign.solvers.available`).
-        """
-        return spec.model_copy(
-            update={"solver": spec.solver.model_copy(update={"backend": backend})}
-        )
 
 
 class ShaperKind(ProblemKind):
@@ -161,18 +36,14 @@ class ShaperKind(ProblemKind):
     name = "shaper"
     summary = "input shaper"
     verb = "designing"
+    spec_source = ("shapedesign.spec", "ShaperSpec", "parse_problem")
 
-    def parse(self, data, path, node):  # noqa: D102 - documented on ProblemKind
-        from ..spec import parse_problem
+    def inputs(self, spec, path):  # noqa: D102 - documented on ProblemKind
+        from ..spec import referenced_files
 
-        return parse_problem(data, path=path, node=node)
+        return referenced_files(path)
 
-    def schema(self):  # noqa: D102
-        from ..spec import problem_schema
-
-        return problem_schema()
-
-    def solve(self, spec):  # noqa: D102
+    def solve(self, spec, progress=None):  # noqa: D102
         from ..design import design
 
         try:
@@ -223,24 +94,24 @@ class ShaperKind(ProblemKind):
         )
         return spec.objective, bands or "spectrum"
 
+    def with_memory_limit(self, spec, memory_limit):  # noqa: D102
+        import math
+
+        if not math.isfinite(memory_limit) or memory_limit <= 0:
+            raise InputError(f"--memory-limit {memory_limit:g}: expected a positive number of MB")
+        limited = spec.resources.model_copy(update={"memory_limit": float(memory_limit)})
+        return spec.model_copy(update={"resources": limited})
+
 
 class CommandKind(ProblemKind):
     """``kind: command``: a time-optimal rest-to-rest command for a plant."""
 
     name = "command"
     summary = "time-optimal command"
+    folder = "commands"
+    spec_source = ("shapedesign.command_spec", "CommandSpec", "parse_command_problem")
 
-    def parse(self, data, path, node):  # noqa: D102
-        from ..command_spec import parse_command_problem
-
-        return parse_command_problem(data, path=path, node=node)
-
-    def schema(self):  # noqa: D102
-        from ..command_spec import CommandSpec
-
-        return CommandSpec.model_json_schema()
-
-    def solve(self, spec):  # noqa: D102
+    def solve(self, spec, progress=None):  # noqa: D102
         from ..command_spec import solve_command
 
         try:
@@ -280,6 +151,76 @@ class CommandKind(ProblemKind):
         return self.summary, f"plant {spec.plant.type.replace('_', '-')}"
 
 
+class TuneKind(ProblemKind):
+    """``kind: tune``: the best shaper a printer firmware loads for a measured spectrum."""
+
+    name = "tune"
+    summary = "printer tune"
+    verb = "tuning"
+    folder = "tunes"
+    spec_source = ("shapedesign.tuning.problem", "TuneSpec", "parse_tune_problem")
+
+    def from_options(self, data, firmware, max_smoothing=None, scv=5.0, axis="xyz"):
+        """The spec of ``shapedesign tune``'s arguments; :class:`InputError` names the option.
+
+        Parameters
+        ----------
+        data : str or Path
+            The measurement file (the ``DATA`` argument).
+        firmware, max_smoothing, scv, axis
+            The options, as :class:`~shapedesign.tuning.problem.TuneSpec` fields.
+        """
+        from pydantic import ValidationError
+
+        from ..problem_file import problem_error
+        from ..tuning.problem import TuneSpec
+
+        options = {"firmware": firmware, "max_smoothing": max_smoothing, "scv": scv}
+        options.update(axis=axis, measurement=str(data))
+        try:
+            return TuneSpec(kind="tune", **options)
+        except ValidationError as exc:
+            problem = problem_error(exc)
+            field = problem.field or "measurement"
+            option = "DATA" if field == "measurement" else f"--{field.replace('_', '-')}"
+            raise InputError(f"{option} {options.get(field)}: {problem.message}") from None
+
+    def inputs(self, spec, path):  # noqa: D102
+        return [Path(spec.measurement)]
+
+    def solve(self, spec, progress=None):  # noqa: D102
+        from ..measure import MeasurementError
+        from ..tuning import TuneError
+        from ..tuning.problem import solve_tune
+
+        try:
+            return solve_tune(spec, progress)
+        except (MeasurementError, TuneError) as exc:
+            # The fields were validated on parsing: what is left is the measurement's content.
+            raise InputError(str(exc), field="measurement") from None
+
+    def report(self, result, spec, source):  # noqa: D102
+        from ..tuning.report import print_tune
+
+        if source is not None:
+            title = f"problem {source} ({spec.name or 'unnamed'}): tune for {spec.firmware}"
+            out.print(title, markup=False)
+            if spec.description:
+                out.print(f"  {spec.description}", markup=False)
+        print_tune(result, out, err)
+
+    def figure(self, result, spec):  # noqa: D102
+        from ..tuning.report import tune_figure
+
+        return tune_figure(result)
+
+    def describe(self, spec):  # noqa: D102
+        return f"{self.summary} ({spec.firmware})", f"measured: {Path(spec.measurement).name}"
+
+    def with_backend(self, spec, backend):  # noqa: D102
+        raise InputError(f"--backend {backend}: a tune problem has no solver choice")
+
+
 #: The registered kinds by their ``kind`` value.
 KINDS: dict[str, ProblemKind] = {}
 
@@ -299,6 +240,7 @@ def register_kind(kind: ProblemKind) -> None:
 
 register_kind(ShaperKind())
 register_kind(CommandKind())
+register_kind(TuneKind())
 
 
 def load_problem_file(path: Path, plan=None):
@@ -340,7 +282,7 @@ def load_problem_file(path: Path, plan=None):
         line = node_line(node, ("kind",))
         raise ProblemError(f"expected {expected}", path=path, field="kind", line=line)
     spec = kind.parse(data, path, node)
-    _read_too(path, plan)
+    _read_too(kind.inputs(spec, path), plan)
     return kind, spec
 
 
@@ -361,11 +303,11 @@ def solve_with_progress(kind: ProblemKind, spec, source: Path, backend: str | No
     backend : str, optional
         The ``--backend`` option, when given.
     """
-    with err.status(f"{kind.verb} {source.name} ...", spinner="dots"):
+    with err.status(f"{kind.verb} {source.name} ...", spinner="dots") as status:
         try:
-            return kind.solve(spec)
+            return kind.solve(spec, progress=status.update)
         except InputError as exc:
-            text = str(exc)
+            text = str(exc) if exc.field is None else f"field {exc.field}: {exc}"
             if kind.name == "shaper" and text.startswith("backend"):
                 if backend is not None:
                     raise InputError(f"--backend {backend}: {source}: {text}") from exc
@@ -387,15 +329,13 @@ def load_shaper_problem(path: Path, plan=None):
 
     path = problem_path(path)
     spec = load_problem(path)
-    _read_too(path, plan)
+    _read_too(KINDS["shaper"].inputs(spec, path), plan)
     return spec
 
 
-def _read_too(path: Path, plan) -> None:
-    """Make the files a problem reads besides itself inputs of ``plan`` (when there is one)."""
+def _read_too(files, plan) -> None:
+    """Make ``files`` (those a problem reads besides itself) inputs of ``plan``, if any."""
     if plan is None:
         return
-    from ..spec import referenced_files
-
-    for extra in referenced_files(path):
+    for extra in files:
         plan.add_input(extra)

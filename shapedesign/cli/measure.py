@@ -31,16 +31,14 @@ def tune(
     plot: PlotOut = None,
     debug: Debug = False,
 ):
-    """The best shaper a printer firmware can load for a measured spectrum, vs its built-ins."""
+    """The best shaper a printer firmware can load for a measured spectrum, vs its built-ins.
+
+    The same work as ``shapedesign solve`` on a ``kind: tune`` problem file.
+    """
     with guard(debug):
-        from ..measure import MeasurementError
-        from ..tuning import TuneError
         from ..tuning.report import run_tune
 
-        try:
-            ok = run_tune(data, firmware, max_smoothing, scv, axis, json_out, plot, out, err)
-        except (MeasurementError, TuneError) as exc:
-            raise InputError(str(exc)) from None
+        ok = run_tune(data, firmware, max_smoothing, scv, axis, json_out, plot, out, err)
         raise typer.Exit(EXIT_OK if ok else EXIT_FAILED)
 
 

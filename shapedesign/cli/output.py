@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+from pathlib import Path
 
 import numpy as np
 import typer
@@ -17,6 +18,7 @@ __all__ = [
     "output_plan",
     "plot_formats",
     "write_outputs",
+    "write_result",
     "use_agg",
     "emit",
 ]
@@ -141,3 +143,35 @@ def emit(text: str, plan, target) -> None:
         typer.echo(text, nl=False)
         return
     write_outputs(plan, (target, text))
+
+
+def write_result(kind, result, spec, source: Path | None, plan, targets) -> None:
+    """Write the outputs a command was asked for: the result's JSON and its figure.
+
+    Both are built first, then written together or not at all (a figure that fails leaves no
+    JSON); a figure asked for with nothing to draw is reported as not written.
+
+    Parameters
+    ----------
+    kind : shapedesign.cli.kinds.ProblemKind
+        The problem's handler (its ``to_dict`` and ``figure``).
+    result : object
+        What the handler's ``solve`` returned.
+    spec : pydantic model
+        The problem.
+    source : Path or None
+        The problem file, echoed in the JSON (``None`` for a problem given by options).
+    plan : shapedesign.atomic.OutputPlan
+        The command's checked outputs.
+    targets : dict
+        ``{"json": target or None, "plot": target or None}`` from
+        :func:`output_plan`.
+    """
+    data = None if targets["json"] is None else kind.to_dict(result, spec, source)
+    figure = None
+    if targets["plot"] is not None:
+        use_agg()
+        figure = kind.figure(result, spec)
+    write_outputs(plan, (targets["json"], data), (targets["plot"], figure))
+    if targets["plot"] is not None and figure is None:
+        err.print(f"no {kind.name} to plot; {targets['plot'].path} not written")

@@ -2,8 +2,11 @@
 
 * :mod:`.score` — the printer calibration's figures: vibrations, smoothing, max_accel;
 * :mod:`.builtins` — a firmware's named shapers fitted as its calibration does;
-* :mod:`.cone`, :mod:`.polish`, :mod:`.optimize` — the designed optimum;
-* :mod:`.core` — :func:`tune`, tying them together.
+* :mod:`.cone`, :mod:`.polish`, :mod:`.optimize` — the designed optimum, within the
+  firmware's :mod:`.limits`;
+* :mod:`.core` — :func:`tune`, tying them together;
+* :mod:`.problem` — ``kind: tune`` problem files; :mod:`.report` — the table and the figure's
+  data (drawn by :func:`shapedesign.plotting.plot_tune`).
 """
 
 from __future__ import annotations

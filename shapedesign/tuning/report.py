@@ -1,6 +1,7 @@
-"""How a tune is shown: the comparison table, the figure a printer user knows, the CLI run.
+"""How a tune is shown: the comparison table, the data of the figure a printer user knows.
 
-Compute lives in :mod:`.core`; this module only formats and draws (matplotlib imported lazily).
+Compute lives in :mod:`.core`, drawing in :func:`shapedesign.plotting.plot_tune`; this module
+formats the console report and computes the curves the figure draws.
 """
 
 from __future__ import annotations
@@ -9,11 +10,21 @@ import numpy as np
 
 from .score import vibration_curve
 
-__all__ = ["tune_table", "tune_figure", "run_tune"]
+__all__ = ["tune_table", "print_tune", "tune_curves", "tune_figure", "run_tune"]
 
 
 def tune_table(result):
-    """A rich table: each candidate's vibrations %, smoothing, max_accel and impulses."""
+    """A rich table: each candidate's vibrations %, smoothing, max_accel and impulses.
+
+    Parameters
+    ----------
+    result : TuneResult
+        The tune; the calibration's recommendation is marked ``*``.
+
+    Returns
+    -------
+    rich.table.Table
+    """
     from rich.table import Table
 
     table = Table(
@@ -38,68 +49,16 @@ def tune_table(result):
     return table
 
 
-def tune_figure(result):
-    """The spectrum the calibration scores against, with each candidate's response over it.
+def print_tune(result, out, err) -> None:
+    """The console report of a tune: the table, the solve time, the config text to paste.
 
-    Left axis: the calibration PSD (divided by ``f + 0.1``, rolled off below 10 Hz); right
-    axis: each shaper's residual vibration, worst over the test damping ratios — the layout of
-    Klipper's ``calibrate_shaper.py`` graph.
+    Parameters
+    ----------
+    result : TuneResult
+        The tune.
+    out, err : rich.console.Console
+        Where the report goes, and where the reason of a failure goes.
     """
-    import matplotlib.pyplot as plt
-
-    sp = result.spectrum
-    fig, ax = plt.subplots(figsize=(10, 5.5))
-    ax.plot(sp.frequencies, sp.weights, color="black", lw=2, label=f"PSD ({result.axis})")
-    ax.axhline(sp.threshold, color="grey", ls=":", lw=1, label="threshold (max / 20)")
-    ax.set_xlabel("frequency (Hz)")
-    ax.set_ylabel("power spectral density / (f + 0.1)")
-    ax.set_xlim(0, float(sp.frequencies.max()))
-    right = ax.twinx()
-    f = np.linspace(1.0, float(sp.frequencies.max()), 800)
-    for c in result.candidates:
-        designed = c.kind == "designed"
-        right.plot(
-            f,
-            vibration_curve(c.shaper, f, sp.damping_ratios),
-            lw=2.2 if designed else 1.0,
-            ls="-" if designed else "--",
-            label=f"{c.name}: vibr {100 * c.vibrations:.2f} %, sm {c.smoothing:.3f}, "
-            f"accel<={c.max_accel:.0f}",
-        )
-    right.set_ylabel("shaper vibration (worst over damping)")
-    right.set_ylim(0, 1.05)
-    lines = ax.get_legend_handles_labels()
-    more = right.get_legend_handles_labels()
-    ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=8, loc="upper right")
-    name = result.source.rsplit("/", 1)[-1] or "spectrum"
-    ax.set_title(f"{name}: {result.firmware} shapers at smoothing <= {result.max_smoothing:.3f} mm")
-    fig.tight_layout()
-    return fig
-
-
-def run_tune(data, firmware, max_smoothing, scv, axis, json_out, plot, out, err) -> bool:
-    """The ``shapedesign tune`` command: progress on stderr, table and config on stdout.
-
-    Outputs are checked before any work and written together or not at all.
-
-    Returns
-    -------
-    bool
-        True when the firmware can load a shaper meeting the bound (exit 0).
-    """
-    from ..cli.output import output_plan, plot_formats, use_agg, write_outputs
-    from .core import tune
-
-    plan, to = output_plan([data], json=("--json", json_out), plot=("--plot", plot, plot_formats()))
-    with err.status("tuning") as status:
-        result = tune(
-            data,
-            firmware=firmware,
-            max_smoothing=max_smoothing,
-            scv=scv,
-            axis=axis,
-            progress=lambda text: status.update(text),
-        )
     out.print(tune_table(result))
     out.print(f"solve time {result.solve_time:.1f} s")
     if result.message:
@@ -107,9 +66,92 @@ def run_tune(data, firmware, max_smoothing, scv, axis, json_out, plot, out, err)
     if result.config:
         out.print(f"config for {result.firmware}:", markup=False)
         out.print(result.config.rstrip(), markup=False)
-    figure = None
-    if plot is not None:
-        use_agg()
-        figure = tune_figure(result)
-    write_outputs(plan, (to["json"], result.to_dict() if json_out else None), (to["plot"], figure))
-    return result.success
+
+
+def tune_curves(result, n_points: int = 800):
+    """Each candidate's vibration over the spectrum's band: the data :func:`tune_figure` draws.
+
+    Parameters
+    ----------
+    result : TuneResult
+        The tune.
+    n_points : int
+        Frequencies from 1 Hz to the spectrum's top bin.
+
+    Returns
+    -------
+    frequencies : ndarray, shape (n_points,)
+        Hz.
+    curves : list of ndarray, shape (n_points,)
+        One per candidate (in ``result.candidates`` order): residual vibration, worst over the
+        spectrum's test damping ratios.
+    """
+    sp = result.spectrum
+    f = np.linspace(1.0, float(sp.frequencies.max()), int(n_points))
+    return f, [vibration_curve(c.shaper, f, sp.damping_ratios) for c in result.candidates]
+
+
+def tune_figure(result):
+    """The spectrum the calibration scores against, with each candidate's response over it.
+
+    The curves of :func:`tune_curves` drawn by :func:`shapedesign.plotting.plot_tune`.
+
+    Parameters
+    ----------
+    result : TuneResult
+        The tune.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from ..plotting import plot_tune
+
+    return plot_tune(result, *tune_curves(result))
+
+
+def run_tune(data, firmware, max_smoothing, scv, axis, json_out, plot, out, err) -> bool:
+    """The ``shapedesign tune`` command: progress on ``err``, table and config on ``out``.
+
+    Thin glue over the ``kind: tune`` problem handler (:mod:`shapedesign.cli.kinds`), so the
+    command and ``shapedesign solve`` on a tune problem file give the same report, JSON and
+    figure. Outputs are checked before any work and written together or not at all.
+
+    Parameters
+    ----------
+    data : str or Path
+        The measurement file.
+    firmware : str
+        The firmware target.
+    max_smoothing : float or None
+        Smoothing bound, mm (``None``: that of the calibration's pick).
+    scv : float
+        Square-corner velocity, mm/s.
+    axis : {"xyz", "x", "y", "z"}
+        Spectrum series.
+    json_out, plot : Path or None
+        Where to write the result's JSON and the figure.
+    out, err : rich.console.Console
+        Where the report goes, and the progress and error lines.
+
+    Returns
+    -------
+    bool
+        True when the firmware can load a shaper meeting the bound (exit 0).
+
+    Raises
+    ------
+    shapedesign.cli.InputError, shapedesign.atomic.OutputError
+        For bad input or an output that cannot be written, naming the option (exit 2).
+    """
+    from ..cli.kinds import KINDS
+    from ..cli.output import output_plan, plot_formats, write_result
+
+    kind = KINDS["tune"]
+    plan, to = output_plan([data], json=("--json", json_out), plot=("--plot", plot, plot_formats()))
+    spec = kind.from_options(data, firmware, max_smoothing, scv, axis)
+    with err.status("tuning") as status:
+        result = kind.solve(spec, progress=status.update)
+    print_tune(result, out, err)
+    write_result(kind, result, spec, None, plan, to)
+    return kind.succeeded(result)
