@@ -1,7 +1,8 @@
 """The shipped problem files, installed with the package (``shapedesign list`` shows them).
 
-Shaper problems are ``*.yaml`` here, time-optimal command problems ``commands/*.yaml``, sweep
-files ``sweeps/*.yaml``, and the data they read (spectra) ``data/``. A repository checkout
+Shaper problems are ``*.yaml`` here, time-optimal command problems ``commands/*.yaml``,
+printer tunes ``tunes/*.yaml``, sweep files ``sweeps/*.yaml``, and the data they read (spectra
+and resonance measurements) ``data/``. A repository checkout
 links ``problems/`` at its top to this folder, so ``shapedesign solve problems/crane.yaml`` and
 ``shapedesign solve crane`` name the same file.
 """
