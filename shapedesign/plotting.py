@@ -390,7 +390,7 @@ def plot_tune(result, frequencies, curves):
     result : shapedesign.tuning.TuneResult
         The tune (spectrum, candidates with their figures, firmware, bound, axis, source).
     frequencies : ndarray, shape (n,)
-        Hz, from :func:`shapedesign.tuning.report.tune_curves`.
+        Hz, from :func:`shapedesign.tuning.display.tune_curves`.
     curves : sequence of ndarray, shape (n,)
         Each candidate's vibration at ``frequencies``, in the order of ``result.candidates``.
 

@@ -200,7 +200,7 @@ class TuneKind(ProblemKind):
             raise InputError(str(exc), field="measurement") from None
 
     def report(self, result, spec, source):  # noqa: D102
-        from ..tuning.report import print_tune
+        from ..tuning.display import print_tune
 
         if source is not None:
             title = f"problem {source} ({spec.name or 'unnamed'}): tune for {spec.firmware}"
@@ -210,7 +210,7 @@ class TuneKind(ProblemKind):
         print_tune(result, out, err)
 
     def figure(self, result, spec):  # noqa: D102
-        from ..tuning.report import tune_figure
+        from ..tuning.display import tune_figure
 
         return tune_figure(result)
 

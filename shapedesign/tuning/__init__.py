@@ -5,8 +5,9 @@
 * :mod:`.cone`, :mod:`.polish`, :mod:`.optimize` — the designed optimum, within the
   firmware's :mod:`.limits`;
 * :mod:`.core` — :func:`tune`, tying them together;
-* :mod:`.problem` — ``kind: tune`` problem files; :mod:`.report` — the table and the figure's
-  data (drawn by :func:`shapedesign.plotting.plot_tune`).
+* :mod:`.problem` — ``kind: tune`` problem files; :mod:`.display` — the table, the console
+  report and the figure's data (drawn by :func:`shapedesign.plotting.plot_tune`);
+  :mod:`.report` — the ``shapedesign tune`` run.
 """
 
 from __future__ import annotations
