@@ -19,9 +19,9 @@ def bisect(
 ):
     """Smallest feasible ``n`` in ``(lo, hi]``, ``lo`` infeasible and ``hi`` feasible.
 
-    The next length is interpolated where ``log v*`` crosses 0 (regula falsi with the Illinois
-    modification: an end kept twice has its value halved), falling back to halving when no
-    level is known.
+    The next length is where the secant through the last two probes' ``log v*`` crosses 0
+    (regula falsi on the first step), kept inside the bracket, falling back to halving when
+    fewer than two levels are known or the bracket did not halve over the last three probes.
 
     Parameters
     ----------
@@ -50,32 +50,34 @@ def bisect(
         What ``probe`` returned there.
     """
     level = _level if interpolate else _no_level
-    a = (
-        math.log(lo_level)
-        if interpolate and lo_level is not None and 1 < lo_level < math.inf
-        else None
-    )
-    b = math.log(level(hi_result)) if 0 < level(hi_result) < 1 else None
-    kept = 0  # +1 for each consecutive move of hi, -1 for each of lo
+    # (length, log level) of the probes with a known level, oldest first.
+    known = [(n, math.log(v)) for n, v in ((lo, lo_level), (hi, level(hi_result))) if _finite(v)]
+    widths = [hi - lo]
     while hi - lo > 1 + slack:
         mid = (lo + hi) // 2
-        if a is not None and b is not None:
-            root = lo + (hi - lo) * a / (a - b)
-            mid = min(max(int(math.ceil(root - 1e-9)), lo + 1), hi - 1)
+        # The secant through the last two levels (at first the bracket's ends: regula falsi).
+        # The level is far from log-linear over a wide bracket (v* = 3.9, 0.81 at 45, 68
+        # steps), so the two nearest the root predict it best; but a secant may creep, so the
+        # bracket must halve every three probes or the next probe halves it.
+        fast = len(widths) < 4 or hi - lo <= widths[-4] // 2
+        if len(known) >= 2 and fast:
+            (n1, y1), (n2, y2) = known[-2:]
+            if y1 != y2:
+                root = n2 - y2 * (n2 - n1) / (y2 - y1)
+                mid = min(max(int(math.ceil(root - 1e-9)), lo + 1), hi - 1)
         result = probe(mid)
+        if _finite(level(result)):
+            known.append((mid, math.log(level(result))))
         if result.feasible:
             hi, hi_result = mid, result
-            b = math.log(level(result)) if level(result) > 0 else None
-            kept = kept + 1 if kept > 0 else 1
-            if kept > 1 and a is not None:
-                a *= 0.5
         else:
             lo = mid
-            a = math.log(level(result)) if 1 < level(result) < math.inf else None
-            kept = kept - 1 if kept < 0 else -1
-            if kept < -1 and b is not None:
-                b *= 0.5
+        widths.append(hi - lo)
     return hi, hi_result
+
+
+def _finite(value) -> bool:
+    return value is not None and 0 < value < math.inf
 
 
 def _level(result) -> float:
