@@ -6,16 +6,17 @@ Biegler 2006, through CasADi, Andersson et al. 2019) solves the problem of
 non-negative gaps from ``t = 0``; the input that is longest on the grid sets the end
 ``T = t_{j*, last}`` from which every mode's vibration is measured, and every other input ends by
 ``T`` (so ``T`` is exactly the last impulse over all inputs, as the verifier measures it). The
-kernel entries are those of :func:`shapedesign.sensitivity.vibration_kernels`, evaluated on
-CasADi expressions of the times. Between solves the verifier's worst points join the constraint
-points (the exchange loop), until the dense check passes.
+kernel is that of :mod:`shapedesign.sensitivity` (:func:`~shapedesign.sensitivity.moment_parts`
+over :func:`~shapedesign.sensitivity.casadi_maths`), built on CasADi MX expressions of the
+times. Between solves the verifier's worst points join the constraint points (the exchange
+loop), until the dense check passes.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..sensitivity import kernel_parts, mode_rates
+from ..sensitivity import casadi_maths, mode_rates, moment_parts
 from ..shaper import Shaper
 from ..verify_multi import verify_inputs
 from .formulation import MARGIN
@@ -36,87 +37,99 @@ _ATTEMPTS = (
 _LAST_FLOOR = 1e-3
 
 
-def _objects(column):
-    """A CasADi column as a numpy object array of its scalar entries (for the numpy kernel)."""
-    return np.array([column[i] for i in range(column.shape[0])], dtype=object)
-
-
-def _matrix(entries):
-    """A numpy object array (rows x columns) of CasADi scalars as one SX matrix."""
-    import casadi as ca
-
-    return ca.blockcat([[ca.SX(e) for e in row] for row in entries])
-
-
 class _Problem:
-    """The NLP of one polish: variables, constraints and their bounds."""
+    """The NLP of one polish: variables, constraints and their bounds.
+
+    Built from CasADi MX symbols, one per input's amplitudes and gaps: each kernel line of
+    :mod:`shapedesign.sensitivity` is then one matrix node, so the graph (and IPOPT's
+    derivatives of it) stays of constant size in the points and impulses. Element-wise SX took
+    longer to build than IPOPT took to solve (gantry, 3 + 3 impulses, 171 points: 0.2 s of
+    expressions and 0.2 s of ``nlpsol`` for 0.02 s of iterations; MX: 0.01 s and 0.02 s, the
+    iterations as fast).
+    """
 
     def __init__(self, mreq, start, objective, max_duration, unit):
         import casadi as ca
 
-        req = mreq.req
         self.m = [s.n_impulses for s in start]
         self.unit = unit
         self.longest = int(np.argmax([s.duration for s in start]))
-        minimax = objective == "min-vibration"
-        amps = [ca.SX.sym(f"a{j}", mj) for j, mj in enumerate(self.m)]
-        gaps = [ca.SX.sym(f"g{j}", mj - 1) for j, mj in enumerate(self.m)]
-        zero = ca.SX.zeros(1, 1)
-        times = [ca.vertcat(zero, ca.cumsum(g)) if g.shape[0] else zero for g in gaps]
-        end = times[self.longest][-1]
-        level = ca.SX.sym("v") if minimax else None
-        end_obj = np.empty((), dtype=object)
-        end_obj[()] = end
-        g, lbg, ubg = [], [], []
+        self.minimax = minimax = objective == "min-vibration"
+        self.amps = [ca.MX.sym(f"a{j}", mj) for j, mj in enumerate(self.m)]
+        gaps = [ca.MX.sym(f"g{j}", mj - 1) for j, mj in enumerate(self.m)]
+        self.times = [
+            ca.vertcat(0, ca.cumsum(g)) if mj > 1 else ca.MX(ca.DM.zeros(1, 1))
+            for g, mj in zip(gaps, self.m, strict=True)
+        ]
+        self.end = self.times[self.longest][self.m[self.longest] - 1]
+        self.level = ca.MX.sym("v") if minimax else None
+        rows = self._band_rows(mreq) + self._zero_rows(mreq) + self._input_rows(mreq, max_duration)
+        x = ca.vertcat(*self.amps, *gaps, *([self.level] if minimax else []))
+        g = ca.vertcat(*[expr for expr, _, _ in rows])
+        self.nlp = {"x": x, "f": self.level if minimax else self.end, "g": g}
+        self.lbg = np.concatenate([np.full(expr.shape[0], lo) for expr, lo, _ in rows])
+        self.ubg = np.concatenate([np.full(expr.shape[0], hi) for expr, _, hi in rows])
+        self._bounds(mreq.req, start)
 
-        def kernel(j, f, z):
-            rate, omega_d = mode_rates(np.asarray(f, float) * unit, np.asarray(z, float))
-            c, s = kernel_parts(_objects(times[j]), rate, omega_d, end_obj)
-            return _matrix(c), _matrix(s)
+    def _moments(self, frequency, damping_ratio, derivatives, weights):
+        """``[(re, im)]``, k = 0..derivatives, of the inputs' weighted moments at mode points.
 
-        sel = np.ones(req.frequency.size, bool) if minimax else req.hard
-        if sel.any():
-            f, z, w = req.frequency[sel], req.damping_ratio[sel], mreq.point_weights[sel]
-            re = im = 0
-            for j in range(len(self.m)):
-                c, s = kernel(j, f, z)
-                re = re + w[:, j] * ca.mtimes(c, amps[j])
-                im = im + w[:, j] * ca.mtimes(s, amps[j])
-            ratio = (re * re + im * im) / (req.scale[sel] ** 2)
-            g.append(ratio - level if minimax else ratio)
-            lbg.append(np.full(int(sel.sum()), -np.inf))
-            ubg.append(np.full(int(sel.sum()), 0.0 if minimax else (1.0 - MARGIN) ** 2))
-        for owner, (f0, z0, nd) in zip(mreq.zero_owner, req.zero_modes, strict=True):
-            w = mreq.weights[owner]
-            for k in range(nd + 1):
-                re = im = 0
-                for j in range(len(self.m)):
-                    c, s = kernel(j, [f0], [z0])
-                    scaled = amps[j] * (times[j] / end) ** k if k else amps[j]
-                    re = re + w[j] * ca.mtimes(c, scaled)
-                    im = im + w[j] * ca.mtimes(s, scaled)
-                g += [re, im]
-                lbg += [np.zeros(1), np.zeros(1)]
-                ubg += [np.zeros(1), np.zeros(1)]
-        ps = req.partial_sum_bounds or (-np.inf, np.inf)
-        t_max = np.inf if max_duration is None else float(max_duration) / unit
-        for j, mj in enumerate(self.m):
-            g.append(ca.sum1(amps[j]))
-            lbg.append(np.ones(1))
-            ubg.append(np.ones(1))
+        ``sum_j w_j sum_i A_ji (t_ji / T)^k c_ji`` (and ``s``) with the kernel of
+        :func:`shapedesign.sensitivity.moment_parts` measured from the end ``T``; ``k = 0`` is
+        the complex amplitude whose modulus is the multi-input ``V``. ``weights`` has the
+        inputs along its last axis (one row per point, or one row for a single mode).
+        """
+        import casadi as ca
+
+        maths = casadi_maths()
+        f = np.asarray(frequency, float) * self.unit
+        rate, omega_d = (ca.DM(r) for r in mode_rates(f, np.asarray(damping_ratio, float)))
+        totals = [(0, 0)] * (derivatives + 1)
+        for j, (a, t) in enumerate(zip(self.amps, self.times, strict=True)):
+            w = np.asarray(weights, float)[..., j]
+            parts = moment_parts(a, t, rate, omega_d, self.end, derivatives, maths)
+            totals = [
+                (re + w * c, im + w * s) for (re, im), (c, s) in zip(totals, parts, strict=True)
+            ]
+        return totals
+
+    def _band_rows(self, mreq):
+        """``(V / scale)^2`` at the band points, each below the limit (or the level ``v``)."""
+        req = mreq.req
+        sel = np.ones(req.frequency.size, bool) if self.minimax else req.hard
+        if not sel.any():
+            return []
+        w = mreq.point_weights[sel]
+        [(re, im)] = self._moments(req.frequency[sel], req.damping_ratio[sel], 0, w)
+        ratio = (re * re + im * im) / (req.scale[sel] ** 2)
+        if self.minimax:
+            return [(ratio - self.level, -np.inf, 0.0)]
+        return [(ratio, -np.inf, (1.0 - MARGIN) ** 2)]
+
+    def _zero_rows(self, mreq):
+        """The zero-vibration moments (real, imaginary) of every order, each equal to 0."""
+        rows = []
+        for owner, (f0, z0, nd) in zip(mreq.zero_owner, mreq.req.zero_modes, strict=True):
+            for re, im in self._moments([f0], [z0], nd, mreq.weights[owner]):
+                rows += [(re, 0.0, 0.0), (im, 0.0, 0.0)]
+        return rows
+
+    def _input_rows(self, mreq, max_duration):
+        """Each input's unity gain, partial sums and end (by ``T``; ``T`` by the maximum)."""
+        import casadi as ca
+
+        ps = mreq.req.partial_sum_bounds or (-np.inf, np.inf)
+        t_max = np.inf if max_duration is None else float(max_duration) / self.unit
+        rows = []
+        for j, (a, t, mj) in enumerate(zip(self.amps, self.times, self.m, strict=True)):
+            rows.append((ca.sum1(a), 1.0, 1.0))
             if mj > 1:
-                g.append(ca.cumsum(amps[j])[: mj - 1])
-                lbg.append(np.full(mj - 1, ps[0]))
-                ubg.append(np.full(mj - 1, ps[1]))
-                # Every input ends by T (the longest's end); the longest by max_duration.
-                g.append(times[j][-1] - end if j != self.longest else end)
-                lbg.append(np.array([-np.inf if j != self.longest else 0.0]))
-                ubg.append(np.array([0.0 if j != self.longest else t_max]))
-        x = ca.vertcat(*amps, *gaps, *([level] if minimax else []))
-        self.nlp = {"x": x, "f": level if minimax else end, "g": ca.vertcat(*g)}
-        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
-        self.minimax = minimax
-        self._bounds(req, start)
+                rows.append((ca.cumsum(a)[: mj - 1], ps[0], ps[1]))
+                if j == self.longest:
+                    rows.append((self.end, 0.0, t_max))
+                else:
+                    rows.append((t[mj - 1] - self.end, -np.inf, 0.0))
+        return rows
 
     def _bounds(self, req, start):
         a_lo, a_hi = req.amplitude_bounds
