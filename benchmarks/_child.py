@@ -31,7 +31,9 @@ def run_child(problem, tree, timeout=600.0, address_limit_mb=8000, cli_args=None
     arguments instead of :func:`shapedesign.design` (for CLI-only options).
     Keys: ``outcome`` ("ok", "timeout", "memory" or "crash"), ``status`` ("refused" for a
     spec the library refuses with a ``ValueError``), ``success``,
-    ``time`` (s, inside the child), ``peak_mb``, ``amplitudes``, ``times``, ``message``.
+    ``time`` (s, inside the child), ``peak_mb``, ``amplitudes``, ``times``, ``message``; without
+    ``cli_args`` also ``duration`` (s, the longest input's for a multi-input spec) and
+    ``polished``.
     """
     env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS="1")
     limit = int(address_limit_mb) * 1024 * 1024
@@ -124,6 +126,8 @@ def _design(problem, cli_args):
             "success": bool(result.success),
             "amplitudes": None if shaper is None else [float(a) for a in shaper.amplitudes],
             "times": None if shaper is None else [float(t) for t in shaper.times],
+            "duration": None if shaper is None else float(result.duration),
+            "polished": bool((result.statistics or {}).get("polished")),
             "message": result.message,
         }
     return out
