@@ -31,7 +31,7 @@ from ..sensitivity import (
 from ..shaper import Shaper
 from .formulation import MARGIN, Requirements
 
-__all__ = ["Polisher", "PolishResult"]
+__all__ = ["Polisher", "PolishResult", "time_unit"]
 
 # IPOPT settings tried in turn. The start is close to optimal with many constraints nearly
 # active, so a small initial barrier parameter keeps the first steps from leaving it; the later
@@ -76,6 +76,9 @@ IPOPT_OPTIONS = {
     "ipopt.constr_viol_tol": 1e-11,
     "ipopt.max_iter": 80,
 }
+
+#: Periods of the highest frequency a polish's time unit may span (:func:`time_unit`).
+SPAN_PERIODS = 4.0
 
 # Smallest last amplitude of a positive polished shaper, relative to the amplitude bound: an
 # impulse of zero amplitude at the end would make the normalisation optimistic.
@@ -141,6 +144,30 @@ def _build(m: int, capacity: int, minimax: bool, orders: tuple, n_spectrum: int 
     return {"x": x, "f": f, "g": ca.vertcat(*g), "p": p}
 
 
+def time_unit(req: Requirements, reference_time: float) -> float:
+    """The unit of the times inside IPOPT (s): ``reference_time``, or the shortest period.
+
+    A start spanning many periods of its highest mode (five modes over 1-20 Hz: 23 periods in
+    1.05 s) has constraint curvatures in the times ``(2 pi f T)^2`` larger than in the
+    amplitudes; IPOPT's uniform Hessian regularisation then stalls (80-1000 iterations without
+    converging), while in units of the shortest period it converges in about 50. Spans of up
+    to :data:`SPAN_PERIODS` periods (single-mode designs) keep ``reference_time``.
+
+    Parameters
+    ----------
+    req : Requirements
+        The constraint points, zero-vibration modes and weighted spectrum (Hz).
+    reference_time : float
+        The problem's time scale, s.
+    """
+    spectrum = req.weights_frequency if req.weights_frequency is not None else []
+    freqs = np.concatenate([req.frequency, [f0 for f0, _, _ in req.zero_modes], spectrum])
+    highest = float(freqs.max()) if freqs.size else 0.0
+    if highest * float(reference_time) <= SPAN_PERIODS:
+        return float(reference_time)
+    return 1.0 / highest
+
+
 class Polisher:
     """An IPOPT problem for a fixed impulse count, re-solvable with new exchange points.
 
@@ -157,8 +184,9 @@ class Polisher:
     max_duration : float, optional
         Upper limit of the last impulse time, s.
     reference_time : float
-        Time unit of the problem inside IPOPT (s), e.g. the start's duration, so that the
-        variables and the zero-vibration moments are of order one at any frequency.
+        Time scale of the problem (s), e.g. the start's duration: the unit of the
+        zero-vibration moments, and of the times inside IPOPT unless the highest frequency's
+        period is shorter (:func:`time_unit`).
     slots : int
         Extra constraint points available to the exchange loop.
     signs : array_like of shape (n_impulses,), optional
@@ -198,16 +226,17 @@ class Polisher:
         self._key = (m, capacity, minimax, orders, n_spectrum)
         self._minimax = minimax
         # Numbers: fixed points, then (unused) slots; zero modes; reference time.
-        # Times in units of reference_time (frequencies in cycles per reference_time): the
-        # same well-scaled problem for a 100 Hz mode as for a 1 Hz one.
-        self._time_unit = unit = float(reference_time)
+        # Times in units of time_unit (frequencies in cycles per unit): the same well-scaled
+        # problem for a 100 Hz mode as for a 1 Hz one.
+        self._time_unit = unit = time_unit(req, reference_time)
         pts = np.tile([1.0, 0.0, 1.0], (capacity, 1))
         pts[:n_fixed, 0] = req.frequency[sel] * unit
         pts[:n_fixed, 1] = req.damping_ratio[sel]
         pts[:n_fixed, 2] = req.scale[sel]
         self._pts = pts
         modes = np.array([[f0 * unit, z0] for f0, z0, _ in req.zero_modes], dtype=float)
-        self._tail = np.concatenate([modes.reshape(-1, 2).ravel(order="F"), [1.0]])
+        t_ref = float(reference_time) / unit
+        self._tail = np.concatenate([modes.reshape(-1, 2).ravel(order="F"), [t_ref]])
         if weighted:
             spectrum = np.column_stack([req.weights_frequency * unit, req.weights])
             self._tail = np.concatenate([self._tail, spectrum.ravel(order="F")])
