@@ -64,7 +64,8 @@ _WARM = {
 #: few milliseconds, less than building the second IPOPT instance costs.
 WARM_IMPULSES = 8
 
-#: Largest impulse count whose polish is retried with the later IPOPT attempts.
+#: Largest impulse count of a start whose failed polish is retried from split starts
+#: (:func:`~shapedesign.design.polish_loop.polish_grid`).
 RETRY_IMPULSES = 12
 
 #: IPOPT options of every polish: quiet, and tolerances far below the verifier's 1e-6 slack.
@@ -370,10 +371,11 @@ class Polisher:
         x0 = np.clip(np.array(x0), self._lbx, self._ubx)
         p, ubg = self._params()
         iterations = 0
-        # Fail fast: a start of many impulses that the first attempt cannot settle is not
-        # settled by the slower ones either (measured: 3 x 80-150 iterations spent, then the
-        # grid shaper anyway), so only few-impulse starts get the retries.
-        attempts = list(range(len(_ATTEMPTS) if self.m <= RETRY_IMPULSES else 1))
+        # Every start gets the retries: with the times in units of the shortest period
+        # (time_unit), the 20-24 impulse starts of five modes that the first attempt leaves
+        # unsettled converge in a later one (nine multi-mode bands: all nine polished with
+        # the retries, seven without).
+        attempts = list(range(len(_ATTEMPTS)))
         warm = self._warm
         n = 2 * self.m - 1
         close = warm is not None and np.allclose(warm[0][:n], x0[:n], rtol=1e-9, atol=1e-12)

@@ -21,6 +21,9 @@ _POLISH_BUDGET = 16
 _SPLIT_TRIES = 3
 # Exchange points a polish problem has room for before it is rebuilt larger.
 _SLOTS = 24
+#: Merged grid impulses closer than this fraction of the shortest period start the polish as
+#: one impulse (:func:`polish_grid`).
+CLOSE_PERIODS = 0.1
 
 
 def _clean(shaper: Shaper) -> Shaper:
@@ -28,7 +31,7 @@ def _clean(shaper: Shaper) -> Shaper:
     return grid_shaper(shaper.amplitudes, shaper.times, name=shaper.name, zero=1e-9)
 
 
-def collapse(shaper: Shaper) -> Shaper:
+def collapse(shaper: Shaper, close: float | None = None) -> Shaper:
     """Merge impulses that the polish drove together and drop those it drove to zero.
 
     Two impulses at one time (or one of zero amplitude) make the polish degenerate; the same
@@ -38,13 +41,17 @@ def collapse(shaper: Shaper) -> Shaper:
     ----------
     shaper : Shaper
         A polished shaper.
+    close : float, optional
+        Impulses closer than this (s) are merged (at their amplitude-weighted mean time);
+        default ``1e-4`` of the duration.
     """
     a, t = shaper.amplitudes.copy(), shaper.times
     small = np.abs(a) < 1e-6 * np.abs(a).max()
     if small.any() and not small.all():
         a[np.argmax(np.abs(a))] += a[small].sum()
         a, t = a[~small], t[~small]
-    close = 1e-4 * max(shaper.duration, 1e-12)
+    if close is None:
+        close = 1e-4 * max(shaper.duration, 1e-12)
     merged_a, merged_t = [a[0]], [t[0]]
     for ai, ti in zip(a[1:], t[1:], strict=True):
         if ti - merged_t[-1] < close and merged_a[-1] + ai != 0.0:
@@ -173,6 +180,10 @@ def polish_grid(ctx, req, grid, objective):
 
     A grid too coarse to separate two close impulses merges them (four-impulse optima near
     the EI's insensitivity limit); splitting an interior impulse recovers the structure.
+    Conversely, a grid vertex may split one impulse over slots a few steps apart (five modes
+    over 1-20 Hz: pairs 2 and 4 steps apart, one of the pair nearly zero), a degenerate start
+    IPOPT does not settle; impulses closer than :data:`CLOSE_PERIODS` of the shortest period
+    start as one.
 
     Parameters
     ----------
@@ -186,6 +197,7 @@ def polish_grid(ctx, req, grid, objective):
         What the polish minimises.
     """
     start = merge_runs(grid.amplitudes, grid.times)
+    start = collapse(start, CLOSE_PERIODS / ctx.spec.highest_frequency)
     if start.n_impulses < 2:
         return None
     if req.outside_bounds(start.amplitudes):
