@@ -11,8 +11,6 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
-import pytest
-
 _SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "house_rules.py"
 _spec = importlib.util.spec_from_file_location("house_rules", _SCRIPT)
 rules = importlib.util.module_from_spec(_spec)
@@ -108,7 +106,7 @@ def test_private_names_stay_inside_their_modules():
     assert found <= PRIVATE_IMPORTS, sorted(found - PRIVATE_IMPORTS)
 
 
-@pytest.mark.parametrize("name", sorted(LONG_MODULES))
-def test_listed_exceptions_are_still_needed(name):
+def test_listed_exceptions_are_still_needed():
     # A module back under the limit leaves the list.
-    assert dict(rules.long_modules()).get(name, 0) > rules.MAX_MODULE_LINES, name
+    long = dict(rules.long_modules())
+    assert [name for name in LONG_MODULES if long.get(name, 0) <= rules.MAX_MODULE_LINES] == []
