@@ -13,7 +13,8 @@ child's peak resident memory (imports included, about 150 MB of it), and the ind
 check: :func:`shapedesign.verify.verify` of this checkout, run in the parent with a verification
 grid ``--verify-factor`` times denser than the design grid (the designer's own verification
 uses 20), plus, for signed bounds, every impulse within the amplitude bounds. ``ratio`` is this
-checkout's time over the baseline's. The goal column is issue 15's table.
+checkout's time over the baseline's; below each case, both durations and their ratio (issue 15:
+no longer than the baseline's). The goal column is issue 15's table.
 """
 
 from __future__ import annotations
@@ -150,14 +151,22 @@ def main(argv=None):
         if args.baseline is not None:
             base = measure(problem, args.baseline, reps, args.timeout, args.memory_limit)
         ratio = "-"
+        durations = ""
         if base is not None and base.get("outcome") == "ok" and new.get("outcome") == "ok":
             ratio = f"{new['time'] / base['time']:.3f}"
+            if new.get("times") and base.get("times"):
+                t_new, t_base = new["times"][-1], base["times"][-1]
+                durations = (
+                    f"duration {t_new:.7g} s, baseline {t_base:.7g} s, ratio {t_new / t_base:.6f}"
+                )
         check_new = dense_check(problem, new, args.verify_factor)
         check_base = dense_check(problem, base, args.verify_factor) if base else None
         print(
             f"{name:<12} {goal:<26} | {_cell(new, check_new)} | {_cell(base, check_base)} | "
             f"{ratio:>6}"
         )
+        if durations:
+            print(f"{'':<12}   {durations}")
         for label, run, check in (("this", new, check_new), ("base", base, check_base)):
             if run is not None and check[2]:
                 print(f"{'':<12}   {label}: {check[2]} {run.get('message', '')[:80]}")
