@@ -107,30 +107,11 @@ def _is_data(cls) -> bool:
 
 TARGETS = dict(_targets())
 
-# Public functions whose docstrings do not yet document every parameter, in the modules added
-# this round by the firmware, measurement, tuning, batch, hardening and multi-input work. Each
-# is expected to fail (strictly: documenting one makes its entry fail until it is removed
-# here), so this list only shrinks.
-PENDING = frozenset([])
 
-
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="not yet documented"))
-        if n in PENDING
-        else n
-        for n in sorted(TARGETS)
-    ],
-)
+@pytest.mark.parametrize("name", sorted(TARGETS))
 def test_every_parameter_is_documented(name):
     missing = _missing(TARGETS[name])
     assert not missing, f"{name}: parameters not in its docstring's Parameters section: {missing}"
-
-
-def test_pending_names_exist():
-    # A renamed or removed function must leave the list too.
-    assert PENDING <= set(TARGETS), sorted(PENDING - set(TARGETS))
 
 
 def test_the_walk_finds_the_public_api():
