@@ -315,6 +315,22 @@ def test_undamped_floating_oscillators_give_verified_antisymmetric_commands(
     assert np.all(np.abs(res.levels) == u_max)
 
 
+def test_nearly_resonant_floating_oscillator_refines_to_the_three_switch_reference():
+    """A rigid-body move of nearly one mode period: the grid optimum chatters and IPOPT leaves
+    pulses shorter than a sample that are not in the optimum; folded away, the command is the
+    reference's three switches (with middle pulses of 2 ms)."""
+    m1, m2, k, distance, u_max = CHATTERING[1]
+    res = time_optimal(TwoMass(m1, m2, k), distance=distance, u_max=u_max)
+    assert res.status == "optimal" and res.success and res.refined, res.message
+    assert res.n_switches == 3 and "folded away" in res.message
+    omega = np.sqrt(k * (1 / m1 + 1 / m2))
+    ref_switches, ref_tf = _reference(
+        0, [2.0, 4.1], omega=omega, mass_distance=(m1 + m2) * distance / u_max
+    )
+    assert res.final_time == pytest.approx(ref_tf, abs=1e-8)
+    assert np.allclose(res.switch_times, ref_switches, atol=1e-8)
+
+
 def test_lp_oracle_agrees_with_an_independent_clarabel_solve():
     """Feasibility at the optimal grid size and just below it, HiGHS against Clarabel."""
     import clarabel

@@ -1,8 +1,9 @@
 """Step 3 of :func:`~shapedesign.command.optimal.time_optimal`: switch times off the grid.
 
 The grid optimum's switching structure (:func:`~shapedesign.command._switching.extract_switches`)
-starts IPOPT (:func:`~shapedesign.command._switching.refine_switches`); when that fails, a grid
-of half the step or folding away the shortest stretches usually shows the structure.
+starts IPOPT (:func:`~shapedesign.command._switching.refine_switches`, which also folds away the
+stretches shorter than a sample it leaves); when that fails, a grid of half the step or folding
+away the shortest stretches of the grid's structure usually shows the structure.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from ._arguments import Setup
 from ._bounds import memory_samples
 from ._lp import GridProblem, lift, terminal_conditions
 from ._search import shortest_grid
-from ._switching import extract_switches, refine_switches
+from ._switching import extract_switches, fold_stretch, refine_switches
 
 __all__ = ["refine_command"]
 
@@ -60,7 +61,7 @@ def _refine_from_grid(model, grid, dt, n, u_max, fuel_bound, folds=0):
     # many switches for IPOPT to sort out; fold the shortest interior stretch into its
     # neighbours and try again.
     for _ in range(folds + 1):
-        refined, note = refine_switches(model, levels, durations, scale, fuel_bound)
+        refined, note = refine_switches(model, levels, durations, scale, fuel_bound, short=dt)
         if refined is not None or levels.size <= 3:
             return refined, note
         levels, durations = _fold_shortest(levels, durations)
@@ -68,19 +69,5 @@ def _refine_from_grid(model, grid, dt, n, u_max, fuel_bound, folds=0):
 
 
 def _fold_shortest(levels, durations):
-    """Remove the shortest interior stretch; its neighbours share its time (and merge when
-    their levels agree)."""
-    k = 1 + int(np.argmin(durations[1:-1]))
-    h = durations.copy()
-    h[k - 1] += h[k] / 2
-    h[k + 1] += h[k] / 2
-    out_l, out_h = [], []
-    for i, (level, width) in enumerate(zip(levels, h, strict=True)):
-        if i == k:
-            continue
-        if out_l and out_l[-1] == level:
-            out_h[-1] += width
-        else:
-            out_l.append(level)
-            out_h.append(width)
-    return np.array(out_l), np.array(out_h)
+    """Remove the shortest interior stretch (:func:`fold_stretch`)."""
+    return fold_stretch(levels, durations, 1 + int(np.argmin(durations[1:-1])))

@@ -4,6 +4,9 @@ The grid solution of the time-optimal LP is saturated except at a few samples, w
 falls inside a sample. Each such sample is replaced by the switch time that keeps its area
 (impulse), which gives the switching structure; IPOPT then moves the switch times off the grid
 to the exact optimum: minimise the final time subject to the exact terminal conditions.
+Stretches IPOPT leaves shorter than a sample (the spurious pulses of a grid optimum that
+chatters) are folded away one at a time and the simpler structure re-solved, while that does
+not lengthen the command.
 
 With step amplitudes ``c_k = l_k - l_{k-1}`` at the switch times ``t_k`` the lifted terminal
 state is ``x(T) = sum_k c_k W(T - t_k)``, ``W(tau) = int_0^tau e^{A s} B ds`` (the top-right block
@@ -19,7 +22,7 @@ import numpy as np
 from ..plants import zoh_matrices
 from ._lp import LiftedModel
 
-__all__ = ["extract_switches", "terminal_state", "refine_switches"]
+__all__ = ["extract_switches", "terminal_state", "refine_switches", "fold_stretch"]
 
 _SAT = 1e-6  # a sample within this fraction of u_max of a level is saturated
 #: IPOPT's budget for one switch-time solve. A grid optimum that chatters (the exact optimum
@@ -153,6 +156,7 @@ def refine_switches(
     row_scale,
     fuel_bound=None,
     tolerance=1e-8,
+    short=0.0,
 ):
     """Move the switch times to the exact minimum-time solution (CasADi + IPOPT).
 
@@ -167,6 +171,9 @@ def refine_switches(
         ``sum |level_i| duration_i <= fuel_bound``.
     tolerance : float
         Largest accepted scaled terminal residual, checked with scipy's ``expm``.
+    short : float
+        Interior stretches the refinement leaves shorter than this (s; the grid's sample
+        time) are tried without (:func:`_without_short_stretches`); 0 keeps the structure.
 
     Returns
     -------
@@ -186,27 +193,96 @@ def refine_switches(
     # Rows in units of the input level: the LP's row scale is per unit of input, so with a
     # large u_max the terms of x(T) are u_max times larger than the residual IPOPT must reach.
     q = model.basis / (row_scale[None, :] * np.abs(levels).max())
-    best, message = None, "switch-time refinement failed"
+
+    def solve(lv, hv):
+        return _refine_structure(ca, w, q, model, lv, hv, fuel_bound, tolerance)
+
+    found = solve(levels, h0)
+    best, _, message = _without_short_stretches(solve, found, short, q.shape[1], tolerance)
+    return best, message
+
+
+def _refine_structure(ca, w, q, model, levels, h0, fuel_bound, tolerance):
+    """IPOPT from one switching structure: ``(best, point, message)``.
+
+    ``best`` is the refined ``(levels, durations)`` that meets the terminal conditions to
+    ``tolerance`` (or ``None``), ``point`` the last structure IPOPT reached (or ``None``).
+    """
+    best, point, message = None, None, "switch-time refinement failed"
     # IPOPT keeps unneeded stretches at a sliver above zero; drop them (a stretch shorter than
     # 1e-6 of the move) and re-solve with the simpler structure until it stops changing.
     for _ in range(4):
         h_opt, message = _solve_durations(ca, w, q, model.target, levels, h0, fuel_bound)
         if h_opt is None:
             break
-        lv, hv = _collapse(levels, h_opt, 1e-6 * h_opt.sum())
-        residual = q.T @ (terminal_state(model, lv, hv) - model.target)
+        point = _collapse(levels, h_opt, 1e-6 * h_opt.sum())
+        if point[0].size < q.shape[1]:
+            # Too few stretches left for the terminal conditions: the slivers are the tiny
+            # pulses of a nearly degenerate optimum; keep them.
+            point = _collapse(levels, h_opt, 0.0)
+        residual = q.T @ (terminal_state(model, *point) - model.target)
         if np.all(np.abs(residual) <= tolerance):
-            best, best_message = (lv, hv), message
-        if lv.size == levels.size:
+            best, best_message = point, message
+        if point[0].size == levels.size:
             break
-        levels, h0 = lv, hv
+        levels, h0 = point
     if best is None:
         if h_opt is not None:
             message = (
                 f"refined switch times miss the terminal conditions by {np.abs(residual).max():.3g}"
             )
-        return None, message
-    return best, best_message
+        return None, point, message
+    return best, point, best_message
+
+
+def _without_short_stretches(solve, found, short, fewest, tolerance, solves=6):
+    """Fold away the short stretches IPOPT leaves of a chattering start, while that does not
+    lengthen the command; ``(best, point, message)`` as :func:`_refine_structure` returns.
+
+    A grid optimum that chatters starts IPOPT with spurious pulses. Where the terminal
+    conditions hardly depend on them (a floating oscillator whose rigid-body move lasts nearly
+    a whole number of periods), IPOPT shrinks them to a fraction of a sample but stops at an
+    acceptable level before removing them, with extra switches and a residual near the
+    tolerance. Each interior stretch shorter than ``short`` is folded into its neighbours
+    (:func:`fold_stretch`), shortest first, and the simpler structure re-solved; it replaces
+    the refined command when it meets the terminal conditions in no more time (to
+    ``tolerance``, relative) -- the minimum-time command is unique -- or when nothing met them
+    so far. A structure of fewer than ``fewest`` stretches (the number of terminal conditions)
+    is not tried. Stops when no fold helps or after ``solves`` IPOPT solves.
+    """
+    best, point, message = found
+    folded_away = 0
+    while solves > 0 and (start := best or point) is not None:
+        lv, hv = start
+        interior = np.arange(1, lv.size - 1)
+        candidates = interior[hv[interior] < short]
+        for k in candidates[np.argsort(hv[candidates], kind="stable")][:solves]:
+            folded = fold_stretch(lv, hv, k)
+            if folded[0].size < fewest:
+                continue
+            solves -= 1
+            best2, point2, message2 = solve(*folded)
+            if best is None and (best2 is not None or point2 is not None):
+                break
+            if best2 is not None and best2[1].sum() <= best[1].sum() * (1 + tolerance):
+                break
+        else:
+            break
+        best, point, message = best2, point2, message2
+        folded_away += 1
+    if folded_away:
+        message = f"{message}; short stretches folded away: {folded_away}"
+    return best, point, message
+
+
+def fold_stretch(levels, durations, k):
+    """Remove stretch ``k``; its neighbours share its time (and merge when their levels
+    agree)."""
+    h = np.array(durations, dtype=float)
+    h[k - 1] += h[k] / 2
+    h[k + 1] += h[k] / 2
+    h[k] = 0.0
+    return _collapse(levels, h, 0.0)
 
 
 def _collapse(levels, durations, shortest):
