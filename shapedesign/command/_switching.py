@@ -277,7 +277,20 @@ def _without_short_stretches(solve, found, short, fewest, tolerance, solves=6):
 
 def fold_stretch(levels, durations, k):
     """Remove stretch ``k``; its neighbours share its time (and merge when their levels
-    agree)."""
+    agree).
+
+    Parameters
+    ----------
+    levels, durations : ndarray, shape (m,)
+        Switching structure (input levels) and stretch durations (s).
+    k : int
+        Interior stretch to remove, ``0 < k < m - 1``.
+
+    Returns
+    -------
+    levels, durations : ndarray, shape (m - 1,) or (m - 2,)
+        The same final time, one switch or two fewer.
+    """
     h = np.array(durations, dtype=float)
     h[k - 1] += h[k] / 2
     h[k + 1] += h[k] / 2
