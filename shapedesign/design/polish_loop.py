@@ -182,8 +182,8 @@ def polish_grid(ctx, req, grid, objective):
     the EI's insensitivity limit); splitting an interior impulse recovers the structure.
     Conversely, a grid vertex may split one impulse over slots a few steps apart (five modes
     over 1-20 Hz: pairs 2 and 4 steps apart, one of the pair nearly zero), a degenerate start
-    IPOPT does not settle; impulses closer than :data:`CLOSE_PERIODS` of the shortest period
-    start as one.
+    IPOPT does not settle; positive impulses closer than :data:`CLOSE_PERIODS` of the shortest
+    period start as one.
 
     Parameters
     ----------
@@ -197,7 +197,10 @@ def polish_grid(ctx, req, grid, objective):
         What the polish minimises.
     """
     start = merge_runs(grid.amplitudes, grid.times)
-    start = collapse(start, CLOSE_PERIODS / ctx.spec.highest_frequency)
+    if req.positive:
+        # Only positive impulses: close signed ones are the structure of a signed shaper
+        # (a +1 beside a -1 of a unity-magnitude shaper is two impulses, not one of 0).
+        start = collapse(start, CLOSE_PERIODS / ctx.spec.highest_frequency)
     if start.n_impulses < 2:
         return None
     if req.outside_bounds(start.amplitudes):
