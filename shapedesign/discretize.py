@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ._sample_grid import DISCRETIZE_METHODS
+from .sample_grid import DISCRETIZE_METHODS
 
 if TYPE_CHECKING:
     import numpy as np

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._checks import check_frequency
 from .responses import ShapedResponse, as_shaper, as_shapers, shaped_response, shaper_labels
 from .sensitivity import sensitivity_curve, sensitivity_surface
+from .validation import check_frequency
 
 __all__ = [
     "plot_sensitivity",

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import check_damping_ratio, check_frequency
 from .shaper import Shaper
+from .validation import check_damping_ratio, check_frequency
 
 __all__ = [
     "ShapedResponse",

@@ -2,7 +2,7 @@
 
 Pure data and the operations on it (convolution, normalisation, alignment checks, shaping of
 sampled commands, serialisation). It imports nothing of ours but the ground-floor helpers
-:mod:`._checks` and :mod:`._sample_grid` (the arithmetic that moves impulses onto a sample
+:mod:`.validation` and :mod:`.sample_grid` (the arithmetic that moves impulses onto a sample
 grid); :mod:`shapedesign.discretize` offers :meth:`Shaper.discretize` and :meth:`Shaper.shape`
 as functions and depends on this module only.
 """
@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import _checks, _sample_grid
+from . import sample_grid, validation
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -62,8 +62,8 @@ class Shaper:
         def __init__(self, amplitudes: ArrayLike, times: ArrayLike, name: str = "") -> None: ...
 
     def __post_init__(self):
-        a = _checks.vector("amplitudes", self.amplitudes)
-        t = _checks.vector("times", self.times)
+        a = validation.vector("amplitudes", self.amplitudes)
+        t = validation.vector("times", self.times)
         if a.size != t.size:
             raise ValueError(
                 f"amplitudes and times must have equal lengths, got {a.size} and {t.size}"
@@ -174,14 +174,14 @@ class Shaper:
             otherwise vanish in the merge and an infinite time swallow the rest), unequal
             lengths, no impulses, all amplitudes zero, or a negative ``tol``.
         """
-        a = _checks.vector("amplitudes", _flat(amplitudes))
-        t = _checks.vector("times", _flat(times))
+        a = validation.vector("amplitudes", _flat(amplitudes))
+        t = validation.vector("times", _flat(times))
         if a.size != t.size:
             raise ValueError(
                 f"amplitudes and times must have equal lengths, got {a.size} and {t.size}"
             )
         if tol is not None:
-            tol = _checks.nonnegative("tol", tol)
+            tol = validation.nonnegative("tol", tol)
         order = np.argsort(t, kind="stable")
         a, t = a[order], t[order] - t[order][0]
         span = max(float(t[-1]), 1.0)
@@ -240,7 +240,7 @@ class Shaper:
         tol : float
             Tolerance in samples.
         """
-        k = self.times / _checks.sample_time(sample_time)
+        k = self.times / validation.sample_time(sample_time)
         return bool(np.all(np.abs(k - np.round(k)) <= tol))
 
     def sample_indices(self, sample_time: float) -> np.ndarray:
@@ -294,7 +294,7 @@ class Shaper:
         Shaper
             Aligned to the grid; impulses on the same sample are merged.
         """
-        grid = _sample_grid.grid_impulses(
+        grid = sample_grid.grid_impulses(
             self.amplitudes, self.times, sample_time, method, frequency, damping_ratio
         )
         return Shaper.from_impulses(*grid, name=self.name)

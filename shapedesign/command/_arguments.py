@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _checks, solvers
+from .. import solvers, validation
 from ..plants import Plant
 
 __all__ = ["Setup", "check_arguments"]
@@ -91,4 +91,4 @@ def check_arguments(arguments: dict) -> Setup:
 
 
 def _check_positive(name, value, allow_none=False):
-    return None if value is None and allow_none else _checks.positive(name, value)
+    return None if value is None and allow_none else validation.positive(name, value)

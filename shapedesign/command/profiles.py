@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _checks
+from .. import validation
 
 __all__ = [
     "Command",
@@ -60,7 +60,9 @@ class Command:
             raise ValueError("values must be finite")
         v.setflags(write=False)
         object.__setattr__(self, "values", v)
-        object.__setattr__(self, "sample_time", _checks.positive("sample_time", self.sample_time))
+        object.__setattr__(
+            self, "sample_time", validation.positive("sample_time", self.sample_time)
+        )
         if self.quantity not in QUANTITIES:
             raise ValueError(f"quantity must be one of {QUANTITIES}, got {self.quantity!r}")
 
@@ -135,8 +137,10 @@ def step(
     name : str
         Label.
     """
-    a = _checks.real("amplitude", amplitude)
-    t = _grid(_checks.positive("duration", duration), _checks.positive("sample_time", sample_time))
+    a = validation.real("amplitude", amplitude)
+    t = _grid(
+        validation.positive("duration", duration), validation.positive("sample_time", sample_time)
+    )
     return Command(np.full(t.size, a), sample_time, "position", name)
 
 
@@ -168,10 +172,10 @@ def pulse(
     name : str
         Label.
     """
-    a = _checks.real("amplitude", amplitude)
-    w = _checks.positive("width", width)
-    total = 2 * w if duration is None else _checks.positive("duration", duration)
-    t = _grid(total, _checks.positive("sample_time", sample_time))
+    a = validation.real("amplitude", amplitude)
+    w = validation.positive("width", width)
+    total = 2 * w if duration is None else validation.positive("duration", duration)
+    t = _grid(total, validation.positive("sample_time", sample_time))
     return Command(np.where(t < w - 1e-9 * sample_time, a, 0.0), sample_time, quantity, name)
 
 
@@ -209,9 +213,9 @@ def _piecewise_polynomial(durations, top, order, t):
 
 def _move_limits(distance, max_velocity, max_acceleration):
     """``(sign, |distance|, max_velocity, max_acceleration)`` of a move, checked."""
-    d = _checks.real("distance", distance)
-    v = _checks.positive("max_velocity", max_velocity)
-    a = _checks.positive("max_acceleration", max_acceleration)
+    d = validation.real("distance", distance)
+    v = validation.positive("max_velocity", max_velocity)
+    a = validation.positive("max_acceleration", max_acceleration)
     return np.sign(d) or 1.0, abs(d), v, a
 
 
@@ -267,7 +271,7 @@ def s_curve_segments(
     durations, jerks : ndarray, shape (7,)
     """
     sign, d, v, a = _move_limits(distance, max_velocity, max_acceleration)
-    j = _checks.positive("max_jerk", max_jerk)
+    j = validation.positive("max_jerk", max_jerk)
 
     def accel_phase(speed):
         """(jerk time, constant-acceleration time) to go from rest to ``speed``."""
@@ -293,8 +297,8 @@ def s_curve_segments(
 
 def _move(durations, top, order, sample_time, start, name, settle):
     """The position command of a rest-to-rest move's segments, sampled (arguments checked)."""
-    sample_time = _checks.positive("sample_time", sample_time)
-    start = _checks.real("start", start)
+    sample_time = validation.positive("sample_time", sample_time)
+    start = validation.real("start", start)
     t = _grid(float(np.sum(durations)) + settle, sample_time)
     pos, _, _ = _piecewise_polynomial(durations, top, order, t)
     return Command(start + pos, sample_time, "position", name)
@@ -384,8 +388,8 @@ def polyline_path(
     pts = np.asarray(vertices, dtype=float)
     if pts.ndim != 2 or pts.shape[0] < 2 or not np.all(np.isfinite(pts)):
         raise ValueError(f"vertices must be a finite (n >= 2, n_axes) array, got {pts.shape}")
-    v = _checks.positive("speed", speed)
-    st = _checks.positive("sample_time", sample_time)
+    v = validation.positive("speed", speed)
+    st = validation.positive("sample_time", sample_time)
     edges = np.diff(pts, axis=0)
     lengths = np.linalg.norm(edges, axis=1)
     if np.any(lengths <= 0):
@@ -437,6 +441,6 @@ def square_path(
     settle : float
         Seconds held at the end after the move.
     """
-    s = _checks.positive("side", side)
+    s = validation.positive("side", side)
     corners = [[0.0, 0.0], [s, 0.0], [s, s], [0.0, s], [0.0, 0.0]]
     return polyline_path(corners, speed, sample_time, max_acceleration, settle, name="square")

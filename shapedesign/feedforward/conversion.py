@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import lfilter, lfilter_zi
 
-from .. import _checks
+from .. import validation
 from ..shaper import Shaper
 from .zpetc import ZPETC, polyval_zinv
 
@@ -85,7 +85,7 @@ class CommandFilter:
         """
         if not self.success:
             raise ValueError(f"command filter is not usable: {self.message}")
-        u = _checks.vector("command", command)
+        u = validation.vector("command", command)
         ext = np.concatenate([u, np.full(self.preview, u[-1])])
         zi = lfilter_zi(self.numerator, self.denominator) * u[0]
         out, _ = lfilter(self.numerator, self.denominator, ext, zi=zi)
@@ -130,7 +130,7 @@ class ShaperConversion:
 
 
 def _poly(name, values):
-    v = _checks.vector(name, values)
+    v = validation.vector(name, values)
     if not np.any(v != 0.0):
         raise ValueError(f"{name} must have a non-zero coefficient")
     return np.trim_zeros(v, "b")
@@ -174,8 +174,8 @@ def feedforward_to_command(
     """
     fb, fa = _poly("feedforward_b", feedforward_b), _poly("feedforward_a", feedforward_a)
     cb, ca = _poly("controller_b", controller_b), _poly("controller_a", controller_a)
-    p = _checks.count("preview", preview)
-    T = _checks.positive("sample_time", sample_time)
+    p = validation.count("preview", preview)
+    T = validation.positive("sample_time", sample_time)
     if fa[0] == 0.0:
         raise ValueError("feedforward_a[0] must be non-zero")
     if ca[0] == 0.0:
@@ -274,11 +274,11 @@ def reference_from_feedforward(reference, feedforward_effort, gain: float) -> np
     -------
     ndarray, shape (n,)
     """
-    r = _checks.vector("reference", reference)
-    u = _checks.vector("feedforward_effort", feedforward_effort)
+    r = validation.vector("reference", reference)
+    u = validation.vector("feedforward_effort", feedforward_effort)
     if u.shape != r.shape:
         raise ValueError(
             f"feedforward_effort must have the shape of reference {r.shape}, got {u.shape}"
         )
-    K = _checks.positive("gain", gain)
+    K = validation.positive("gain", gain)
     return r + u / K

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import ss2tf
 
-from .. import _checks
+from .. import validation
 from ..plants import zoh_matrices
 
 __all__ = [
@@ -88,11 +88,13 @@ class DelaySystem:
     sample_time: float = 0.1
 
     def __post_init__(self):
-        object.__setattr__(self, "mass", _checks.positive("mass", self.mass))
-        object.__setattr__(self, "damping", _checks.nonnegative("damping", self.damping))
-        object.__setattr__(self, "delay", _checks.nonnegative("delay", self.delay))
-        object.__setattr__(self, "gain", _checks.nonnegative("gain", self.gain))
-        object.__setattr__(self, "sample_time", _checks.positive("sample_time", self.sample_time))
+        object.__setattr__(self, "mass", validation.positive("mass", self.mass))
+        object.__setattr__(self, "damping", validation.nonnegative("damping", self.damping))
+        object.__setattr__(self, "delay", validation.nonnegative("delay", self.delay))
+        object.__setattr__(self, "gain", validation.nonnegative("gain", self.gain))
+        object.__setattr__(
+            self, "sample_time", validation.positive("sample_time", self.sample_time)
+        )
 
     @property
     def delay_split(self) -> tuple[int, float]:
@@ -220,9 +222,9 @@ def cosine_feedforward_amplitude(frequency: float, mass: float, damping: float):
     C2 : float
         Phase in radians.
     """
-    w = 2.0 * np.pi * _checks.positive("frequency", frequency)
-    m = _checks.positive("mass", mass)
-    b = _checks.nonnegative("damping", damping)
+    w = 2.0 * np.pi * validation.positive("frequency", frequency)
+    m = validation.positive("mass", mass)
+    b = validation.nonnegative("damping", damping)
     return float(w * math.hypot(m * w, b)), float(math.atan2(m * w, b))
 
 
@@ -245,6 +247,6 @@ def cosine_feedforward_effort(t, frequency: float, mass: float, damping: float, 
         Actuator delay, s.
     """
     c1, c2 = cosine_feedforward_amplitude(frequency, mass, damping)
-    tau = _checks.nonnegative("delay", delay)
+    tau = validation.nonnegative("delay", delay)
     w = 2.0 * np.pi * frequency
     return c1 * np.sin(w * (np.asarray(t, dtype=float) + tau) + c2)

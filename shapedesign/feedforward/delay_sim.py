@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from .. import _checks
+from .. import validation
 from .delay import FEEDFORWARD_MODES, DelaySystem
 from .trajectory import Trajectory
 
@@ -108,7 +108,7 @@ class DelayResponse:
         window : float
             Seconds at each end of the run.
         """
-        w = _checks.positive("window", window)
+        w = validation.positive("window", window)
         early = np.max(np.abs(self.error[self.time <= self.time[0] + w]))
         late = np.max(np.abs(self.error[self.time >= self.time[-1] - w]))
         return float(late / early) if early > 0 else float("inf")
@@ -184,7 +184,7 @@ def simulate_delay_system(
     if reference is None:
         ref = np.asarray(trajectory.position(t_k), dtype=float) - r0
     else:
-        ref = _checks.vector("reference", reference)
+        ref = validation.vector("reference", reference)
         if ref.size > n_samples + 1:
             ref = ref[: n_samples + 1]
         ref = np.concatenate([ref, np.full(n_samples + 1 - ref.size, ref[-1])]) - r0
@@ -239,16 +239,16 @@ def _checked(arguments: dict):
         raise ValueError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
     if feedforward not in FEEDFORWARD_MODES:
         raise ValueError(f"feedforward must be one of {FEEDFORWARD_MODES}, got {feedforward!r}")
-    duration = _checks.positive("duration", duration)
-    em = _checks.real("mass_error", mass_error, minimum=-1.0, strict=True)
-    eb = _checks.real("damping_error", damping_error, minimum=-1.0, strict=True)
-    n_sub = _checks.count("substeps", substeps, minimum=1)
+    duration = validation.positive("duration", duration)
+    em = validation.real("mass_error", mass_error, minimum=-1.0, strict=True)
+    eb = validation.real("damping_error", damping_error, minimum=-1.0, strict=True)
+    n_sub = validation.count("substeps", substeps, minimum=1)
     if disturbance is not None and not callable(disturbance):
         raise ValueError(f"disturbance must be a callable d(t), got {disturbance!r}")
     if preview is not None:
         if disturbance is None:
             raise ValueError("disturbance_preview needs a disturbance")
-        preview = _checks.nonnegative("disturbance_preview", preview)
+        preview = validation.nonnegative("disturbance_preview", preview)
     return duration, em, eb, n_sub, preview
 
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .. import _checks
+from .. import validation
 from .trajectory import Trajectory
 
 __all__ = ["FrictionSystem", "FrictionResponse", "simulate_friction_system"]
@@ -86,15 +86,15 @@ class FrictionSystem:
 
     def __post_init__(self):
         for name in ("base_mass", "appendage_mass", "stiffness", "gravity"):
-            object.__setattr__(self, name, _checks.positive(name, getattr(self, name)))
+            object.__setattr__(self, name, validation.positive(name, getattr(self, name)))
         for name in ("damping", "friction_coefficient", "gain"):
-            object.__setattr__(self, name, _checks.nonnegative(name, getattr(self, name)))
+            object.__setattr__(self, name, validation.nonnegative(name, getattr(self, name)))
         if self.normal_force is not None:
             object.__setattr__(
-                self, "normal_force", _checks.nonnegative("normal_force", self.normal_force)
+                self, "normal_force", validation.nonnegative("normal_force", self.normal_force)
             )
         object.__setattr__(
-            self, "static_ratio", _checks.real("static_ratio", self.static_ratio, minimum=1.0)
+            self, "static_ratio", validation.real("static_ratio", self.static_ratio, minimum=1.0)
         )
 
     @property
@@ -124,7 +124,7 @@ class FrictionSystem:
         error : float
             Relative model error (``> -1``).
         """
-        e = _checks.real("error", error, minimum=-1.0, strict=True)
+        e = validation.real("error", error, minimum=-1.0, strict=True)
         s = 1.0 + e
         return replace(
             self,
@@ -288,10 +288,10 @@ def simulate_friction_system(
         raise ValueError(f"model must be a FrictionSystem, got {type(model).__name__}")
     if not isinstance(trajectory, Trajectory):
         raise ValueError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
-    duration = _checks.positive("duration", duration)
-    dt = _checks.positive("output_step", output_step)
-    rtol = _checks.positive("rtol", rtol)
-    max_events = _checks.count("max_events", max_events, minimum=1)
+    duration = validation.positive("duration", duration)
+    dt = validation.positive("output_step", output_step)
+    rtol = validation.positive("rtol", rtol)
+    max_events = validation.count("max_events", max_events, minimum=1)
     model = system if model is None else model
     plant = _Model(system, model, trajectory, bool(feedforward))
     fs, fc = system.static_force, system.coulomb_force

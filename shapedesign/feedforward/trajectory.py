@@ -14,7 +14,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 from scipy.optimize import brentq
 
-from .. import _checks
+from .. import validation
 
 __all__ = ["Trajectory"]
 
@@ -59,8 +59,8 @@ class Trajectory:
         Position and velocity are continuous at ``t = 0``; the acceleration jumps from 0 to
         ``amplitude * omega**2`` (its value at ``t = 0`` is the right limit).
         """
-        f = _checks.positive("frequency", frequency)
-        a = _checks.real("amplitude", amplitude)
+        f = validation.positive("frequency", frequency)
+        a = validation.real("amplitude", amplitude)
         w = 2.0 * np.pi * f
 
         def pos(t):
@@ -88,8 +88,8 @@ class Trajectory:
         positions : array_like, shape (n,)
             Desired positions at ``times``.
         """
-        t = _checks.vector("times", times, min_size=6)
-        y = _checks.vector("positions", positions, min_size=6)
+        t = validation.vector("times", times, min_size=6)
+        y = validation.vector("positions", positions, min_size=6)
         if y.size != t.size:
             raise ValueError(f"positions must have {t.size} entries like times, got {y.size}")
         if t[0] != 0.0:
@@ -124,8 +124,8 @@ class Trajectory:
         resolution : float
             Sampling step of the search, s.
         """
-        t_end = _checks.positive("t_end", t_end)
-        grid = np.linspace(0.0, t_end, _checks.count("resolution", resolution, minimum=10) + 1)
+        t_end = validation.positive("t_end", t_end)
+        grid = np.linspace(0.0, t_end, validation.count("resolution", resolution, minimum=10) + 1)
         v = np.asarray(self.velocity(grid), dtype=float)
         sign = np.sign(v)
         # Zero samples belong to the interval where the sign actually flips.

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import lfilter, lfilter_zi
 
-from .. import _checks
+from .. import validation
 
 __all__ = ["ZPETC", "zpetc"]
 
@@ -112,7 +112,7 @@ class ZPETC:
         ndarray, shape (n,)
             ``r(k)`` on the same sample indices.
         """
-        yd = _checks.vector("desired", desired)
+        yd = validation.vector("desired", desired)
         p = self.preview
         ext = np.concatenate([yd, np.full(p, yd[-1])])
         if max(self.numerator.size, self.denominator.size) == 1:
@@ -230,13 +230,13 @@ def zpetc(
     >>> bool(abs(c.tracking_response(0.0) - 1.0) < 1e-12)
     True
     """
-    b = _checks.vector("b", b)
-    a = _checks.vector("a", a)
-    d = _checks.count("delay", delay)
-    margin = _checks.real("margin", margin, minimum=0.0)
+    b = validation.vector("b", b)
+    a = validation.vector("a", a)
+    d = validation.count("delay", delay)
+    margin = validation.real("margin", margin, minimum=0.0)
     if margin >= 1.0:
         raise ValueError(f"margin must be < 1, got {margin!r}")
-    sample_time = _checks.positive("sample_time", sample_time)
+    sample_time = validation.positive("sample_time", sample_time)
     if not np.any(b != 0.0):
         raise ValueError("b must have a non-zero coefficient")
     if a[0] == 0.0:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _checks
+from .. import validation
 from ..shaper import Shaper
 from .mode import FIT_TOLERANCE, design_mode, polynomial
 
@@ -53,7 +53,7 @@ def ei(frequency: float, damping_ratio: float = 0.0, tolerance: float = 0.05) ->
         Three positive impulses over one damped period.
     """
     _, z, _, td = design_mode(frequency, damping_ratio, fitted=True)
-    v = _checks.tolerance(tolerance)
+    v = validation.tolerance(tolerance)
     if z == 0.0:
         amps = np.array([(1.0 + v) / 4.0, (1.0 - v) / 2.0, (1.0 + v) / 4.0])
         return Shaper(amps, np.array([0.0, 0.5, 1.0]) * td, name="EI")
@@ -94,7 +94,7 @@ EI3_A = (
 
 def _multi_hump(name, exact, t_fit, a_fit, frequency, damping_ratio, tolerance):
     f, z, _, td = design_mode(frequency, damping_ratio, fitted=True)
-    v = _checks.tolerance(tolerance)
+    v = validation.tolerance(tolerance)
     if z == 0.0:
         amps = exact(v)
         return Shaper(amps, 0.5 * td * np.arange(amps.size), name=name)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from .._checks import check_damping_ratio, check_frequency
+from ..validation import check_damping_ratio, check_frequency
 
 __all__ = ["Plant", "zoh_matrices"]
 

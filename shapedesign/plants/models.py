@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _checks
-from .._checks import check_damping_ratio, check_frequency
+from .. import validation
+from ..validation import check_damping_ratio, check_frequency
 from .base import FirstMode, Plant, second_order
 
 __all__ = ["SpringMass", "TwoMass", "Crane", "XYStage", "PLANTS", "make_plant"]
@@ -87,8 +87,8 @@ class TwoMass(FirstMode, Plant):
     output_names = ("x1", "x2")
 
     def __post_init__(self):
-        m1, m2 = _checks.positive("m1", self.m1), _checks.positive("m2", self.m2)
-        k, c = _checks.positive("k", self.k), _checks.nonnegative("c", self.c)
+        m1, m2 = validation.positive("m1", self.m1), validation.positive("m2", self.m2)
+        k, c = validation.positive("k", self.k), validation.nonnegative("c", self.c)
         for name, v in (("m1", m1), ("m2", m2), ("k", k), ("c", c)):
             object.__setattr__(self, name, v)
         a = np.zeros((4, 4))
@@ -165,15 +165,15 @@ class Crane(FirstMode, Plant):
     output_names = ("x", "payload_x")
 
     def __post_init__(self):
-        object.__setattr__(self, "g", _checks.positive("g", self.g))
+        object.__setattr__(self, "g", validation.positive("g", self.g))
         if self.input not in ("acceleration", "velocity"):
             raise ValueError(f"input must be 'acceleration' or 'velocity', got {self.input!r}")
-        tau = _checks.positive("velocity_time_constant", self.velocity_time_constant)
+        tau = validation.positive("velocity_time_constant", self.velocity_time_constant)
         object.__setattr__(self, "velocity_time_constant", tau)
         if callable(self.cable_length):
-            length0 = _checks.positive("cable_length(0)", self.cable_length(0.0))
+            length0 = validation.positive("cable_length(0)", self.cable_length(0.0))
         else:
-            length0 = _checks.positive("cable_length", self.cable_length)
+            length0 = validation.positive("cable_length", self.cable_length)
             object.__setattr__(self, "cable_length", length0)
         object.__setattr__(self, "nominal_length", length0)
         g, n = self.g, length0

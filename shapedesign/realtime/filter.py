@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _checks
+from .. import validation
 from ..discretize import DISCRETIZE_METHODS
 from ..shaper import Shaper
 
@@ -75,10 +75,10 @@ class FilterState:
 
     def __post_init__(self):
         # A NaN restored into the buffer would spoil the next delay_samples outputs.
-        pending = _checks.vector("pending", self.pending, min_size=0)
+        pending = validation.vector("pending", self.pending, min_size=0)
         pending.setflags(write=False)
         object.__setattr__(self, "pending", pending)
-        object.__setattr__(self, "samples", _checks.count("samples", self.samples))
+        object.__setattr__(self, "samples", validation.count("samples", self.samples))
 
     def to_dict(self) -> dict:
         """Plain data (JSON-ready) to store the state across a controller restart."""
@@ -164,7 +164,7 @@ class ShaperFilter:
     ):
         if not isinstance(shaper, Shaper):
             raise ValueError(f"shaper must be a Shaper, got {type(shaper).__name__}")
-        dt = _checks.sample_time(sample_time)
+        dt = validation.sample_time(sample_time)
         if method not in DISCRETIZE_METHODS:
             raise ValueError(f"method must be one of {DISCRETIZE_METHODS}, got {method!r}")
         if shaper.is_aligned(dt):
@@ -222,7 +222,7 @@ class ShaperFilter:
         value : float
             The input the filter is at rest with.
         """
-        v = _checks.real("value", value)
+        v = validation.real("value", value)
         d = self.delay_samples
         if v == 0.0:
             pending = np.zeros(d)
@@ -347,7 +347,7 @@ class ShaperFilter:
 
 
 def as_block(block, name: str = "block", ndim: int = 1) -> np.ndarray:
-    """A block of samples as a finite float array (:func:`shapedesign._checks.block`).
+    """A block of samples as a finite float array (:func:`shapedesign.validation.block`).
 
     Parameters
     ----------
@@ -359,7 +359,7 @@ def as_block(block, name: str = "block", ndim: int = 1) -> np.ndarray:
         Required number of dimensions.
     """
     hint = "; shape several axes with MultiAxisShaperFilter" if name == "block" else ""
-    return _checks.block(block, name, ndim, hint)
+    return validation.block(block, name, ndim, hint)
 
 
 class MultiAxisShaperFilter:

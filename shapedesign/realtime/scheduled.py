@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _checks
+from .. import validation
 from .filter import as_block
 from .schedule import SCHEDULE_TIMINGS, ShaperSchedule
 
@@ -49,7 +49,7 @@ class ScheduledFilterState:
     def __post_init__(self):
         for name in ("history", "phase"):
             # Finite, or the restored filter would emit NaN for a whole history length.
-            arr = _checks.vector(name, getattr(self, name), min_size=0)
+            arr = validation.vector(name, getattr(self, name), min_size=0)
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
 
@@ -90,7 +90,7 @@ class ScheduledShaperFilter:
             raise ValueError("timing='phase' needs a schedule built with frequency=...")
         self.schedule = schedule
         self.timing = timing
-        self.sample_time = _checks.sample_time(sample_time)
+        self.sample_time = validation.sample_time(sample_time)
         longest = schedule.max_duration
         if timing == "phase":
             # The longest phase delay is read where the mode is slowest.
@@ -110,7 +110,7 @@ class ScheduledShaperFilter:
         value : float
             The input the filter is at rest with.
         """
-        v = _checks.real("value", value)
+        v = validation.real("value", value)
         self._lists = None  # step() works on Python lists, converted on demand
         self._history = np.full(self.history_length, v)
         # Before the first sample the phase is taken to have advanced at the slowest rate,

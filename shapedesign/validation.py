@@ -106,12 +106,28 @@ def real(name: str, value, *, minimum: float | None = None, strict: bool = False
 
 
 def positive(name: str, value) -> float:
-    """``value`` as a finite float ``> 0``; see :func:`real` for ``name`` and ``value``."""
+    """``value`` as a finite float ``> 0``, or a ``ValueError`` naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name used in the error message.
+    value : float
+        The number to check.
+    """
     return real(name, value, minimum=0.0, strict=True)
 
 
 def nonnegative(name: str, value) -> float:
-    """``value`` as a finite float ``>= 0``; see :func:`real` for ``name`` and ``value``."""
+    """``value`` as a finite float ``>= 0``, or a ``ValueError`` naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name used in the error message.
+    value : float
+        The number to check.
+    """
     return real(name, value, minimum=0.0)
 
 

@@ -2,14 +2,14 @@
 
 A ground-floor helper of the :class:`~shapedesign.shaper.Shaper` value type (its ``discretize``
 method): it knows amplitudes and times, not the value type, and imports nothing of ours but
-:mod:`._checks` and the vibration kernel (:mod:`shapedesign.sensitivity.kernel`).
+:mod:`.validation` and the vibration kernel (:mod:`shapedesign.sensitivity.kernel`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import _checks
+from . import validation
 from .sensitivity.kernel import vibration_kernels
 
 __all__ = ["DISCRETIZE_METHODS", "grid_impulses"]
@@ -39,7 +39,7 @@ def grid_impulses(amplitudes, times, sample_time, method, frequency, damping_rat
     amplitudes, times : ndarray
         Times are multiples of ``sample_time``; with ``"round"`` two impulses may share one.
     """
-    dt = _checks.sample_time(sample_time)
+    dt = validation.sample_time(sample_time)
     if method not in DISCRETIZE_METHODS:
         raise ValueError(f"method must be one of {DISCRETIZE_METHODS}, got {method!r}")
     pos = times / dt
@@ -78,8 +78,8 @@ def _phase_split(amplitudes, frac, dt, frequency, damping_ratio):
     Solves ``a e^{s t_k} + b e^{s t_{k+1}} = A e^{s t}`` (``s = zeta omega + j omega_d``) for real
     ``a, b`` — two real equations, two unknowns (Murphy & Watanabe 1992).
     """
-    f = float(_checks.check_frequency(frequency))
-    zeta = float(_checks.check_damping_ratio(damping_ratio))
+    f = float(validation.check_frequency(frequency))
+    zeta = float(validation.check_damping_ratio(damping_ratio))
     omega = 2 * np.pi * f
     omega_d = omega * np.sqrt(1 - zeta**2)
     if omega_d * dt >= np.pi:
