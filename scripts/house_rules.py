@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "shapedesign"
 
 #: Longest module, in lines.
 MAX_MODULE_LINES = 500
-#: Longest function body, in lines, its docstring excluded.
+#: Longest function, in lines from its ``def``, its docstring excluded.
 MAX_FUNCTION_LINES = 80
 #: Most private names (``_name``, not a module) one module may import from another.
 MAX_PRIVATE_IMPORTS = 3
@@ -189,18 +189,18 @@ def long_modules(package: Path = PACKAGE, limit: int = MAX_MODULE_LINES):
 
 
 def _body_lines(fn) -> int:
-    body = fn.body
-    if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
-        if isinstance(body[0].value.value, str):
-            body = body[1:]
-    if not body:
-        return 0
-    return body[-1].end_lineno - body[0].lineno + 1
+    """Lines of ``fn`` from its ``def`` (the signature counts) to its end, less the docstring."""
+    lines = fn.end_lineno - fn.lineno + 1
+    first = fn.body[0] if fn.body else None
+    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+        if isinstance(first.value.value, str):
+            lines -= first.end_lineno - first.lineno + 1
+    return lines
 
 
 def long_functions(package: Path = PACKAGE, limit: int = MAX_FUNCTION_LINES):
-    """``[(module, function, body lines)]`` of the functions whose body (docstring excluded)
-    is longer than ``limit`` lines."""
+    """``[(module, function, lines)]`` of the functions longer than ``limit`` lines, signature
+    included and docstring excluded."""
     out = []
     for name, path in modules(package).items():
         tree = ast.parse(path.read_text(encoding="utf-8"))
@@ -213,7 +213,8 @@ def long_functions(package: Path = PACKAGE, limit: int = MAX_FUNCTION_LINES):
 
 
 def private_imports(package: Path = PACKAGE):
-    """``[(module, source, name)]``: private names (not modules) imported from another module."""
+    """``[(module, source, name)]``: private names imported from another module (a private
+    module imported by name, ``from pkg import _mod``, counts too)."""
     mods = modules(package)
     out = []
     for name, path in mods.items():
@@ -226,7 +227,7 @@ def private_imports(package: Path = PACKAGE):
                 continue
             for alias in node.names:
                 private = alias.name.startswith("_") and not alias.name.startswith("__")
-                if private and f"{base}.{alias.name}" not in mods:
+                if private:
                     out.append((name, base, alias.name))
     return out
 

@@ -1,9 +1,9 @@
 """The house rules of issue 12, measured by ``scripts/house_rules.py`` so they stay true.
 
-No import cycle between the package's modules; modules of at most 500 lines; function bodies of
-at most 80 lines (docstring excluded); at most three private names imported across modules. The
-exceptions still open are listed with their size today: they may shrink, never grow, and a
-module or function not listed may not break a rule.
+No import cycle between the package's modules; modules of at most 500 lines; functions of at most
+80 lines from their ``def`` (docstring excluded); at most three private names (or private modules)
+imported across modules. The exceptions still open are listed with their size today: they may
+shrink, never grow, and a module or function not listed may not break a rule.
 """
 
 from __future__ import annotations
@@ -19,8 +19,11 @@ _spec.loader.exec_module(rules)
 # Open exceptions (lines today): none left; a module grown past the limit is split, not listed.
 LONG_MODULES: dict[str, int] = {}
 LONG_FUNCTIONS: dict[tuple[str, str], int] = {}
-# No private name crosses a module boundary.
-PRIVATE_IMPORTS: set[tuple[str, str, str]] = set()
+# The two RRF releases share their M593 syntax through one private module (at most three allowed).
+PRIVATE_IMPORTS = {
+    ("shapedesign.firmware.rrf35", "shapedesign.firmware", "_m593"),
+    ("shapedesign.firmware.rrf36", "shapedesign.firmware", "_m593"),
+}
 
 
 def test_no_import_cycle():
@@ -104,6 +107,7 @@ def test_function_bodies_are_at_most_80_lines():
 def test_private_names_stay_inside_their_modules():
     found = set(rules.private_imports())
     assert found <= PRIVATE_IMPORTS, sorted(found - PRIVATE_IMPORTS)
+    assert len(PRIVATE_IMPORTS) <= rules.MAX_PRIVATE_IMPORTS
 
 
 def test_listed_exceptions_are_still_needed():

@@ -59,8 +59,6 @@ def sweep(
 ):
     """Many designs: a sweep: section of the problem file, or one parameter of it."""
     with guard(debug):
-        from ..sweep import PARAMETERS, SweepError, parse_range, plot_sweep, run_sweep
-
         given = {
             "insensitivity": insensitivity,
             "tolerance": tolerance,
@@ -72,52 +70,64 @@ def sweep(
             raise InputError(f"--jobs {jobs}: expected a number of processes >= 1")
         if between < 0:
             raise InputError(f"--between {between}: expected a count >= 0")
+        files = {"json": json_out, "out": out_table, "schedule_c": schedule_c, "plot": plot}
         if not chosen:
             if plot is not None:
                 raise InputError("--plot: only for one-parameter sweeps")
-            files = {"json": json_out, "out": out_table, "schedule_c": schedule_c}
             ok = _sweep_file(problem, files, jobs, scheduler, between, resume)
             raise typer.Exit(EXIT_OK if ok else EXIT_FAILED)
-        if len(chosen) != 1:
-            names = ", ".join(f"--{k.replace('_', '-')}" for k in PARAMETERS)
-            raise InputError(f"sweep: give exactly one of {names}")
-        for option, value in (("--out", out_table), ("--schedule-c", schedule_c)):
-            if value is not None:
-                raise InputError(f"{option}: only for problem files with a sweep: section")
-        parameter, text = chosen[0]
-        option = f"--{parameter.replace('_', '-')}"
-        try:
-            values = parse_range(text)
-        except ValueError as exc:
-            raise InputError(f"{option} {text}: {exc}") from None
-        plan, to = output_plan(
-            [problem], json=("--json", json_out), plot=("--plot", plot, plot_formats())
+        ok = _sweep_parameter(problem, chosen, files, jobs, scheduler)
+        raise typer.Exit(EXIT_OK if ok else EXIT_FAILED)
+
+
+def _sweep_parameter(problem: Path, chosen: list, outputs: dict, jobs, scheduler) -> bool:
+    """A one-parameter sweep of ``problem`` (``chosen``: its one ``(parameter, range)``);
+    ``outputs`` are the ``--out``, ``--schedule-c``, ``--json`` and ``--plot`` paths. True when
+    every design passed."""
+    from ..sweep import PARAMETERS, SweepError, parse_range, plot_sweep, run_sweep
+
+    out_table, schedule_c = outputs["out"], outputs["schedule_c"]
+    json_out, plot = outputs["json"], outputs["plot"]
+    if len(chosen) != 1:
+        names = ", ".join(f"--{k.replace('_', '-')}" for k in PARAMETERS)
+        raise InputError(f"sweep: give exactly one of {names}")
+    for option, value in (("--out", out_table), ("--schedule-c", schedule_c)):
+        if value is not None:
+            raise InputError(f"{option}: only for problem files with a sweep: section")
+    parameter, text = chosen[0]
+    option = f"--{parameter.replace('_', '-')}"
+    try:
+        values = parse_range(text)
+    except ValueError as exc:
+        raise InputError(f"{option} {text}: {exc}") from None
+    plan, to = output_plan(
+        [problem], json=("--json", json_out), plot=("--plot", plot, plot_formats())
+    )
+    spec = load_shaper_problem(problem, plan)
+    try:
+        result = run_sweep(
+            spec,
+            parameter,
+            values,
+            jobs=jobs or 1,
+            console=err,
+            source=problem,
+            client=scheduler,
         )
-        spec = load_shaper_problem(problem, plan)
-        try:
-            result = run_sweep(
-                spec,
-                parameter,
-                values,
-                jobs=jobs or 1,
-                console=err,
-                source=problem,
-                client=scheduler,
-            )
-        except SweepError as exc:
-            raise InputError(f"{problem}: {option}: {exc}") from None
-        except ConnectionError as exc:
-            raise InputError(f"--scheduler: {exc}") from None
-        out.print(result.table())
-        if not result.monotone():
-            out.print("note: durations are not monotone in the swept parameter", markup=False)
-        figure = None
-        if plot is not None:
-            use_agg()
-            figure = plot_sweep(result)
-        data = result.to_dict() if json_out is not None else None
-        write_outputs(plan, (to["json"], data), (to["plot"], figure))
-        raise typer.Exit(EXIT_OK if result.all_success else EXIT_FAILED)
+    except SweepError as exc:
+        raise InputError(f"{problem}: {option}: {exc}") from None
+    except ConnectionError as exc:
+        raise InputError(f"--scheduler: {exc}") from None
+    out.print(result.table())
+    if not result.monotone():
+        out.print("note: durations are not monotone in the swept parameter", markup=False)
+    figure = None
+    if plot is not None:
+        use_agg()
+        figure = plot_sweep(result)
+    data = result.to_dict() if json_out is not None else None
+    write_outputs(plan, (to["json"], data), (to["plot"], figure))
+    return result.all_success
 
 
 def _sweep_file(problem: Path, files: dict, jobs, scheduler, between: int, resume: bool) -> bool:

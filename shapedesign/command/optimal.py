@@ -187,16 +187,7 @@ def time_optimal(
         "final_time": n * dt,
         "u_final": model.u_final,
     }
-    message = f"grid optimum: {n} samples of {dt:.6g} s"
-    peak = float(np.max(np.abs(grid)))
-    if n == found.n_min and peak < setup.u_max * (1 - 1e-6):
-        # Feasible at the fewest samples that can reach the goal at all, without saturating:
-        # the sample grid, not u_max, sets this final time.
-        message += (
-            f" (the fewest that can reach the goal; the input peaks at {peak:.4g} < u_max, so "
-            "the sample grid, not the actuator, sets the final time: a smaller sample_time "
-            "moves faster)"
-        )
+    message = _grid_message(n, dt, found.n_min, grid, setup.u_max)
     if refine and setup.deflection_bound is None:
         refined, note = refine_command(setup, model, found.problem, grid, n, found.n_max)
         if refined is not None:
@@ -218,3 +209,18 @@ def time_optimal(
         )
         result = done(Status.OPTIMAL, message, verification=check, **kw)
     return result
+
+
+def _grid_message(n, dt, n_min, grid, u_max) -> str:
+    """What the grid optimum of ``n`` samples of ``dt`` s says, ``n_min`` the fewest possible."""
+    message = f"grid optimum: {n} samples of {dt:.6g} s"
+    peak = float(np.max(np.abs(grid)))
+    if n == n_min and peak < u_max * (1 - 1e-6):
+        # Feasible at the fewest samples that can reach the goal at all, without saturating:
+        # the sample grid, not u_max, sets this final time.
+        message += (
+            f" (the fewest that can reach the goal; the input peaks at {peak:.4g} < u_max, so "
+            "the sample grid, not the actuator, sets the final time: a smaller sample_time "
+            "moves faster)"
+        )
+    return message

@@ -154,6 +154,15 @@ def _simulate_rk4(plant, u, t, x0, nonlinear, h_max):
 _MAX_SEGMENTS = 200
 
 
+def _last_change(t, changes, breakpoints) -> float:
+    """When the command last changes (s): its last sample change or breakpoint, else ``t[-1]``."""
+    if changes is not None:
+        return float(t[changes[-1]]) if changes.size else float(t[0])
+    if breakpoints is not None and np.size(breakpoints):
+        return float(np.max(breakpoints))
+    return float(t[-1])
+
+
 def simulate(
     plant: Plant | Any,
     command: ArrayLike | Callable[[float], ArrayLike],
@@ -257,25 +266,10 @@ def simulate(
                 plant, u, t, x0, use_nonlinear, min(max_step / 5, 1 / max(rho, 1e-300))
             )
         else:
-            x = _simulate_ode(
-                plant,
-                u_of,
-                t,
-                x0,
-                bps,
-                nonlinear and plant.is_nonlinear,
-                method,
-                rtol,
-                atol,
-                max_step,
-            )
+            ode = (bps, use_nonlinear, method, rtol, atol, max_step)
+            x = _simulate_ode(plant, u_of, t, x0, *ode)
     if settle_time is None:
-        if changes is not None:
-            settle_time = float(t[changes[-1]]) if changes.size else float(t[0])
-        elif breakpoints is not None and np.size(breakpoints):
-            settle_time = float(np.max(breakpoints))
-        else:
-            settle_time = float(t[-1])
+        settle_time = _last_change(t, changes, breakpoints)
     read_at = settle_time + plant.settling_margin
     after = np.nonzero(t >= read_at - 1e-12)[0]
     if after.size == 0:

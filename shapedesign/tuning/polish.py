@@ -58,6 +58,18 @@ def _start_excess(shaper, spectrum):
     return np.concatenate(u), vibrations(shaper, spectrum)
 
 
+#: IPOPT options of the printer polish: quiet, adaptive barrier, tight feasibility.
+_IPOPT = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": 0,
+    "ipopt.max_iter": 150,
+    "ipopt.tol": 1e-8,
+    "ipopt.constr_viol_tol": 1e-10,
+    "ipopt.mu_strategy": "adaptive",
+}
+
+
 def polish(
     spectrum: PrinterSpectrum,
     start: Shaper,
@@ -140,20 +152,7 @@ def polish(
         add(ca.vertcat(off90, off180), -np.inf, max_smoothing)
         cost = w
     x = ca.vertcat(a, tail, u, w, level)
-    solver = ca.nlpsol(
-        "printer_polish",
-        "ipopt",
-        {"x": x, "f": cost, "g": ca.vertcat(*g)},
-        {
-            "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "print_time": 0,
-            "ipopt.max_iter": 150,
-            "ipopt.tol": 1e-8,
-            "ipopt.constr_viol_tol": 1e-10,
-            "ipopt.mu_strategy": "adaptive",
-        },
-    )
+    solver = ca.nlpsol("printer_polish", "ipopt", {"x": x, "f": cost, "g": ca.vertcat(*g)}, _IPOPT)
     u0, w0 = _start_excess(unit, spectrum)
     x0 = np.r_[unit.amplitudes, unit.times[1:], u0, w0, max_smoothing]
     low = limits.min_amplitude
