@@ -121,3 +121,35 @@ def test_column_generation_reaches_the_whole_grid_optimum(problem, n, dt, monkey
         assert a.amplitudes.shape == (n + 1,) and a.amplitudes.sum() == pytest.approx(1.0)
         if zero_mask is not None:
             assert np.all(a.amplitudes[mask] == 0.0)
+
+
+def _band(lo, hi, damping=0.0):
+    return {"frequency": {"min": lo, "max": hi}, "damping_ratio": damping, "tolerance": 0.05}
+
+
+def test_sample_grid_runs_condense_to_pairs_at_the_same_length():
+    # The crane band on a 1 ms controller grid: the grid optimum spreads two of its impulses
+    # over runs of 4-5 adjacent samples (11 impulses at 5.057 s); each run narrowed to the two
+    # samples around its centre still verifies at the same length.
+    spec = sd.ShaperSpec(modes=[_band(0.16, 0.24, {"min": 0.0, "max": 0.05})], sample_time=0.001)
+    result = sd.design(spec)
+    shaper = result.shaper
+    assert result.success and result.verification.passed
+    assert shaper.duration == pytest.approx(5.057, abs=1e-9)
+    assert shaper.n_impulses <= 6
+    steps = shaper.times / 0.001
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-9)  # still on the sample grid
+    # Runs are at most pairs of adjacent samples.
+    gaps = np.diff(np.round(steps).astype(int))
+    assert not np.any((gaps[:-1] == 1) & (gaps[1:] == 1))
+
+
+def test_wide_band_returns_the_verified_polish_when_the_grid_exchange_ends_longer():
+    # I = 1.2 at 5 %: the grid optimum fails between its points and its exchange ends at
+    # 2.765625 s with 12 impulses; the polish, a little longer than the first grid optimum,
+    # verifies at 2.7635 s with 7 impulses and is the answer.
+    result = sd.design(sd.ShaperSpec(modes=[_band(0.4, 1.6)]))
+    assert result.success and result.statistics["polished"]
+    assert result.shaper.n_impulses == 7
+    assert result.shaper.duration == pytest.approx(2.7635015, abs=1e-6)
+    assert result.shaper.duration < 2.765625
