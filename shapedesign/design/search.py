@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..sensitivity import vibration_kernels
+from ..sensitivity import residual_vibration, vibration_kernels
 from ..solvers import ConeProgram, bisect
 from .columns import columns_apply, generate_columns
 from .formulation import MARGIN, Requirements, build_program
@@ -29,6 +29,7 @@ __all__ = [
     "GridSolution",
     "SearchResult",
     "duration_lower_bound",
+    "peak_points",
     "search",
     "shortest",
     "refine",
@@ -207,6 +208,73 @@ class GridSolver:
                     sol.level = max(sol.level, float(ratio.max()))
                 return sol
             self.active |= over
+
+    def infeasible(self, n_steps: int, dt: float, likely=None) -> bool:
+        """Whether no shaper on the grid of ``n_steps`` steps of ``dt`` meets the requirements.
+
+        The minimax program over a subset of the band points is a relaxation: its level is a
+        lower bound of the full program's, so a subset already above 1 proves the length
+        infeasible. The ``likely`` binding points are tried first -- a polished shaper's
+        certificate on the fine grid is the costliest solve of a single-band design (42
+        points at 239 steps: 5 ms over 7 at its peaks, 26 ms over all) -- and the program is
+        solved as :meth:`solve` does only when that relaxation is feasible. The relaxation
+        leaves the solver's state (active set, column hint) as it was.
+
+        Parameters
+        ----------
+        n_steps : int
+            Grid length N.
+        dt : float
+            Grid step in seconds.
+        likely : ndarray of bool, shape (K,), optional
+            The band points to try first (e.g. :func:`peak_points` of a slightly longer
+            shaper); default :func:`initial_subset` for programs solved whole, none for those
+            generated (their generation starts from a subset already).
+        """
+        req = self.req
+        if likely is None and req.frequency.size <= GENERATION_THRESHOLD:
+            likely = initial_subset(req)
+        if req.has_band and likely is not None:
+            subset = np.asarray(likely, dtype=bool)
+            if subset.any() and not subset.all():
+                hint = self.hint
+                relaxed = self._once(req.subset(subset), n_steps, dt, "minimax", 0, None, False)
+                self.hint = hint  # the relaxation's impulses are no start for the program's
+                if relaxed.status == "infeasible" or (
+                    relaxed.status == "optimal" and not relaxed.feasible
+                ):
+                    return True
+        return not self.solve(n_steps, dt, exact=False).feasible
+
+
+def peak_points(shaper, req: Requirements) -> np.ndarray:
+    """The band points at and beside ``shaper``'s peaks of ``V / scale``, mask of shape (K,).
+
+    Local maxima over frequency along each line of points (one mode, one damping ratio), and
+    their neighbours on the line. For an equal-ripple optimum the peaks are its active
+    constraints, the ones a slightly shorter shaper cannot meet together; its own peaks may
+    sit a point away (three modes at 4463 steps: the peaks alone leave the relaxation
+    feasible, with their neighbours it is not).
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The shaper, e.g. a polished time-optimal one.
+    req : Requirements
+        The band points and their limits.
+    """
+    near = np.zeros(req.frequency.size, dtype=bool)
+    if not near.size:
+        return near
+    ratio = np.asarray(residual_vibration(shaper, req.frequency, req.damping_ratio)) / req.scale
+    lines = np.unique(np.column_stack([req.mode_index, req.damping_ratio]), axis=0)
+    for mode, zeta in lines:
+        line = np.flatnonzero((req.mode_index == mode) & (req.damping_ratio == zeta))
+        line = line[np.argsort(req.frequency[line], kind="stable")]
+        padded = np.r_[-np.inf, ratio[line], -np.inf]
+        peak = np.r_[False, (padded[1:-1] >= padded[:-2]) & (padded[1:-1] >= padded[2:]), False]
+        near[line] = peak[:-2] | peak[1:-1] | peak[2:]
+    return near
 
 
 def duration_lower_bound(req: Requirements) -> float:

@@ -31,6 +31,7 @@ from .search import (
     GridSolver,
     duration_lower_bound,
     max_steps,
+    peak_points,
     search,
     shortest,
 )
@@ -112,7 +113,7 @@ def min_duration(ctx, spec) -> Outcome:
                 # is the global optimum to within a design-grid step (the polish alone is
                 # only a local optimum of its impulse count).
                 n_check = int(math.floor(shaper.duration / dt + 1e-9)) - 1
-                if n_check < 1 or not solver.solve(n_check, dt, exact=False).feasible:
+                if n_check < 1 or solver.infeasible(n_check, dt, peak_points(shaper, solver.req)):
                     stats = {
                         "grid_steps": coarse.best.n_steps,
                         "time_step": coarse.best.dt,
