@@ -14,7 +14,8 @@ check: :func:`shapedesign.verify.verify` of this checkout, run in the parent wit
 grid ``--verify-factor`` times denser than the design grid (the designer's own verification
 uses 20), plus, for signed bounds, every impulse within the amplitude bounds. ``ratio`` is this
 checkout's time over the baseline's; below each case, both durations and their ratio (issue 15:
-no longer than the baseline's). The goal column is issue 15's table.
+no longer than the baseline's). The goal column is issue 15's table. The ``max_impulses``
+cases compare with the baseline's *unlimited* design of the same bands (today's optimum).
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ def _band(lo, hi, tol=0.05, damping=0.0):
 
 
 _DAMPED = {"min": 0.0, "max": 0.05}
+_THREE = [_band(0.9, 1.1), _band(4.0, 4.9), _band(18.0, 22.0)]
+_FIVE = [_band(0.9, 1.1), _band(2.7, 3.3), _band(5.4, 6.6), _band(10.8, 13.2), _band(18.0, 22.0)]
 
 #: name -> (problem, goal text, goal: max seconds, max impulses, max MB or None)
 CASES = {
@@ -48,22 +51,26 @@ CASES = {
         (1.0, 8, None),
     ),
     "three-modes": (
-        {"modes": [_band(0.9, 1.1), _band(4.0, 4.9), _band(18.0, 22.0)]},
+        {"modes": _THREE},
         "<=5 s, <=12 imp, <=400 MB",
         (5.0, 12, 400),
     ),
     "five-modes": (
-        {
-            "modes": [
-                _band(0.9, 1.1),
-                _band(2.7, 3.3),
-                _band(5.4, 6.6),
-                _band(10.8, 13.2),
-                _band(18.0, 22.0),
-            ]
-        },
+        {"modes": _FIVE},
         "<=10 s, <=20 imp, <=500 MB",
         (10.0, 20, 500),
+    ),
+    # The firmware limit of issue 13 on the same bands: the shortest shaper found with at most
+    # the goal's impulse count; the baseline runs the unlimited design (the duration floor).
+    "three-max-12": (
+        {"modes": _THREE, "max_impulses": 12},
+        "max_impulses 12 (no goal)",
+        (None, 12, 400),
+    ),
+    "five-max-20": (
+        {"modes": _FIVE, "max_impulses": 20},
+        "max_impulses 20 (no goal)",
+        (None, 20, 500),
     ),
     "crane-1ms": (
         {"modes": [_band(0.16, 0.24, damping=_DAMPED)], "sample_time": 0.001},
@@ -149,7 +156,8 @@ def main(argv=None):
         new = measure(problem, args.tree, reps, args.timeout, args.memory_limit)
         base = None
         if args.baseline is not None:
-            base = measure(problem, args.baseline, reps, args.timeout, args.memory_limit)
+            floor = {k: v for k, v in problem.items() if k != "max_impulses"}
+            base = measure(floor, args.baseline, reps, args.timeout, args.memory_limit)
         ratio = "-"
         durations = ""
         if base is not None and base.get("outcome") == "ok" and new.get("outcome") == "ok":

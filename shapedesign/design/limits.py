@@ -6,7 +6,10 @@ reproduces it, or a custom list within the firmware's limits) and it has at most
 ``max_impulses`` impulses, it is the answer. Otherwise a cardinality-limited search looks for
 the best shaper that fits:
 
-- *fewer impulses* (targets with a custom list, or no target): starts with at most ``N``
+- *fewer impulses* (targets with a custom list, or no target): for a positive time-optimal
+  spec, impulses dropped from the verified unlimited optimum one step at a time
+  (:mod:`.reduction`: a windowed grid solve, then the polish), the shortest found at each
+  count; otherwise, or when that finds nothing within ``N``, starts with at most ``N``
   impulses — the unlimited optimum merged down to ``N`` (the adjacent pair of smallest weight
   merged at its amplitude-weighted time, repeatedly) and the closed-form shapers of at most
   ``N`` impulses at each mode — each polished with the impulse count fixed (times and
@@ -218,16 +221,27 @@ def _fewer_impulses(spec, base, limit: int, backend, options) -> list:
     from .. import solvers
     from .finish import Context
     from .finish import polish_exchange as polish
-    from .formulation import requirements
+    from .formulation import base_time_step, requirements
+    from .reduction import reduce_impulses
+    from .search import GridSolver
 
     req = requirements(spec)
     positive = spec.amplitudes.min >= 0
+    name = backend or spec.solver.backend
+    ctx = Context(spec, solvers.get(name), dict(options), True)
+    time_optimal = spec.objective == "min-duration" and np.any(req.hard)
+    if time_optimal and positive and base.success and base.shaper.n_impulses > limit >= 2:
+        # Impulses dropped one at a time from the optimum (.reduction): the shortest found,
+        # in seconds, where the starts below need a continuation in the duration each.
+        solver = GridSolver(req, ctx.backend, ctx.backend_options)
+        found = reduce_impulses(ctx, solver, base.shaper, limit, base_time_step(spec))
+        within = [found[n] for n in found if n <= limit]
+        if within:
+            return [min(within, key=lambda r: r[0].duration)]
     starts = sorted(_mode_starts(spec, limit, positive), key=lambda s: _design_points_ratio(req, s))
     starts = starts[:_LIBRARY_STARTS]
     if base.shaper is not None and base.shaper.n_impulses > 1:
         starts.insert(0, merge_to(base.shaper, limit))
-    name = backend or spec.solver.backend
-    ctx = Context(spec, solvers.get(name), dict(options), True)
     shortest = base.shaper.duration if base.success else 0.25 / spec.highest_frequency
     longest = spec.max_duration or _CAP_PERIODS / spec.lowest_frequency
     n_equalities = 1 + sum(2 * (nd + 1) for _, _, nd in req.zero_modes)
@@ -236,7 +250,7 @@ def _fewer_impulses(spec, base, limit: int, backend, options) -> list:
         out.append((start, None))  # unpolished, so an infeasible limit still has a shaper
         if start.n_impulses < 2 or n_equalities > 2 * start.n_impulses - 1:
             continue  # too few impulses for the zero-vibration equalities: nothing to polish
-        if spec.objective == "min-duration" and np.any(req.hard):
+        if time_optimal:
             start = _feasible_start(req, start, shortest, longest)
             if start is None:
                 continue

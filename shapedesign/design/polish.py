@@ -193,6 +193,9 @@ class Polisher:
     signs : array_like of shape (n_impulses,), optional
         Sign of each impulse, kept by its bounds (``[0, a_max]`` or ``[a_min, 0]``): the sign
         pattern of per-impulse amplitude bounds (:mod:`.runs`).
+    attempts : int, optional
+        IPOPT settings of :data:`_ATTEMPTS` tried in turn (default all): fewer fail faster
+        where a failed start is only one candidate of many (:mod:`.reduction`).
     """
 
     def __init__(
@@ -204,8 +207,10 @@ class Polisher:
         reference_time: float = 1.0,
         slots: int = 24,
         signs=None,
+        attempts: int | None = None,
     ):
         self.req = req
+        self._attempts = len(_ATTEMPTS) if attempts is None else max(1, int(attempts))
         self.m = m = int(n_impulses)
         if m < 2:
             raise ValueError(f"n_impulses must be >= 2, got {n_impulses!r}")
@@ -375,7 +380,7 @@ class Polisher:
         # (time_unit), the 20-24 impulse starts of five modes that the first attempt leaves
         # unsettled converge in a later one (nine multi-mode bands: all nine polished with
         # the retries, seven without).
-        attempts = list(range(len(_ATTEMPTS)))
+        attempts = list(range(self._attempts))
         warm = self._warm
         n = 2 * self.m - 1
         close = warm is not None and np.allclose(warm[0][:n], x0[:n], rtol=1e-9, atol=1e-12)

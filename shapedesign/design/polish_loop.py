@@ -64,7 +64,9 @@ def collapse(shaper: Shaper, close: float | None = None) -> Shaper:
     return Shaper.from_impulses(merged_a, merged_t, name=shaper.name)
 
 
-def polish_exchange(ctx, req, start: Shaper, objective, max_duration, keep_signs=False):
+def polish_exchange(
+    ctx, req, start: Shaper, objective, max_duration, keep_signs=False, attempts=None
+):
     """Polish with times free and exchange worst points; ``(shaper, report)`` or ``None``.
 
     ``keep_signs``: every impulse keeps the sign it has in the start (per-impulse amplitude
@@ -84,6 +86,8 @@ def polish_exchange(ctx, req, start: Shaper, objective, max_duration, keep_signs
         Longest shaper allowed, s.
     keep_signs : bool
         Every impulse keeps the sign it has in the start.
+    attempts : int, optional
+        IPOPT settings tried per solve (:class:`~shapedesign.design.polish.Polisher`).
     """
     from .polish import Polisher
 
@@ -111,6 +115,7 @@ def polish_exchange(ctx, req, start: Shaper, objective, max_duration, keep_signs
                     reference_time=max(start.duration, 1e-9),
                     slots=slots,
                     signs=current.amplitudes if keep_signs else None,
+                    attempts=attempts,
                 )
             except Exception:  # noqa: BLE001 - a failed model build falls back to the grid
                 return None

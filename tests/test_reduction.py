@@ -1,0 +1,111 @@
+"""Fewer impulses than the time-optimal shaper has (:mod:`shapedesign.design.reduction`).
+
+Cross-checks: the reduced shaper passes the independent verifier on a grid far denser than the
+design's, it is never shorter than the unlimited optimum (a lower bound on every shaper of the
+spec) and costs little over it; the windows and the window start keep what they must (each
+impulse's own slot free, the grid solution's mass and first moment).
+"""
+
+import importlib
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import shapedesign as sd
+from shapedesign.spec import parse_problem
+
+reduction = importlib.import_module("shapedesign.design.reduction")
+
+
+def _band(lo, hi):
+    return {"frequency": {"min": lo, "max": hi}, "damping_ratio": 0.0, "tolerance": 0.05}
+
+
+TWO_MODES = [_band(0.9, 1.1), _band(4.0, 4.9)]
+
+
+@pytest.fixture(scope="module")
+def two_modes():
+    free = sd.design(parse_problem({"modes": TWO_MODES}))
+    limited = sd.design(parse_problem({"modes": TWO_MODES, "max_impulses": 6}))
+    return free, limited
+
+
+def test_two_modes_lose_an_impulse_for_a_fraction_of_a_percent(two_modes):
+    free, limited = two_modes
+    assert free.success and free.shaper.n_impulses == 7
+    assert limited.success, limited.message
+    assert limited.shaper.n_impulses <= 6
+    assert "at most 6 impulses" in limited.message
+    # The unlimited optimum bounds every shaper of the spec; the drop costs well under 1 %
+    # (measured: 0.99482 s to 1.00075 s, +0.6 %).
+    assert free.shaper.duration <= limited.shaper.duration <= 1.01 * free.shaper.duration
+    assert limited.statistics["unlimited_impulses"] == 7
+
+
+def test_the_reduced_shaper_passes_a_dense_independent_check(two_modes):
+    _, limited = two_modes
+    dense = parse_problem({"modes": TWO_MODES, "resolution": {"verify_factor": 100}})
+    report = sd.verify(limited.shaper, dense)
+    assert report.passed, report.worst_vibration
+    assert np.all(limited.shaper.amplitudes > 0) and limited.shaper.dc_gain == pytest.approx(1)
+
+
+def test_symmetric_shapers_drop_single_impulses_of_one_half_and_mirror_pairs():
+    shaper = sd.Shaper([0.1, 0.2, 0.4, 0.2, 0.1], [0.0, 0.2, 0.5, 0.8, 1.0])
+    drops = reduction._drops(shaper)
+    singles = [d for d in drops if len(d) == 1]
+    pairs = [d for d in drops if len(d) == 2]
+    assert singles == [(0,), (1,), (2,)]  # lightest first, one of each mirror pair
+    assert pairs == [(0, 4), (1, 3)]
+    skewed = sd.Shaper([0.1, 0.2, 0.4, 0.3], [0.0, 0.2, 0.5, 1.0])
+    assert reduction._drops(skewed) == [(0,), (1,), (3,), (2,)]
+
+
+@st.composite
+def increasing_times(draw):
+    gaps = draw(st.lists(st.floats(0.01, 1.0), min_size=1, max_size=12))
+    return np.concatenate([[0.0], np.cumsum(gaps)])
+
+
+@settings(deadline=None)
+@given(increasing_times(), st.floats(1e-4, 5e-3))
+def test_every_window_holds_its_own_slot_and_nothing_far_away(times, dt):
+    n = int(np.ceil(times[-1] / dt))
+    held = reduction.window_mask(times, n, dt)
+    grid = np.arange(n + 1) * dt
+    nearest = np.rint(np.minimum(times, grid[-1]) / dt).astype(int)
+    assert held.shape == (n + 1,) and not held[-1]
+    assert not held[nearest].any()
+    # A slot more than half the gap to the neighbour (and the minimum width) away is held.
+    gaps = np.diff(times)
+    nearer = np.minimum(np.r_[gaps[:1], gaps], np.r_[gaps, gaps[-1:]])
+    reach = np.max(np.maximum(reduction._WINDOW_FRACTION * nearer, reduction._WINDOW_SLOTS * dt))
+    far = np.min(np.abs(grid[:, None] - times[None, :]), axis=1) > reach + dt
+    assert held[far].all()
+
+
+@settings(deadline=None)
+@given(increasing_times(), st.integers(0, 2**32 - 1))
+def test_the_window_start_keeps_each_windows_mass_and_first_moment(times, seed):
+    rng = np.random.default_rng(seed)
+    grid = np.linspace(0.0, times[-1], 4 * times.size + 1)
+    amplitudes = rng.random(grid.size) * (rng.random(grid.size) < 0.5)
+    amplitudes[0] += 1e-3  # at least one impulse
+    start = reduction.window_start(amplitudes, grid, times)
+    # Independently: each grid impulse goes to its nearest window centre, one loop at a time.
+    mass, moment = {}, {}
+    for a, g in zip(amplitudes, grid, strict=True):
+        if a > 0:
+            k = int(np.argmin(np.abs(times - g)))
+            mass[k] = mass.get(k, 0.0) + a
+            moment[k] = moment.get(k, 0.0) + a * g
+    keys = sorted(mass)
+    expected_a = np.array([mass[k] for k in keys])
+    expected_t = np.array([moment[k] / mass[k] for k in keys])
+    assert start.n_impulses == len(keys) <= times.size
+    np.testing.assert_allclose(start.amplitudes, expected_a, rtol=1e-12)
+    # A shaper starts at t = 0: the centres up to that shift.
+    np.testing.assert_allclose(start.times, expected_t - expected_t[0], rtol=1e-9, atol=1e-12)
