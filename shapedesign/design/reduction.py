@@ -12,9 +12,13 @@ stalls from such an infeasible start: 360 iterations without converging, three m
 
 Each step tries several drops (:func:`_drops`: single impulses, lightest first, and mirror
 pairs of a symmetric shaper) and keeps the shortest verified shaper found for each impulse
-count; the next step starts from the best of the largest count below. Three modes over
-1-20 Hz: 16 impulses at +0.0008 % of the 17-impulse optimum, 13 at +0.011 %, 12 at +0.075 %.
-The result is the best found, not a certificate: dropping impulses is a local search.
+count; the next step starts from the best of the largest count below. Each drop is first
+forecast (a polish on the design points only); the shortest forecasts get the verified polish.
+Three modes over 1-20 Hz (17 impulses at the optimum): 15 impulses at +0.002 %, 13 at
++0.011 %, 12 at +0.19 %; five modes (22): 20 at +0.007 %. The result is the best found, not a
+certificate: dropping impulses is a local search, and which drops win is sensitive to the
+starts (12 impulses of three modes came out between +0.075 % and +0.30 % as the settings
+changed).
 """
 
 from __future__ import annotations
@@ -23,7 +27,8 @@ import numpy as np
 
 from ..shaper import Shaper
 from .context import Context
-from .polish_loop import polish_exchange, polish_points
+from .polish import Polisher
+from .polish_loop import collapse, polish_exchange, polish_points
 from .search import GridSolver
 
 __all__ = ["reduce_impulses", "window_mask", "window_start"]
@@ -33,6 +38,8 @@ __all__ = ["reduce_impulses", "window_mask", "window_start"]
 # lightest pair, or the sixth to eighth lightest impulse, seldom the lightest.
 CANDIDATES = 8
 PAIRS = 4
+# Forecasts (one polish on the design points) of each step that get the verified polish.
+POLISHED = 3
 # IPOPT settings tried per polish (of three): a start the first two do not settle seldom
 # wins, and failing costs 360 iterations where two attempts cost 160.
 ATTEMPTS = 2
@@ -120,11 +127,16 @@ def _drops(shaper: Shaper) -> list:
 
 
 def _windowed_solve(solver, times, dt, n_start):
-    """The first feasible windowed grid solution from ``n_start`` steps up, or ``None``."""
+    """A feasible windowed grid solution at the first length from ``n_start`` steps up that
+    has one, or ``None``. Any feasible solution starts the polish, so a generated solve stops
+    at the first master that meets the design points (``exact=False``: five modes 98 s to
+    46 s)."""
     n, growth = int(n_start), _GROWTH
     for _ in range(_GROWTH_STEPS):
         stretched = times * (n * dt / times[-1])
-        sol = solver.solve(n, dt, kind="minimax", zero_mask=window_mask(stretched, n, dt))
+        sol = solver.solve(
+            n, dt, kind="minimax", zero_mask=window_mask(stretched, n, dt), exact=False
+        )
         if sol.feasible:
             return sol, stretched
         # Doubling steps: a drop that costs 0.01 % is found at the first length or so, one
@@ -134,9 +146,9 @@ def _windowed_solve(solver, times, dt, n_start):
     return None, None
 
 
-def _drop(ctx, solver, shaper: Shaper, drop: tuple, dt: float):
-    """``shaper`` without the impulses ``drop``, re-solved and polished: ``(shaper, report)``
-    or None."""
+def _start(solver, shaper: Shaper, drop: tuple, dt: float) -> Shaper | None:
+    """The polish start of ``shaper`` without the impulses ``drop``: one impulse per window of
+    the windowed grid solution, or None when that program stays infeasible."""
     times = np.delete(shaper.times, list(drop))
     if times.size < 2 or times[-1] <= 0.0:
         return None
@@ -144,20 +156,49 @@ def _drop(ctx, solver, shaper: Shaper, drop: tuple, dt: float):
     if sol is None:
         return None
     start = window_start(sol.amplitudes, sol.times, stretched)
-    if start.n_impulses < 2:
+    return start if start.n_impulses >= 2 else None
+
+
+def _forecast(req, start: Shaper, max_duration) -> Shaper | None:
+    """One min-duration polish on the design points, without the exchange: the duration of
+    the verified polish to about 0.02 % (three modes), at a third of its cost."""
+    try:
+        polisher = Polisher(req, start.n_impulses, "min-duration", max_duration,
+                            reference_time=start.duration, attempts=ATTEMPTS)  # fmt: skip
+        got = polisher.solve(start)
+    except (ValueError, RuntimeError):  # a model IPOPT cannot evaluate: no forecast
         return None
+    return collapse(got.shaper) if got.success and got.shaper is not None else None
+
+
+def _polish(ctx, req, start: Shaper):
+    """The verified polish of ``start`` (:func:`.polish_loop.polish_exchange`), or None."""
     # A context of its own per polish: each has the polish budget of a design.
     sub = Context(ctx.spec, ctx.backend, ctx.backend_options, True)
-    points = polish_points(solver)
-    got = polish_exchange(
-        sub, points, start, "min-duration", ctx.spec.max_duration, attempts=ATTEMPTS
-    )
+    got = polish_exchange(sub, req, start, "min-duration", ctx.spec.max_duration, attempts=ATTEMPTS)
     ctx.polish_rounds += sub.polish_rounds
     ctx.polish_iterations += sub.polish_iterations
     ctx.exchange_points += sub.exchange_points
-    if got is None or got[0].n_impulses >= shaper.n_impulses or not got[1].passed:
-        return None
-    return got
+    return got if got is not None and got[1].passed else None
+
+
+def _step(ctx, solver, shaper: Shaper, dt: float) -> list:
+    """Verified ``(shaper, report)`` pairs of fewer impulses than ``shaper``: every drop
+    forecast, the :data:`POLISHED` shortest forecasts polished and verified."""
+    forecasts = []
+    for drop in _drops(shaper):
+        start = _start(solver, shaper, drop, dt)
+        points = polish_points(solver)
+        guess = None if start is None else _forecast(points, start, ctx.spec.max_duration)
+        if guess is not None and 2 <= guess.n_impulses < shaper.n_impulses:
+            forecasts.append(guess)
+    forecasts.sort(key=lambda s: s.duration)
+    out = []
+    for guess in forecasts[:POLISHED]:
+        got = _polish(ctx, polish_points(solver), guess)
+        if got is not None and got[0].n_impulses < shaper.n_impulses:
+            out.append(got)
+    return out
 
 
 def reduce_impulses(ctx, solver, shaper: Shaper, limit: int, dt: float) -> dict:
@@ -188,10 +229,7 @@ def reduce_impulses(ctx, solver, shaper: Shaper, limit: int, dt: float) -> dict:
     while current is not None and current.n_impulses > limit:
         # A fresh solver per step: its generated points are those of this step's lengths.
         step = GridSolver(solver.req, solver.backend, solver.options)
-        for drop in _drops(current):
-            got = _drop(ctx, step, current, drop, dt)
-            if got is None:
-                continue
+        for got in _step(ctx, step, current, dt):
             n = got[0].n_impulses
             if n not in best or got[0].duration < best[n][0].duration:
                 best[n] = got
