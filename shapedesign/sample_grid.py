@@ -42,7 +42,13 @@ def grid_impulses(amplitudes, times, sample_time, method, frequency, damping_rat
     dt = validation.sample_time(sample_time)
     if method not in DISCRETIZE_METHODS:
         raise ValueError(f"method must be one of {DISCRETIZE_METHODS}, got {method!r}")
-    pos = times / dt
+    with np.errstate(over="ignore"):  # an overflow is refused just below
+        pos = times / dt
+    if not pos.max() + 1.0 < 2.0**53:  # beyond it sample indices (and times) are no longer exact
+        raise ValueError(
+            f"sample_time = {dt!r} s is too short for a shaper of {float(times[-1]):.6g} s: "
+            "its sample indices would exceed 2^53"
+        )
     below = np.floor(pos + 1e-9)
     frac = np.clip(pos - below, 0.0, 1.0)
     frac[frac < 1e-9] = 0.0
@@ -56,11 +62,6 @@ def grid_impulses(amplitudes, times, sample_time, method, frequency, damping_rat
         lo, hi = _phase_split(amplitudes, frac, dt, frequency, damping_ratio)
     idx = np.concatenate([below, below + 1.0])
     amps = np.concatenate([lo, hi])
-    if not idx.max() < 2.0**53:  # beyond it sample indices (and times) are no longer exact
-        raise ValueError(
-            f"sample_time = {dt!r} s is too short for a shaper of {float(times[-1]):.6g} s: "
-            "its sample indices would exceed 2^53"
-        )
     # Accumulate per occupied sample index (never a whole-grid array: a shaper of 0.1 s on a
     # 1 ns grid would be 10^8 slots), then drop the slots that cancelled.
     slots, inverse = np.unique(idx.astype(np.int64), return_inverse=True)

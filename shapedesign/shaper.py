@@ -240,8 +240,9 @@ class Shaper:
         tol : float
             Tolerance in samples.
         """
-        k = self.times / validation.sample_time(sample_time)
-        return bool(np.all(np.abs(k - np.round(k)) <= tol))
+        with np.errstate(over="ignore", invalid="ignore"):  # overflowing in samples: not aligned
+            k = self.times / validation.sample_time(sample_time)
+            return bool(np.all(np.abs(k - np.round(k)) <= tol))
 
     def sample_indices(self, sample_time: float) -> np.ndarray:
         """Impulse delays in samples; raises ``ValueError`` if the shaper is not aligned.
@@ -256,7 +257,13 @@ class Shaper:
                 f"impulse times are not multiples of sample_time = {sample_time!r}; "
                 "use discretize() first"
             )
-        return np.round(self.times / sample_time).astype(int)
+        k = np.round(self.times / sample_time)
+        if not k.max() < 2.0**53:  # beyond it a float no longer holds every integer (nor int64)
+            raise ValueError(
+                f"sample_time = {sample_time!r} s is too short for a shaper of "
+                f"{self.duration:.6g} s: its sample indices would exceed 2^53"
+            )
+        return k.astype(np.int64)
 
     def discretize(
         self,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -197,6 +198,23 @@ def test_discretize_bad_arguments():
         s.discretize(0.02, "phase", frequency=F37)  # more than half a period per sample
     with pytest.raises(ValueError, match="not multiples of sample_time"):
         s.sample_indices(DT)
+
+
+@pytest.mark.parametrize("sample_time", [1e-20, 1e-300, 5e-324])
+def test_too_short_a_sample_time_is_refused_without_a_numeric_warning(sample_time):
+    # Sample indices past 2^53 are no longer exact (nor int64): a clear error, not a cast of
+    # an overflowed index (numpy's RuntimeWarning) or a misaligned shaper.
+    aligned = Shaper([0.5, 0.5], [0.0, 0.01])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match="sample_time .* too short .* 2\\^53"):
+            aligned.discretize(sample_time)
+        try:
+            aligned.sample_indices(sample_time)
+        except ValueError as exc:
+            assert "sample_time" in str(exc)
+        else:
+            raise AssertionError("sample_indices accepted indices past 2^53")
 
 
 # -- shaping sampled commands ----------------------------------------------------------------
