@@ -53,6 +53,18 @@ def test_the_reduced_shaper_passes_a_dense_independent_check(two_modes):
     assert np.all(limited.shaper.amplitudes > 0) and limited.shaper.dc_gain == pytest.approx(1)
 
 
+def test_the_reduction_keeps_within_max_duration(two_modes):
+    free, limited = two_modes
+    cap = 0.5 * (free.shaper.duration + limited.shaper.duration) + 0.004  # just above 6's
+    spec = parse_problem({"modes": TWO_MODES, "max_impulses": 6, "max_duration": cap})
+    capped = sd.design(spec)
+    assert capped.success, capped.message
+    assert capped.shaper.n_impulses <= 6 and capped.shaper.duration <= cap * (1 + 1e-9)
+    assert sd.verify(capped.shaper, spec).passed
+    # The cap is inactive at the 6-impulse optimum: the same shaper as without it.
+    assert capped.shaper.isclose(limited.shaper, atol=1e-9)
+
+
 def test_symmetric_shapers_drop_single_impulses_of_one_half_and_mirror_pairs():
     shaper = sd.Shaper([0.1, 0.2, 0.4, 0.2, 0.1], [0.0, 0.2, 0.5, 0.8, 1.0])
     drops = reduction._drops(shaper)

@@ -230,7 +230,13 @@ def _fewer_impulses(spec, base, limit: int, backend, options) -> list:
     name = backend or spec.solver.backend
     ctx = Context(spec, solvers.get(name), dict(options), True)
     time_optimal = spec.objective == "min-duration" and np.any(req.hard)
-    if time_optimal and positive and base.success and base.shaper.n_impulses > limit >= 2:
+    # The reduction polishes, so only where the unlimited design may (no sample grid, no
+    # custom cvxpy terms, the polish not switched off) and for one input.
+    custom = options.get("constraints") or options.get("objective")
+    polishes = bool(options.get("polish", spec.solver.polish)) and not custom
+    polishes = polishes and spec.sample_time is None and spec.inputs == 1
+    reducible = time_optimal and positive and polishes and base.success
+    if reducible and base.shaper.n_impulses > limit >= 2:
         # Impulses dropped one at a time from the optimum (.reduction): the shortest found,
         # in seconds, where the starts below need a continuation in the duration each.
         solver = GridSolver(req, ctx.backend, ctx.backend_options)

@@ -175,7 +175,7 @@ def _polish(ctx, req, start: Shaper):
     """The verified polish of ``start`` (:func:`.polish_loop.polish_exchange`), or None."""
     # A context of its own per polish: each has the polish budget of a design.
     sub = Context(ctx.spec, ctx.backend, ctx.backend_options, True)
-    got = polish_exchange(sub, req, start, "min-duration", ctx.spec.max_duration, attempts=ATTEMPTS)
+    got = polish_exchange(sub, req, start, "min-duration", None, attempts=ATTEMPTS)
     ctx.polish_rounds += sub.polish_rounds
     ctx.polish_iterations += sub.polish_iterations
     ctx.exchange_points += sub.exchange_points
@@ -189,7 +189,11 @@ def _step(ctx, solver, shaper: Shaper, dt: float) -> list:
     for drop in _drops(shaper):
         start = _start(solver, shaper, drop, dt)
         points = polish_points(solver)
-        guess = None if start is None else _forecast(points, start, ctx.spec.max_duration)
+        # Minimising the duration, max_duration is inactive at the optimum or makes it
+        # infeasible, and the start has to be longer than the optimum: a bound in the grid
+        # search or in IPOPT only made starts fail (two modes, a cap 0.1 % above the 6-impulse
+        # optimum). The verification checks it.
+        guess = None if start is None else _forecast(points, start, None)
         if guess is not None and 2 <= guess.n_impulses < shaper.n_impulses:
             forecasts.append(guess)
     forecasts.sort(key=lambda s: s.duration)
