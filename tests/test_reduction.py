@@ -17,6 +17,9 @@ import shapedesign as sd
 from shapedesign.spec import parse_problem
 
 reduction = importlib.import_module("shapedesign.design.reduction")
+_context = importlib.import_module("shapedesign.design.context")
+_formulation = importlib.import_module("shapedesign.design.formulation")
+_search = importlib.import_module("shapedesign.design.search")
 
 
 def _band(lo, hi):
@@ -26,43 +29,64 @@ def _band(lo, hi):
 TWO_MODES = [_band(0.9, 1.1), _band(4.0, 4.9)]
 
 
+def _reduce(spec, shaper, limit):
+    """``reduce_impulses`` from ``shaper`` as the limits path calls it."""
+    ctx = _context.Context(spec, sd.solvers.get(spec.solver.backend), {}, True)
+    req = _formulation.requirements(spec)
+    solver = _search.GridSolver(req, ctx.backend, {})
+    return reduction.reduce_impulses(ctx, solver, shaper, limit, _formulation.base_time_step(spec))
+
+
 @pytest.fixture(scope="module")
 def two_modes():
-    free = sd.design(parse_problem({"modes": TWO_MODES}))
-    limited = sd.design(parse_problem({"modes": TWO_MODES, "max_impulses": 6}))
-    return free, limited
+    spec = parse_problem({"modes": TWO_MODES})
+    free = sd.design(spec)
+    return spec, free, _reduce(spec, free.shaper, 6)
 
 
 def test_two_modes_lose_an_impulse_for_a_fraction_of_a_percent(two_modes):
-    free, limited = two_modes
+    _, free, found = two_modes
     assert free.success and free.shaper.n_impulses == 7
-    assert limited.success, limited.message
-    assert limited.shaper.n_impulses <= 6
-    assert "at most 6 impulses" in limited.message
-    # The unlimited optimum bounds every shaper of the spec; the drop costs well under 1 %
-    # (measured: 0.99482 s to 1.00075 s, +0.6 %).
-    assert free.shaper.duration <= limited.shaper.duration <= 1.01 * free.shaper.duration
-    assert limited.statistics["unlimited_impulses"] == 7
+    assert set(found) and max(found) < 7 and min(found) <= 6
+    for n, (shaper, report) in found.items():
+        assert shaper.n_impulses == n and report.passed
+        # The unlimited optimum bounds every shaper of the spec.
+        assert shaper.duration >= free.shaper.duration
+    # One impulse fewer costs well under 1 % (measured: 0.99482 s to 1.00075 s, +0.6 %).
+    best = min(shaper.duration for shaper, _ in found.values())
+    assert best <= 1.01 * free.shaper.duration
 
 
-def test_the_reduced_shaper_passes_a_dense_independent_check(two_modes):
-    _, limited = two_modes
+def test_the_reduced_shapers_pass_a_dense_independent_check(two_modes):
+    _, _, found = two_modes
     dense = parse_problem({"modes": TWO_MODES, "resolution": {"verify_factor": 100}})
-    report = sd.verify(limited.shaper, dense)
-    assert report.passed, report.worst_vibration
-    assert np.all(limited.shaper.amplitudes > 0) and limited.shaper.dc_gain == pytest.approx(1)
+    for shaper, _ in found.values():
+        report = sd.verify(shaper, dense)
+        assert report.passed, report.worst_vibration
+        assert np.all(shaper.amplitudes > 0) and shaper.dc_gain == pytest.approx(1)
 
 
 def test_the_reduction_keeps_within_max_duration(two_modes):
-    free, limited = two_modes
-    cap = 0.5 * (free.shaper.duration + limited.shaper.duration) + 0.004  # just above 6's
-    spec = parse_problem({"modes": TWO_MODES, "max_impulses": 6, "max_duration": cap})
-    capped = sd.design(spec)
-    assert capped.success, capped.message
-    assert capped.shaper.n_impulses <= 6 and capped.shaper.duration <= cap * (1 + 1e-9)
-    assert sd.verify(capped.shaper, spec).passed
-    # The cap is inactive at the 6-impulse optimum: the same shaper as without it.
-    assert capped.shaper.isclose(limited.shaper, atol=1e-9)
+    _, free, found = two_modes
+    six = min((s for s, _ in found.values() if s.n_impulses <= 6), key=lambda s: s.duration)
+    cap = six.duration * (1 + 1e-3)
+    spec = parse_problem({"modes": TWO_MODES, "max_duration": cap})
+    capped = _reduce(spec, free.shaper, 6)
+    assert capped
+    for shaper, report in capped.values():
+        assert shaper.duration <= cap * (1 + 1e-9) and report.passed
+    # The cap is inactive at the 6-impulse shaper found: the same shaper as without it.
+    assert any(s.isclose(six, atol=1e-9) for s, _ in capped.values())
+
+
+def test_max_impulses_returns_the_shortest_candidate_the_reduction_included(two_modes):
+    _, free, found = two_modes
+    limited = sd.design(parse_problem({"modes": TWO_MODES, "max_impulses": 6}))
+    assert limited.success, limited.message
+    assert limited.shaper.n_impulses <= 6 and "at most 6 impulses" in limited.message
+    assert limited.statistics["unlimited_impulses"] == 7
+    reduced = min(s.duration for s, _ in found.values() if s.n_impulses <= 6)
+    assert free.shaper.duration <= limited.shaper.duration <= reduced * (1 + 1e-9)
 
 
 def test_symmetric_shapers_drop_single_impulses_of_one_half_and_mirror_pairs():
@@ -121,3 +145,13 @@ def test_the_window_start_keeps_each_windows_mass_and_first_moment(times, seed):
     np.testing.assert_allclose(start.amplitudes, expected_a, rtol=1e-12)
     # A shaper starts at t = 0: the centres up to that shift.
     np.testing.assert_allclose(start.times, expected_t - expected_t[0], rtol=1e-9, atol=1e-12)
+
+
+def test_a_few_impulse_firmware_limit_keeps_the_polished_starts():
+    # Three printer bands on RRF 3.6 (custom lists of at most five impulses): the reduction
+    # from the 7-impulse optimum ends at 0.1659 s, the merged start polishes to 0.10575 s.
+    bands = [dict(_band(lo, hi), damping_ratio=0.05) for lo, hi in ((25, 35), (50, 65), (90, 110))]
+    result = sd.design(parse_problem({"modes": bands, "firmware": "rrf-3.6"}))
+    assert result.success, result.message
+    assert result.shaper.n_impulses <= 5 and result.shaper.duration <= 0.10576
+    sd.firmware.emit(result.shaper, "rrf-3.6")  # loads

@@ -56,6 +56,8 @@ _BISECTIONS = 6
 _GROWTH = 1.1
 _MINIMAX_POINTS = 120
 _CAP_PERIODS = 40.0
+# Limits up to this many impulses try the polished starts besides the reduction.
+_FEW_IMPULSES = 8
 # The named-type search holds the tolerance with this relative margin on the design points, so
 # that the verifier's dense grid (which sees between them) passes too.
 _NAMED_MARGIN = 5e-3
@@ -217,33 +219,60 @@ def _feasible_start(req, start: Shaper, shortest: float, longest: float) -> Shap
 
 def _fewer_impulses(spec, base, limit: int, backend, options) -> list:
     """Candidates with at most ``limit`` impulses: ``(shaper, report or None)`` pairs, the
-    starts themselves and their polished forms."""
+    starts themselves and their polished forms, or the reduction's verified shapers.
+
+    The reduction (:mod:`.reduction`) first. Up to :data:`_FEW_IMPULSES` the polished starts
+    are tried too and the shortest verified candidate wins: their merged start found a
+    5-impulse shaper of three printer bands at 0.1058 s where the reduction ended at 0.1659 s.
+    Above, the starts are the fallback only: for three modes with ``max_impulses: 16`` their
+    continuations took 52 s and verified none, where the reduction found 16 impulses at
+    +0.0008 %.
+    """
     from .. import solvers
     from .finish import Context
-    from .finish import polish_exchange as polish
-    from .formulation import base_time_step, requirements
+    from .formulation import requirements
+
+    req = requirements(spec)
+    solve = solvers.get(backend or spec.solver.backend)
+    # A context per search: each has the polish budget of a design.
+    reduced = _reduced(Context(spec, solve, dict(options), True), req, base, limit, options)
+    if reduced and limit > _FEW_IMPULSES:
+        return reduced
+    return reduced + _polished_starts(Context(spec, solve, dict(options), True), req, base, limit)
+
+
+def _reduced(ctx, req, base, limit: int, options) -> list:
+    """The shortest verified shaper the reduction (:mod:`.reduction`) finds within ``limit``
+    impulses, as a one-pair list (empty when it does not apply or finds none)."""
+    from .formulation import base_time_step
     from .reduction import reduce_impulses
     from .search import GridSolver
 
-    req = requirements(spec)
-    positive = spec.amplitudes.min >= 0
-    name = backend or spec.solver.backend
-    ctx = Context(spec, solvers.get(name), dict(options), True)
+    spec = ctx.spec
     time_optimal = spec.objective == "min-duration" and np.any(req.hard)
     # The reduction polishes, so only where the unlimited design may (no sample grid, no
     # custom cvxpy terms, the polish not switched off) and for one input.
     custom = options.get("constraints") or options.get("objective")
     polishes = bool(options.get("polish", spec.solver.polish)) and not custom
     polishes = polishes and spec.sample_time is None and spec.inputs == 1
-    reducible = time_optimal and positive and polishes and base.success
-    if reducible and base.shaper.n_impulses > limit >= 2:
-        # Impulses dropped one at a time from the optimum (.reduction): the shortest found,
-        # in seconds, where the starts below need a continuation in the duration each.
-        solver = GridSolver(req, ctx.backend, ctx.backend_options)
-        found = reduce_impulses(ctx, solver, base.shaper, limit, base_time_step(spec))
-        within = [found[n] for n in found if n <= limit]
-        if within:
-            return [min(within, key=lambda r: r[0].duration)]
+    if not (time_optimal and req.positive and polishes and base.success):
+        return []
+    if not base.shaper.n_impulses > limit >= 2:
+        return []
+    solver = GridSolver(req, ctx.backend, ctx.backend_options)
+    found = reduce_impulses(ctx, solver, base.shaper, limit, base_time_step(spec))
+    within = [found[n] for n in found if n <= limit]
+    return [min(within, key=lambda r: r[0].duration)] if within else []
+
+
+def _polished_starts(ctx, req, base, limit: int) -> list:
+    """Starts of at most ``limit`` impulses (the optimum merged down, closed forms), each with
+    its polished form when that verifies (see the module docstring)."""
+    from .finish import polish_exchange as polish
+
+    spec = ctx.spec
+    positive = spec.amplitudes.min >= 0
+    time_optimal = spec.objective == "min-duration" and np.any(req.hard)
     starts = sorted(_mode_starts(spec, limit, positive), key=lambda s: _design_points_ratio(req, s))
     starts = starts[:_LIBRARY_STARTS]
     if base.shaper is not None and base.shaper.n_impulses > 1:
