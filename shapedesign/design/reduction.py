@@ -229,10 +229,11 @@ def reduce_impulses(ctx, solver, shaper: Shaper, limit: int, dt: float) -> dict:
     """
     limit = max(2, int(limit))
     best: dict = {}
-    current = shaper
+    current, step = shaper, None
     while current is not None and current.n_impulses > limit:
-        # A fresh solver per step: its generated points are those of this step's lengths.
-        step = GridSolver(solver.req, solver.backend, solver.options)
+        # A fresh solver per step, with the points the last step generated.
+        active = None if step is None or step.active is None else step.active.copy()
+        step = GridSolver(solver.req, solver.backend, solver.options, active=active)
         for got in _step(ctx, step, current, dt):
             n = got[0].n_impulses
             if n not in best or got[0].duration < best[n][0].duration:
