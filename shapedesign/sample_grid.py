@@ -12,10 +12,36 @@ import numpy as np
 from . import validation
 from .sensitivity.kernel import vibration_kernels
 
-__all__ = ["DISCRETIZE_METHODS", "grid_impulses"]
+__all__ = ["DISCRETIZE_METHODS", "grid_impulses", "sample_positions"]
 
 #: Ways of moving impulses onto a sample grid, see :meth:`shapedesign.Shaper.discretize`.
 DISCRETIZE_METHODS = ("round", "linear", "phase")
+
+
+#: Largest sample index a float holds exactly (and int64 with room): past it, indices and
+#: the times made of them are no longer exact.
+MAX_INDEX = 2.0**53
+
+
+def sample_positions(times, dt: float) -> np.ndarray:
+    """``times / dt`` (samples), or a ``ValueError`` naming ``sample_time`` when an index
+    would pass :data:`MAX_INDEX` (an overflow included, refused before any cast).
+
+    Parameters
+    ----------
+    times : ndarray, shape (n,)
+        Impulse times, s (non-negative).
+    dt : float
+        The (validated) sample period, s.
+    """
+    with np.errstate(over="ignore"):
+        pos = np.asarray(times, dtype=float) / dt
+    if pos.size and not pos.max() + 1.0 < MAX_INDEX:
+        raise ValueError(
+            f"sample_time = {dt!r} s is too short for a shaper of {float(np.max(times)):.6g} s: "
+            "its sample indices would exceed 2^53"
+        )
+    return pos
 
 
 def grid_impulses(amplitudes, times, sample_time, method, frequency, damping_ratio):
@@ -42,13 +68,7 @@ def grid_impulses(amplitudes, times, sample_time, method, frequency, damping_rat
     dt = validation.sample_time(sample_time)
     if method not in DISCRETIZE_METHODS:
         raise ValueError(f"method must be one of {DISCRETIZE_METHODS}, got {method!r}")
-    with np.errstate(over="ignore"):  # an overflow is refused just below
-        pos = times / dt
-    if not pos.max() + 1.0 < 2.0**53:  # beyond it sample indices (and times) are no longer exact
-        raise ValueError(
-            f"sample_time = {dt!r} s is too short for a shaper of {float(times[-1]):.6g} s: "
-            "its sample indices would exceed 2^53"
-        )
+    pos = sample_positions(times, dt)
     below = np.floor(pos + 1e-9)
     frac = np.clip(pos - below, 0.0, 1.0)
     frac[frac < 1e-9] = 0.0

@@ -257,13 +257,7 @@ class Shaper:
                 f"impulse times are not multiples of sample_time = {sample_time!r}; "
                 "use discretize() first"
             )
-        k = np.round(self.times / sample_time)
-        if not k.max() < 2.0**53:  # beyond it a float no longer holds every integer (nor int64)
-            raise ValueError(
-                f"sample_time = {sample_time!r} s is too short for a shaper of "
-                f"{self.duration:.6g} s: its sample indices would exceed 2^53"
-            )
-        return k.astype(np.int64)
+        return np.round(sample_grid.sample_positions(self.times, sample_time)).astype(np.int64)
 
     def discretize(
         self,

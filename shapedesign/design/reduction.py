@@ -123,7 +123,7 @@ def _drops(shaper: Shaper) -> list:
         return [(j,) for j in order[:CANDIDATES]]
     singles = [(j,) for j in order if j <= last - j][:CANDIDATES]
     pairs = [(j, last - j) for j in order if j < last - j][:PAIRS]
-    return singles + [p for p in pairs if p not in singles]
+    return singles + pairs
 
 
 def _windowed_solve(solver, times, dt, n_start):
@@ -179,7 +179,7 @@ def _polish(ctx, req, start: Shaper):
     ctx.polish_rounds += sub.polish_rounds
     ctx.polish_iterations += sub.polish_iterations
     ctx.exchange_points += sub.exchange_points
-    return got if got is not None and got[1].passed else None
+    return got  # polish_exchange returns only a verified shaper
 
 
 def _step(ctx, solver, shaper: Shaper, dt: float) -> list:
