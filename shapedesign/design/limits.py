@@ -9,7 +9,8 @@ the best shaper that fits:
 - *fewer impulses* (targets with a custom list, or no target): for a positive time-optimal
   spec, impulses dropped from the verified unlimited optimum one step at a time
   (:mod:`.reduction`: a windowed grid solve, then the polish), the shortest found at each
-  count; otherwise, or when that finds nothing within ``N``, starts with at most ``N``
+  count; besides it (``N`` up to 8), instead of it (other specs), or when it finds nothing
+  within ``N``, starts with at most ``N``
   impulses — the unlimited optimum merged down to ``N`` (the adjacent pair of smallest weight
   merged at its amplitude-weighted time, repeatedly) and the closed-form shapers of at most
   ``N`` impulses at each mode — each polished with the impulse count fixed (times and
