@@ -35,7 +35,7 @@ from shapedesign import library
 from shapedesign.sensitivity import vibration_kernels
 from shapedesign.shaper import Shaper
 from shapedesign.spec import ShaperSpec
-from shapedesign.verify import verify
+from shapedesign.verify.single import verify
 
 TOLERANCE = 0.05
 F0 = 1.0

@@ -98,7 +98,7 @@ def dense_check(problem, run, verify_factor):
     """Independent check of a child's shaper with this checkout: ``(passed, worst, note)``."""
     from shapedesign.shaper import Shaper
     from shapedesign.spec import parse_problem
-    from shapedesign.verify import verify
+    from shapedesign.verify.single import verify
 
     if run.get("outcome") != "ok" or not run.get("amplitudes"):
         return False, None, run.get("outcome", "no shaper")

@@ -23,7 +23,7 @@ from .sensitivity import (
 )
 from .shaper import Shaper
 from .spec import ShaperSpec, load_problem
-from .verify import VerificationReport, verify
+from .verify.single import VerificationReport, verify
 
 # Names whose modules load scipy's ODE machinery, CasADi or compilers: imported on first use.
 # (Solvers themselves are imported inside the backends, so even `design` is light to import.)
@@ -46,11 +46,9 @@ _LAZY_MODULES = (
     "command",
     "feedforward",
     "realtime",
-    "discretize",
     "solvers",
     "export",
     "firmware",
-    "sweep",
     "batch",
     "measure",
     "tuning",
@@ -78,9 +76,18 @@ __all__ = [
 ]
 
 
+# Modules that moved into a room keep their old attribute on the package.
+_MOVED_MODULES = {
+    "discretize": "shapedesign.core.discretize",
+    "sweep": "shapedesign.batch.parameter_sweep",
+}
+
+
 def __getattr__(name: str):
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
+    if name in _MOVED_MODULES:
+        return importlib.import_module(_MOVED_MODULES[name])
     if name in _LAZY_MODULES:
         return importlib.import_module(f"shapedesign.{name}")
     raise AttributeError(f"module 'shapedesign' has no attribute {name!r}")

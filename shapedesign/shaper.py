@@ -3,7 +3,7 @@
 Pure data and the operations on it (convolution, normalisation, alignment checks, shaping of
 sampled commands, serialisation). It imports nothing of ours but the ground-floor helpers
 :mod:`.validation` and :mod:`.sample_grid` (the arithmetic that moves impulses onto a sample
-grid); :mod:`shapedesign.discretize` offers :meth:`Shaper.discretize` and :meth:`Shaper.shape`
+grid); :mod:`shapedesign.core.discretize` offers :meth:`Shaper.discretize` and :meth:`Shaper.shape`
 as functions and depends on this module only.
 """
 
@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import sample_grid, validation
+from .core import sample_grid, validation
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike

@@ -401,7 +401,7 @@ def test_blas_threads_limited_through_the_libraries_own_calls(monkeypatch):
     import ctypes
     import sys as _sys
 
-    from shapedesign._blas import limit_blas_threads
+    from shapedesign.core.blas import limit_blas_threads
 
     monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     monkeypatch.delenv("OMP_NUM_THREADS", raising=False)

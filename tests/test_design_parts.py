@@ -297,7 +297,7 @@ def test_per_impulse_band_optimum_is_reached_from_the_positive_optimum_too():
 
 def test_tidy_drops_negligible_impulses_only_when_verification_allows():
     from shapedesign.design.finish import tidy
-    from shapedesign.verify import verify
+    from shapedesign.verify.single import verify
 
     spec = ShaperSpec(modes=[{"frequency": {"min": 0.85, "max": 1.15}, "tolerance": 0.05}])
     ei = sd.library.ei(1.0)

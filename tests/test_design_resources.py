@@ -155,7 +155,7 @@ def test_export_on_a_1ns_grid_stays_small():
 
 
 def test_sweep_count_is_capped():
-    from shapedesign.sweep import MAX_POINTS, parse_range
+    from shapedesign.batch.parameter_sweep import MAX_POINTS, parse_range
 
     with pytest.raises(ValueError, match="COUNT 100,000,000 exceeds"):
         parse_range("0.5:2:100000000")

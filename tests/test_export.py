@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from strategies import shapers
 
 from shapedesign import export, library
-from shapedesign.atomic import atomic_path, write_text
+from shapedesign.core.atomic import atomic_path, write_text
 from shapedesign.shaper import Shaper
 
 LIBRARY = [

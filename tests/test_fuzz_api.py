@@ -12,7 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import shapedesign as sd
-from shapedesign.export import FORMATS, export_shaper
+from shapedesign.export.files import FORMATS, export_shaper
 from shapedesign.spec import ProblemError, parse_problem
 
 ANY_FLOAT = st.one_of(

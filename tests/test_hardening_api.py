@@ -10,7 +10,7 @@ import pytest
 from cli_helpers import assert_bad_input, run
 
 import shapedesign as sd
-from shapedesign.export import export_shaper
+from shapedesign.export.files import export_shaper
 from shapedesign.realtime import FilterState
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from cli_helpers import assert_bad_input, run, write
 
-from shapedesign.atomic import OutputError, OutputPlan, check_target
+from shapedesign.core.atomic import OutputError, OutputPlan, check_target
 
 ZVD = "name: zvd\nmodes:\n  - frequency: 2.0\n    zero_vibration: true\n    derivatives: 1\n"
 BAND = "modes:\n  - frequency: {min: 0.8, max: 1.2}\n    tolerance: 0.05\n"

@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 from cli_helpers import assert_bad_input, run, write
 
-from shapedesign.problem_file import MAX_NODES, ProblemError, parse_yaml
 from shapedesign.spec import load_problem, parse_problem
+from shapedesign.spec.reader import MAX_NODES, ProblemError, parse_yaml
 
 ZERO = "    zero_vibration: true\n"
 

@@ -14,7 +14,7 @@ from shapedesign import library
 from shapedesign.design.multi_input import independent_specs
 from shapedesign.shaper import Shaper
 from shapedesign.spec import ProblemError, parse_problem
-from shapedesign.verify_multi import (
+from shapedesign.verify.multi import (
     SIMULATION_LIMIT,
     input_vibration,
     simulated_vibration,

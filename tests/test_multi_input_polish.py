@@ -1,7 +1,7 @@
 """The multi-input polish's NLP is the verifier's problem, written in CasADi MX.
 
 Its constraint vector and objective, evaluated at random shapers (one per input), equal the
-verifier's numbers: ``(V / scale)^2`` of :func:`~shapedesign.verify_multi.input_vibration` at
+verifier's numbers: ``(V / scale)^2`` of :func:`~shapedesign.verify.multi.input_vibration` at
 the band points, the zero-vibration moments (:func:`mode_moments`) of the inputs' weighted
 impulses, then each input's unity gain, partial sums and end.
 """
@@ -20,7 +20,7 @@ import shapedesign as sd
 from shapedesign.design.multi_polish import _Problem
 from shapedesign.design.multi_program import multi_requirements
 from shapedesign.sensitivity import mode_moments
-from shapedesign.verify_multi import effective_impulses, input_vibration
+from shapedesign.verify.multi import effective_impulses, input_vibration
 
 ca = pytest.importorskip("casadi")
 

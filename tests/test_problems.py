@@ -12,7 +12,7 @@ import shapedesign as sd
 from shapedesign import library
 from shapedesign.shaper import Shaper
 from shapedesign.spec import load_problem
-from shapedesign.verify import verify
+from shapedesign.verify.single import verify
 
 FILES = sorted(PROBLEMS.glob("*.yaml"))
 

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from shapedesign.cli import app
-from shapedesign.spec import ProblemError, ShaperSpec
-from shapedesign.sweep import (
+from shapedesign.batch.parameter_sweep import (
     SweepError,
     SweepResult,
     parse_range,
     run_sweep,
     sweep_specs,
 )
+from shapedesign.cli import app
+from shapedesign.spec import ProblemError, ShaperSpec
 
 BAND = ShaperSpec(name="band", modes=[{"frequency": {"min": 0.8, "max": 1.2}, "tolerance": 0.05}])
 # Insensitivities of EI, two-hump and three-hump EI at 5 % (closed_forms.md).

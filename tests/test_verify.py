@@ -14,7 +14,7 @@ import shapedesign as sd
 from shapedesign import library
 from shapedesign.shaper import Shaper
 from shapedesign.spec import ProblemError, ShaperSpec
-from shapedesign.verify import (
+from shapedesign.verify.single import (
     MOMENT_LIMIT,
     RELATIVE_SLACK,
     VerificationReport,

@@ -134,12 +134,12 @@ def sweep_file(
     ----------
     problem : pathlib.Path
         The sweep file: a problem file with a ``sweep:`` section.
-    plan : shapedesign.atomic.OutputPlan
+    plan : shapedesign.core.atomic.OutputPlan
         The command's checked output files (:func:`~shapedesign.cli.output.output_plan`); the
         C table's two files are claimed on it too, before any design runs.
     targets : dict
         ``"json"`` and ``"out"`` (the Parquet table), each an
-        :class:`~shapedesign.atomic.OutputTarget` of ``plan`` or None when not asked for.
+        :class:`~shapedesign.core.atomic.OutputTarget` of ``plan`` or None when not asked for.
     jobs : int or None
         ``--jobs``: worker processes of a local cluster; 1 designs in this process, None lets
         the engine choose (:func:`shapedesign.batch.run`, ``workers``).

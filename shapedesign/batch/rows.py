@@ -182,7 +182,7 @@ def warm_up() -> None:
     task does not pay the imports of the solvers (about a second) and BLAS threads do not
     compete with the other workers for the cores.
     """
-    from .._blas import limit_blas_threads
+    from ..core.blas import limit_blas_threads
     from ..design import design
     from ..spec import ShaperSpec
 

@@ -176,7 +176,7 @@ def check_schedule(
     ValueError
         Without a parameter, for ``between < 0``, or when ``fixed`` misses a swept variable.
     """
-    from ..verify import verify
+    from ..verify.single import verify
 
     parameter = parameter or sweep.schedule.get("parameter")
     if not parameter:

@@ -2,7 +2,7 @@
 
 A run with ``out="table.parquet"`` writes every finished chunk as its own Parquet part file in
 ``table.parquet.parts/``, each one atomically (a temporary file renamed into place,
-:mod:`shapedesign.atomic`): a crash or Ctrl-C leaves whole parts and no half-written one. A new
+:mod:`shapedesign.core.atomic`): a crash or Ctrl-C leaves whole parts and no half-written one. A new
 run over the same specs reads the parts (and a finished table, if one is there), keeps the rows
 whose spec key (:func:`~shapedesign.batch.rows.spec_key`) it finds and designs only the others.
 At the end the rows are written, in spec order, as one Parquet file — again atomically — and
@@ -15,7 +15,7 @@ import shutil
 import uuid
 from pathlib import Path
 
-from ..atomic import atomic_path
+from ..core.atomic import atomic_path
 from .rows import ROW_COLUMNS
 
 __all__ = ["RowStore", "result_schema", "read_table"]

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._ranges import parse_range
+from ..core.ranges import parse_range
 from .expressions import ExpressionError, evaluate, names_in
 from .rows import UNBUILT
 
@@ -49,7 +49,7 @@ _SECTION_KEYS = ("constants", "grid", "points", "derived", "set", "schedule")
 
 
 def _error(message: str, path, field: str, node=None):
-    from ..problem_file import ProblemError, node_line
+    from ..spec.reader import ProblemError, node_line
 
     loc = tuple(int(p) if p.isdigit() else p for p in field.split("."))
     return ProblemError(message, path=path, field=field, line=node_line(node, loc))

@@ -6,7 +6,8 @@ their options.
 Exit codes (design.md §3): 0 success; 1 infeasible, solver failure or verification failed;
 2 bad input, with one message naming the file, the field (and its line when known) and what was
 expected; 3 an internal error (a bug: rerun with ``--debug`` for the traceback). Every output
-file is written atomically (:mod:`shapedesign.atomic`), so a failed run leaves none half-written.
+file is written atomically (:mod:`shapedesign.core.atomic`), so a failed run leaves none
+half-written.
 
 Heavy imports (pydantic, the solvers, matplotlib) happen inside the commands, so
 ``shapedesign --help`` and ``shapedesign list`` start quickly.
@@ -134,7 +135,7 @@ def verify(
             from ..spec import parse_problem
 
             spec = parse_problem(echoed, path=f"{shaper_file} (field problem.spec)")
-        from ..verify import verify as run_verify
+        from ..verify.single import verify as run_verify
 
         shapers = [shaper]
         if spec.inputs > 1:
@@ -286,7 +287,7 @@ def export(
     executes the shaper as designed; otherwise exit 1 with the reason and nothing written.
     """
     with guard(debug):
-        from ..export import FORMATS, export_shaper
+        from ..export.files import FORMATS, export_shaper
 
         key = shaper_format(fmt)
         if sample_time is not None and (key not in FORMATS or not FORMATS[key].sampled):
@@ -341,7 +342,7 @@ def _root(
         raise typer.Exit(0)
     # One BLAS thread: these dense problems are small, and extra threads only fight the solver
     # (measured 2-3x slower designs on a busy 2-core machine). OPENBLAS_NUM_THREADS overrides.
-    from .._blas import limit_blas_threads
+    from ..core.blas import limit_blas_threads
 
     limit_blas_threads(1)
 

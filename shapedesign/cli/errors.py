@@ -58,7 +58,7 @@ def guard(debug: bool):
     except Exception as exc:
         if debug:
             raise
-        from ..atomic import OutputError
+        from ..core.atomic import OutputError
         from ..spec import ProblemError
 
         if isinstance(exc, (InputError, ProblemError, OutputError)):

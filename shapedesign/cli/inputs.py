@@ -36,7 +36,7 @@ def json_error(path: Path, exc: json.JSONDecodeError) -> InputError:
 
 def shaper_format(fmt: str, option: str = "--format") -> str:
     """``fmt`` checked against the file formats and firmware targets (InputError naming them)."""
-    from ..export import FORMATS
+    from ..export.files import FORMATS
     from ..firmware import TARGETS
 
     key = str(fmt).strip().lower()
@@ -64,7 +64,7 @@ def load_shaper_file(path: Path, fmt: str | None = None, axis: str | None = None
     InputError
         Naming the file, the field and what was expected.
     """
-    from ..export import parse_shaper
+    from ..export.files import parse_shaper
     from ..firmware import TARGETS, FirmwareConfigError
     from ..firmware import parse as firmware_parse
     from ..shaper import Shaper

@@ -78,12 +78,12 @@ class ShaperKind(ProblemKind):
         if result.shaper is None:
             return None
         if spec.inputs > 1:
-            from ..plotting import plot_inputs
-            from ..responses import input_curves
+            from ..plotting.figures import plot_inputs
+            from ..plotting.responses import input_curves
 
             return plot_inputs(result.shapers, spec, *input_curves(result.shapers, spec))
-        from ..plotting import plot_design
-        from ..responses import design_response
+        from ..plotting.figures import plot_design
+        from ..plotting.responses import design_response
 
         return plot_design(result.shaper, spec, design_response(result.shaper, spec))
 
@@ -109,10 +109,10 @@ class CommandKind(ProblemKind):
     name = "command"
     summary = "time-optimal command"
     folder = "commands"
-    spec_source = ("shapedesign.command_spec", "CommandSpec", "parse_command_problem")
+    spec_source = ("shapedesign.spec.command", "CommandSpec", "parse_command_problem")
 
     def solve(self, spec, progress=None):  # noqa: D102
-        from ..command_spec import solve_command
+        from ..spec.command import solve_command
 
         try:
             return solve_command(spec)
@@ -130,9 +130,9 @@ class CommandKind(ProblemKind):
             return None
         import numpy as np
 
-        from ..command_spec import build_plant
         from ..plants import simulate
-        from ..plotting import plot_command
+        from ..plotting.figures import plot_command
+        from ..spec.command import build_plant
 
         plant = build_plant(spec)
         t = np.linspace(0.0, 1.5 * result.final_time, 1500)
@@ -172,7 +172,7 @@ class TuneKind(ProblemKind):
         """
         from pydantic import ValidationError
 
-        from ..problem_file import problem_error
+        from ..spec.reader import problem_error
         from ..tuning.problem import TuneSpec
 
         options = {"firmware": firmware, "max_smoothing": max_smoothing, "scv": scv}
@@ -250,7 +250,7 @@ def load_problem_file(path: Path, plan=None):
     ----------
     path : Path
         The YAML file.
-    plan : shapedesign.atomic.OutputPlan, optional
+    plan : shapedesign.core.atomic.OutputPlan, optional
         The command's outputs: the files the problem reads (its spectrum CSV) join the plan's
         inputs, so no output may replace them either.
 
@@ -266,7 +266,7 @@ def load_problem_file(path: Path, plan=None):
         For an unreadable file, malformed YAML, an unknown ``kind`` or an invalid field; the
         message names the file, the field and its line.
     """
-    from ..problem_file import ProblemError, node_line, read_yaml
+    from ..spec.reader import ProblemError, node_line, read_yaml
 
     path = problem_path(path)
     data, node = read_yaml(path)
@@ -322,7 +322,7 @@ def load_shaper_problem(path: Path, plan=None):
     ----------
     path : Path
         The YAML file.
-    plan : shapedesign.atomic.OutputPlan, optional
+    plan : shapedesign.core.atomic.OutputPlan, optional
         As for :func:`load_problem_file`.
     """
     from ..spec import load_problem

@@ -1,5 +1,5 @@
 """Where the command line writes: the two consoles, and output files checked before any work
-and written all together or not at all (:mod:`shapedesign.atomic`)."""
+and written all together or not at all (:mod:`shapedesign.core.atomic`)."""
 
 from __future__ import annotations
 
@@ -59,16 +59,16 @@ def output_plan(inputs=(), **outputs):
 
     Returns
     -------
-    plan : shapedesign.atomic.OutputPlan
+    plan : shapedesign.core.atomic.OutputPlan
     targets : dict
-        The same keys, each an :class:`~shapedesign.atomic.OutputTarget` or ``None``.
+        The same keys, each an :class:`~shapedesign.core.atomic.OutputTarget` or ``None``.
 
     Raises
     ------
-    shapedesign.atomic.OutputError
+    shapedesign.core.atomic.OutputError
         Naming the option, the path and why it cannot be written (exit 2).
     """
-    from ..atomic import OutputPlan
+    from ..core.atomic import OutputPlan
 
     plan = OutputPlan(inputs)
     return plan, {
@@ -78,7 +78,7 @@ def output_plan(inputs=(), **outputs):
 
 def plot_formats() -> tuple[str, ...]:
     """Extensions ``--plot`` accepts (those matplotlib can write)."""
-    from ..atomic import figure_formats
+    from ..core.atomic import figure_formats
 
     return figure_formats()
 
@@ -88,7 +88,7 @@ def write_outputs(plan, *items) -> None:
 
     Parameters
     ----------
-    plan : shapedesign.atomic.OutputPlan
+    plan : shapedesign.core.atomic.OutputPlan
         From :func:`output_plan`.
     *items : (OutputTarget or None, payload or None)
         A payload is a ``dict`` (written as JSON, NaN as ``null``), a ``str`` (written as is)
@@ -134,7 +134,7 @@ def emit(text: str, plan, target) -> None:
     ----------
     text : str
         What to write.
-    plan : shapedesign.atomic.OutputPlan
+    plan : shapedesign.core.atomic.OutputPlan
         From :func:`output_plan`.
     target : OutputTarget or None
         The file; ``None`` prints.
@@ -161,7 +161,7 @@ def write_result(kind, result, spec, source: Path | None, plan, targets) -> None
         The problem.
     source : Path or None
         The problem file, echoed in the JSON (``None`` for a problem given by options).
-    plan : shapedesign.atomic.OutputPlan
+    plan : shapedesign.core.atomic.OutputPlan
         The command's checked outputs.
     targets : dict
         ``{"json": target or None, "plot": target or None}`` from

@@ -1,5 +1,6 @@
 """``shapedesign sweep``: many designs, from a problem file's ``sweep:`` section (the batch
-engine, :mod:`shapedesign.batch`) or over one parameter of a problem (:mod:`shapedesign.sweep`)."""
+engine, :mod:`shapedesign.batch`) or over one parameter of a problem
+(:mod:`shapedesign.batch.parameter_sweep`)."""
 
 from __future__ import annotations
 
@@ -84,7 +85,7 @@ def _sweep_parameter(problem: Path, chosen: list, outputs: dict, jobs, scheduler
     """A one-parameter sweep of ``problem`` (``chosen``: its one ``(parameter, range)``);
     ``outputs`` are the ``--out``, ``--schedule-c``, ``--json`` and ``--plot`` paths. True when
     every design passed."""
-    from ..sweep import PARAMETERS, SweepError, parse_range, plot_sweep, run_sweep
+    from ..batch.parameter_sweep import PARAMETERS, SweepError, parse_range, plot_sweep, run_sweep
 
     out_table, schedule_c = outputs["out"], outputs["schedule_c"]
     json_out, plot = outputs["json"], outputs["plot"]
@@ -133,8 +134,8 @@ def _sweep_parameter(problem: Path, chosen: list, outputs: dict, jobs, scheduler
 def _sweep_file(problem: Path, files: dict, jobs, scheduler, between: int, resume: bool) -> bool:
     """A problem file's ``sweep:`` section on the batch engine; True when every design passed."""
     from ..batch.command import sweep_file
+    from ..batch.parameter_sweep import PARAMETERS
     from ..batch.sweeps import has_sweep_section
-    from ..sweep import PARAMETERS
 
     plan, to = output_plan(
         [problem], json=("--json", files["json"]), out=("--out", files["out"], ("parquet",))

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import solvers, validation
+from .. import solvers
+from ..core import validation
 from ..plants import Plant
 
 __all__ = ["Setup", "check_arguments"]

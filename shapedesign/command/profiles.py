@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import validation
+from ..core import validation
 
 __all__ = [
     "Command",

@@ -42,7 +42,7 @@ def verify_shaper(shaper, spec):
     spec : ShaperSpec
         The problem.
     """
-    from ..verify import verify
+    from ..verify.single import verify
 
     return verify(shaper, spec)
 

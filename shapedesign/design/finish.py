@@ -6,7 +6,7 @@ The names of both loops and of :mod:`.context` stay importable from here.
 
 from __future__ import annotations
 
-from ..objective import Objective, worst_ratio
+from ..spec.objective import Objective, worst_ratio
 from .context import TIDY_ZERO, Context, tidy, verify_shaper
 from .extract import grid_shaper
 from .grid_exchange import PRUNE_TOLERANCE, grid_exchange, prune_weighted, sparsify

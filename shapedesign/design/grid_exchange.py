@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 
-from ..objective import Objective
 from ..solvers import bisect
+from ..spec.objective import Objective
 from .context import EXCHANGE_ROUNDS, TIDY_ZERO, verify_shaper, violations
 from .extract import grid_shaper, support
 

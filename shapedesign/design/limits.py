@@ -384,7 +384,7 @@ def design_within_limits(spec, backend: str | None = None, **options) -> DesignR
         As for :func:`shapedesign.design` (the unlimited design and the polish use them).
     """
     from ..firmware import get_target
-    from ..verify import verify
+    from ..verify.single import verify
 
     start = time.perf_counter()
     target = get_target(spec.firmware) if spec.firmware else None

@@ -3,7 +3,7 @@
 Several inputs drive the same modes through modal gains ``b_ij`` (``participation``); the move
 commands a step ``d_j`` on each (``directions``). For impulse times fixed on the grid
 ``t_k = k dt``, shared by all inputs, mode ``i``'s residual vibration (seed §9.2.8;
-L. Y. Pao, Automatica 35, 1999; :mod:`shapedesign.verify_multi`)::
+L. Y. Pao, Automatica 35, 1999; :mod:`shapedesign.verify.multi`)::
 
     V_i = | sum_j w_ij sum_k A_jk exp(-zeta omega (t_N - t_k)) exp(j omega_d t_k) |,
     w_ij = b_ij d_j / sum_j |b_ij d_j|
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..shaper import Shaper
-from ..verify_multi import verify_inputs
+from ..verify.multi import verify_inputs
 from .context import PolishWork, violations
 from .extract import merge_runs, support
 from .formulation import MARGIN, base_time_step

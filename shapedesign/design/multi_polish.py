@@ -18,7 +18,7 @@ import numpy as np
 
 from ..sensitivity import casadi_maths, mode_rates, moment_parts
 from ..shaper import Shaper
-from ..verify_multi import verify_inputs
+from ..verify.multi import verify_inputs
 from .formulation import MARGIN
 from .polish import IPOPT_OPTIONS
 

@@ -2,7 +2,7 @@
 
 For impulse times fixed on the grid ``t_k = k dt``, shared by all inputs, mode ``i``'s joint
 vibration vector ``sum_j w_ij sum_k A_jk exp(-zeta omega (t_N - t_k)) exp(j omega_d t_k)``
-(:mod:`shapedesign.verify_multi`) is linear in the amplitudes: the kernel columns of
+(:mod:`shapedesign.verify.multi`) is linear in the amplitudes: the kernel columns of
 :func:`shapedesign.sensitivity.vibration_kernels`, scaled by ``w_ij = b_ij d_j / sum |b d|``,
 side by side for the inputs. :func:`build_multi_program` writes the solver-neutral
 :class:`~shapedesign.solvers.ConeProgram`; :class:`MultiGridSolver` solves it with a registered

@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..objective import Objective
 from ..sensitivity import (
     casadi_maths,
     mode_rates,
@@ -29,6 +28,7 @@ from ..sensitivity import (
     squared_vibration,
 )
 from ..shaper import Shaper
+from ..spec.objective import Objective
 from .formulation import MARGIN, Requirements
 
 __all__ = ["Polisher", "PolishResult", "time_unit"]

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..objective import Objective
+from ..spec.objective import Objective
 
 __all__ = ["Requirements", "requirements"]
 

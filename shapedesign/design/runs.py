@@ -26,8 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..objective import Objective, worst_ratio
 from ..shaper import Shaper
+from ..spec.objective import Objective, worst_ratio
 from .context import Context, verify_shaper
 from .extract import grid_shaper, merge_runs
 from .grid_exchange import sparsify

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import math
 
-from ..objective import Objective, worst_ratio
 from ..shaper import Shaper
+from ..spec.objective import Objective, worst_ratio
 from . import resources
 from .context import Context, verify_shaper
 from .extract import grid_shaper

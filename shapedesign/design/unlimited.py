@@ -14,7 +14,7 @@ import time
 from dataclasses import replace
 
 from .. import solvers as backends
-from ..objective import Objective
+from ..spec.objective import Objective
 from .context import Context, tidy
 from .fixed_duration import fixed_duration
 from .formulation import requirements

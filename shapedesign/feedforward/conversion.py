@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import lfilter, lfilter_zi
 
-from .. import validation
+from ..core import validation
 from ..shaper import Shaper
 from .zpetc import ZPETC, polyval_zinv
 

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import ss2tf
 
-from .. import validation
+from ..core import validation
 from ..plants import zoh_matrices
 
 __all__ = [

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from .. import validation
+from ..core import validation
 from .delay import FEEDFORWARD_MODES, DelaySystem
 from .trajectory import Trajectory
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .. import validation
+from ..core import validation
 from .trajectory import Trajectory
 
 __all__ = ["FrictionSystem", "FrictionResponse", "simulate_friction_system"]

@@ -14,7 +14,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 from scipy.optimize import brentq
 
-from .. import validation
+from ..core import validation
 
 __all__ = ["Trajectory"]
 

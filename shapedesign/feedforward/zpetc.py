@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import lfilter, lfilter_zi
 
-from .. import validation
+from ..core import validation
 
 __all__ = ["ZPETC", "zpetc"]
 

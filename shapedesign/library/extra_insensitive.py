@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import validation
+from ..core import validation
 from ..shaper import Shaper
 from .mode import FIT_TOLERANCE, design_mode, polynomial
 

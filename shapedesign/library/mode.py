@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..validation import check_damping_ratio, check_frequency
+from ..core.validation import check_damping_ratio, check_frequency
 
 __all__ = ["FIT_TOLERANCE", "FIT_MAX_DAMPING", "design_mode", "polynomial"]
 

@@ -46,7 +46,7 @@ def identify(data, axis: str = "xyz", max_modes: int = 3) -> Identification:
         ``modes`` are :class:`~.peaks.Peak` or :class:`~.ringdown.RingdownMode` objects, each
         with ``frequency``, ``damping_ratio``, ``frequency_range`` and ``damping_range``.
     """
-    from .._blas import blas_threads
+    from ..core.blas import blas_threads
 
     if isinstance(data, (str, Path)):
         data = read_measurement(data)

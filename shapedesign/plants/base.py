@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from ..validation import check_damping_ratio, check_frequency
+from ..core.validation import check_damping_ratio, check_frequency
 
 __all__ = ["Plant", "zoh_matrices"]
 

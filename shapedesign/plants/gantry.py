@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import check_damping_ratio, positive
+from ..core.validation import check_damping_ratio, positive
 from .base import Plant
 
 __all__ = ["DualDriveGantry"]

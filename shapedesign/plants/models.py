@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import validation
-from ..validation import check_damping_ratio, check_frequency
+from ..core import validation
+from ..core.validation import check_damping_ratio, check_frequency
 from .base import FirstMode, Plant, second_order
 
 __all__ = ["SpringMass", "TwoMass", "Crane", "XYStage", "PLANTS", "make_plant"]

@@ -6,7 +6,7 @@ rank one, ``R = (C v)(w^H B) / (w^H v)``: every output sees the inputs in the sa
 ``w^H B``. A step on input ``j`` makes the mode oscillate in output ``o`` with the phasor
 ``2 R_oj / p``; when the inputs' phasors share one phase (up to sign: real mode shapes, e.g.
 proportional damping), the mode's modal input gains are real numbers ``b_j`` with those signs --
-what the multi-input residual vibration of :mod:`shapedesign.verify_multi` needs (Pao 1999).
+what the multi-input residual vibration of :mod:`shapedesign.verify.multi` needs (Pao 1999).
 """
 
 from __future__ import annotations

@@ -94,7 +94,7 @@ def generate_c(
         Floating-point type of the command and of the buffer.
     method : str
         How off-grid impulses are moved onto the sample grid
-        (:func:`shapedesign.discretize.discretize`).
+        (:func:`shapedesign.core.discretize.discretize`).
     frequency : float, optional
         Mode in Hz for ``method="phase"``.
     damping_ratio : float

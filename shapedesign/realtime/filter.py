@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import validation
-from ..discretize import DISCRETIZE_METHODS
+from ..core import validation
+from ..core.discretize import DISCRETIZE_METHODS
 from ..shaper import Shaper
 
 __all__ = ["ShaperFilter", "MultiAxisShaperFilter", "FilterState", "DEFAULT_DISCRETIZE_METHOD"]
@@ -347,7 +347,7 @@ class ShaperFilter:
 
 
 def as_block(block, name: str = "block", ndim: int = 1) -> np.ndarray:
-    """A block of samples as a finite float array (:func:`shapedesign.validation.block`).
+    """A block of samples as a finite float array (:func:`shapedesign.core.validation.block`).
 
     Parameters
     ----------

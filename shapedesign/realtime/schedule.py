@@ -68,9 +68,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from ..core.validation import check_frequency
 from ..sensitivity import residual_vibration as _residual_vibration
 from ..shaper import Shaper
-from ..validation import check_frequency
 from .filter import as_block
 
 __all__ = ["ShaperSchedule", "SCHEDULE_INTERPOLATIONS", "SCHEDULE_TIMINGS"]

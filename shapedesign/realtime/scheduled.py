@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import validation
+from ..core import validation
 from .filter import as_block
 from .schedule import SCHEDULE_TIMINGS, ShaperSchedule
 

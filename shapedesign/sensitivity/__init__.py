@@ -21,7 +21,7 @@ curves, surfaces).
 
 from __future__ import annotations
 
-from ..validation import check_damping_ratio, check_frequency
+from ..core.validation import check_damping_ratio, check_frequency
 from .band import insensitive_band, insensitivity, sensitivity_curve, sensitivity_surface
 from .kernel import (
     NUMPY,

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.optimize import brentq
 
-from ..validation import check_damping_ratio, check_frequency
+from ..core.validation import check_damping_ratio, check_frequency
 from .vibration import impulses, residual_vibration
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..validation import check_damping_ratio, check_frequency
+from ..core.validation import check_damping_ratio, check_frequency
 
 __all__ = [
     "NUMPY",

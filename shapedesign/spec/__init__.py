@@ -14,7 +14,6 @@ modes may come from), :mod:`.problem` (:class:`ShaperSpec` and its cross-field c
 
 from __future__ import annotations
 
-from ..problem_file import ProblemError
 from .base import PositiveFinite  # noqa: F401  (public beside __all__, as the types below)
 from .loading import (
     load_problem,
@@ -26,6 +25,7 @@ from .loading import (
 from .modes import Mode, Range
 from .plant import Coefficients, Matrix, PlantModel, StateSpaceModel, TransferFunctionModel  # noqa: F401
 from .problem import Objective, ShaperSpec  # noqa: F401
+from .reader import ProblemError
 from .sections import Bounds, Resolution, Resources, SolverOptions, Spectrum
 
 __all__ = [

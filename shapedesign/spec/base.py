@@ -1,6 +1,6 @@
 """What every part of the problem specification shares: the cross-field error, the number types.
 
-The models themselves derive from :class:`~shapedesign.problem_file.ProblemModel` (unknown keys
+The models themselves derive from :class:`~shapedesign.spec.reader.ProblemModel` (unknown keys
 refused, frozen, booleans never read as numbers).
 """
 

@@ -8,8 +8,8 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from ..problem_file import ProblemError, node_line, problem_error, read_yaml
 from .problem import ShaperSpec
+from .reader import ProblemError, node_line, problem_error, read_yaml
 from .sections import Spectrum
 
 __all__ = [

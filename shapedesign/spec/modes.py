@@ -11,8 +11,8 @@ from typing import Annotated
 
 from pydantic import Field, field_validator, model_validator
 
-from ..problem_file import ProblemModel
 from .base import FieldError, PositiveFinite
+from .reader import ProblemModel
 from .sections import Resolution
 
 __all__ = ["Range", "Mode"]

@@ -8,9 +8,9 @@ from typing import Annotated
 
 from pydantic import Field, model_validator
 
-from ..problem_file import ProblemModel
 from .base import FieldError, PositiveFinite
 from .modes import Mode
+from .reader import ProblemModel
 
 __all__ = ["TransferFunctionModel", "StateSpaceModel", "PlantModel"]
 

@@ -8,10 +8,10 @@ from typing import Annotated, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from ..problem_file import ProblemModel
 from .base import FieldError, PositiveFinite
 from .modes import Mode
 from .plant import PlantModel
+from .reader import ProblemModel
 from .sections import Bounds, Resolution, Resources, SolverOptions, Spectrum
 
 __all__ = ["Objective", "ShaperSpec"]

@@ -8,8 +8,8 @@ from typing import Annotated
 
 from pydantic import Field, model_validator
 
-from ..problem_file import ProblemModel
 from .base import PositiveFinite
+from .reader import ProblemModel
 
 __all__ = ["Bounds", "Spectrum", "Resolution", "Resources", "SolverOptions"]
 

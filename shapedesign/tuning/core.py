@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._blas import blas_threads
+from ..core.blas import blas_threads
 from ..firmware import emit, get_target, parse
 from ..firmware.base import FirmwareLimitError
 from ..measure.read import PowerSpectrum, TimeResponse, read_measurement

@@ -106,6 +106,6 @@ def tune_figure(result):
     -------
     matplotlib.figure.Figure
     """
-    from ..plotting import plot_tune
+    from ..plotting.figures import plot_tune
 
     return plot_tune(result, *tune_curves(result))

@@ -1,6 +1,6 @@
 """``kind: tune`` problem files: a measured printer spectrum, a firmware and a smoothing bound.
 
-Pure data, like :mod:`shapedesign.command_spec`: a pydantic model with unknown keys refused,
+Pure data, like :mod:`shapedesign.spec.command`: a pydantic model with unknown keys refused,
 and a loader whose errors name the file, the field and its line (a
 :class:`~shapedesign.spec.ProblemError`). :func:`solve_tune` maps the fields one by one onto
 :func:`shapedesign.tuning.tune`.
@@ -23,7 +23,7 @@ from typing import Annotated, Literal
 from pydantic import Field, ValidationError, field_validator
 
 from ..firmware import get_target
-from ..problem_file import ProblemError, ProblemModel, node_line, problem_error
+from ..spec.reader import ProblemError, ProblemModel, node_line, problem_error
 from .core import TuneResult, tune
 
 __all__ = ["TuneSpec", "parse_tune_problem", "solve_tune"]

@@ -42,7 +42,7 @@ def run_tune(data, firmware, max_smoothing, scv, axis, json_out, plot, out, err)
 
     Raises
     ------
-    shapedesign.cli.InputError, shapedesign.atomic.OutputError
+    shapedesign.cli.InputError, shapedesign.core.atomic.OutputError
         For bad input or an output that cannot be written, naming the option (exit 2).
     """
     from ..cli.kinds import KINDS

@@ -10,7 +10,7 @@ import enum
 
 import numpy as np
 
-from .sensitivity import residual_vibration, weighted_vibration
+from ..sensitivity import residual_vibration, weighted_vibration
 
 __all__ = ["Objective", "worst_ratio"]
 

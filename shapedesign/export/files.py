@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .discretize import DISCRETIZE_METHODS
-from .realtime import c_emitter as c
-from .shaper import Shaper
+from ..core.discretize import DISCRETIZE_METHODS
+from ..realtime import c_emitter as c
+from ..shaper import Shaper
 
 __all__ = [
     "FORMATS",
@@ -165,7 +165,7 @@ def to_c_header(
         Prefix of the C names (any text; made an upper-case identifier).
     method : str
         How off-grid impulses are moved onto the sample grid
-        (:func:`shapedesign.discretize.discretize`).
+        (:func:`shapedesign.core.discretize.discretize`).
     """
     p = c.macro_prefix(prefix)
     if method not in DISCRETIZE_METHODS:

@@ -25,7 +25,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, ValidationError
 
-from .problem_file import ProblemError, ProblemModel, node_line, problem_error, read_yaml
+from .reader import ProblemError, ProblemModel, node_line, problem_error, read_yaml
 
 __all__ = [
     "TwoMassPlant",
@@ -158,7 +158,7 @@ def build_plant(spec: CommandSpec):
     spec : CommandSpec
         The problem.
     """
-    from .plants import Crane, SpringMass, TwoMass
+    from ..plants import Crane, SpringMass, TwoMass
 
     p = spec.plant
     if isinstance(p, TwoMassPlant):
@@ -181,7 +181,7 @@ def solve_command(spec: CommandSpec):
     ValueError
         An unknown ``solver.backend`` (the message names ``backend``).
     """
-    from .command import time_optimal
+    from ..command import time_optimal
 
     options = spec.model_dump(
         include={

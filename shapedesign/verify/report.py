@@ -1,7 +1,7 @@
 """The verifier's report: every check, the worst points and the verdict, as plain data.
 
 Its own module so that both verifiers (:mod:`shapedesign.verify` for one input,
-:mod:`shapedesign.verify_multi` for several) return it without importing each other.
+:mod:`shapedesign.verify.multi` for several) return it without importing each other.
 """
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cached_property
 
-from .sensitivity import insensitivity as _insensitivity
-from .shaper import Shaper
-from .spec import ShaperSpec
-from .verify_checks import RELATIVE_SLACK, Check, WorstPoint, plain_float
+from ..sensitivity import insensitivity as _insensitivity
+from ..shaper import Shaper
+from ..spec import ShaperSpec
+from .checks import RELATIVE_SLACK, Check, WorstPoint, plain_float
 
 __all__ = ["VerificationReport"]
 

@@ -16,8 +16,8 @@ strict comparison would reject correct optima for rounding error in the last dig
 
 from __future__ import annotations
 
-from .objective import Objective
-from .verify_checks import (
+from ..spec.objective import Objective
+from .checks import (
     MOMENT_LIMIT,
     RELATIVE_SLACK,
     Check,
@@ -32,7 +32,7 @@ from .verify_checks import (
     weighted_check,
     zero_vibration_checks,
 )
-from .verify_report import VerificationReport
+from .report import VerificationReport
 
 __all__ = [
     "RELATIVE_SLACK",
@@ -55,7 +55,7 @@ def verify(shaper, spec) -> VerificationReport:
         A :class:`Shaper`, or its plain-data form ``{"amplitudes", "times"}`` (also a design
         result's JSON with a ``"shaper"`` entry). For a multi-input spec (``inputs > 1``) one
         per input (or a result with ``"shapers"``), checked by
-        :func:`shapedesign.verify_multi.verify_inputs`, which also simulates the modal model.
+        :func:`shapedesign.verify.multi.verify_inputs`, which also simulates the modal model.
     spec : ShaperSpec, mapping or path
         The problem; a mapping is validated with :func:`~shapedesign.spec.parse_problem`, a path
         loaded with :func:`~shapedesign.spec.load_problem`.
@@ -89,7 +89,7 @@ def verify(shaper, spec) -> VerificationReport:
     """
     spec = as_spec(spec)
     if spec.inputs > 1:
-        from .verify_multi import verify_inputs
+        from .multi import verify_inputs
 
         return verify_inputs(shaper, spec)
     shaper = as_shaper(shaper)

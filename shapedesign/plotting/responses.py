@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .shaper import Shaper
-from .validation import check_damping_ratio, check_frequency
+from ..core.validation import check_damping_ratio, check_frequency
+from ..shaper import Shaper
 
 __all__ = [
     "ShapedResponse",
@@ -154,7 +154,7 @@ def shaped_response(
     -------
     ShapedResponse
     """
-    from .plants import SpringMass, simulate
+    from ..plants import SpringMass, simulate
 
     items = as_shapers(shapers)
     names = shaper_labels(items, labels)
@@ -220,7 +220,7 @@ def design_response(shaper: Shaper, spec) -> ShapedResponse:
 def input_curves(shapers, spec, n_points: int = 1500):
     """Each mode's joint residual vibration of a multi-input design, over its frequency band.
 
-    The joint ``V`` of :func:`shapedesign.verify_multi.input_vibration` at each mode's highest
+    The joint ``V`` of :func:`shapedesign.verify.multi.input_vibration` at each mode's highest
     damping ratio, on a grid from half the lowest to 1.5 times the highest mode frequency.
 
     Parameters
@@ -239,7 +239,7 @@ def input_curves(shapers, spec, n_points: int = 1500):
     curves : list of ndarray, shape (n_points,)
         One per mode of ``spec``.
     """
-    from .verify_multi import input_vibration
+    from ..verify.multi import input_vibration
 
     f = np.linspace(0.5 * spec.lowest_frequency, 1.5 * spec.highest_frequency, n_points)
     curves = [

@@ -31,11 +31,11 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .plants.base import zoh_matrices
-from .sensitivity import vibration_kernels
-from .shaper import Shaper
-from .spec import ShaperSpec
-from .verify_checks import (
+from ..plants.base import zoh_matrices
+from ..sensitivity import vibration_kernels
+from ..shaper import Shaper
+from ..spec import ShaperSpec
+from .checks import (
     RELATIVE_SLACK,
     Check,
     WorstPoint,
@@ -48,7 +48,7 @@ from .verify_checks import (
     structure_checks,
     zero_vibration_checks,
 )
-from .verify_report import VerificationReport
+from .report import VerificationReport
 
 __all__ = [
     "SIMULATION_LIMIT",

@@ -17,7 +17,7 @@ from .sample_grid import DISCRETIZE_METHODS
 if TYPE_CHECKING:
     import numpy as np
 
-    from .shaper import Shaper
+    from ..shaper import Shaper
 
 __all__ = ["DISCRETIZE_METHODS", "discretize", "shape"]
 

@@ -1,6 +1,6 @@
 """The verifier's parts: check records, limits, the dense grid and the checks themselves.
 
-:func:`shapedesign.verify.verify` (one input) and :func:`shapedesign.verify_multi.verify_inputs`
+:func:`shapedesign.verify.verify` (one input) and :func:`shapedesign.verify.multi.verify_inputs`
 (several) assemble their reports from these; every vibration number comes from
 :mod:`shapedesign.sensitivity`, no solver is involved.
 """
@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .objective import Objective
-from .sensitivity import mode_moments, residual_vibration, weighted_vibration
-from .shaper import Shaper
-from .spec import Mode, ShaperSpec, load_problem, parse_problem
+from ..sensitivity import mode_moments, residual_vibration, weighted_vibration
+from ..shaper import Shaper
+from ..spec import Mode, ShaperSpec, load_problem, parse_problem
+from ..spec.objective import Objective
 
 __all__ = [
     "RELATIVE_SLACK",

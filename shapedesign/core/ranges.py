@@ -1,7 +1,8 @@
 """Ground floor: the value lists a sweep reads from text (``START:STOP:COUNT``, ``a,b,c``).
 
-Here, not in :mod:`shapedesign.sweep`, so that the sweep files of :mod:`shapedesign.batch` read
-their axes without importing the one-parameter sweep (which runs its designs through the batch).
+Here, not in :mod:`shapedesign.batch.parameter_sweep`, so that the sweep files of
+:mod:`shapedesign.batch` read their axes without importing the one-parameter sweep (which runs
+its designs through the batch).
 """
 
 from __future__ import annotations

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.validation import check_frequency
+from ..sensitivity import sensitivity_curve, sensitivity_surface
 from .responses import ShapedResponse, as_shaper, as_shapers, shaped_response, shaper_labels
-from .sensitivity import sensitivity_curve, sensitivity_surface
-from .validation import check_frequency
 
 __all__ = [
     "plot_sensitivity",
@@ -175,7 +175,7 @@ def plot_shaped_response(
 ):
     """Shaped commands and a damped second-order plant's responses (seed Fig. 9.11, 9.15).
 
-    Computes :func:`shapedesign.responses.shaped_response` and draws it with
+    Computes :func:`shapedesign.plotting.responses.shaped_response` and draws it with
     :func:`plot_response`.
 
     Parameters
@@ -189,7 +189,7 @@ def plot_shaped_response(
     axes : (Axes, Axes), optional
         Axes for the commands and for the responses.
     **options
-        The keyword arguments of :func:`~shapedesign.responses.shaped_response`:
+        The keyword arguments of :func:`~shapedesign.plotting.responses.shaped_response`:
         ``plant_frequency``, ``plant_damping_ratio``, ``command``, ``sample_time``,
         ``duration``, ``show_unshaped``, ``plant``, ``labels``.
 
@@ -208,7 +208,7 @@ def plot_response(data: ShapedResponse, axes=None):
     Parameters
     ----------
     data : ShapedResponse
-        From :func:`shapedesign.responses.shaped_response`.
+        From :func:`shapedesign.plotting.responses.shaped_response`.
     axes : (Axes, Axes), optional
         Axes for the commands and for the responses.
 
@@ -251,7 +251,8 @@ def plot_design(shaper, spec, response: ShapedResponse):
     spec : ShaperSpec
         The problem it was designed for (modes, bands, spectrum, name).
     response : ShapedResponse
-        The step response to draw below, e.g. :func:`shapedesign.responses.design_response`.
+        The step response to draw below, e.g.
+        :func:`shapedesign.plotting.responses.design_response`.
 
     Returns
     -------
@@ -342,7 +343,7 @@ def plot_inputs(shapers, spec, frequencies, curves):
     spec : ShaperSpec
         The problem (modes, bands, tolerances, name).
     frequencies : ndarray, shape (n,)
-        Hz, from :func:`shapedesign.responses.input_curves`.
+        Hz, from :func:`shapedesign.plotting.responses.input_curves`.
     curves : sequence of ndarray, shape (n,)
         Each mode's joint ``V`` at its highest damping ratio.
 

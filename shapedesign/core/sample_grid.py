@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..sensitivity.kernel import vibration_kernels
 from . import validation
-from .sensitivity.kernel import vibration_kernels
 
 __all__ = ["DISCRETIZE_METHODS", "grid_impulses", "sample_positions"]
 

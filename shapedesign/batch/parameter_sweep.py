@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._ranges import MAX_POINTS, parse_range
+from ..core.ranges import MAX_POINTS, parse_range
 
 __all__ = [
     "PARAMETERS",
@@ -111,7 +111,7 @@ def sweep_specs(spec, parameter: str, values, source=None) -> list:
     ProblemError
         Naming the field when a variant does not validate, e.g. a tolerance of 1.5.
     """
-    from .spec import parse_problem
+    from ..spec import parse_problem
 
     if parameter not in PARAMETERS:
         raise SweepError(f"parameter must be one of {', '.join(PARAMETERS)}, got {parameter!r}")
@@ -139,8 +139,8 @@ def library_points(spec, index: int = 0) -> list[dict]:
     index : int
         The mode whose nominal point is used.
     """
-    from .library import get_shaper
-    from .sensitivity import insensitivity
+    from ..library import get_shaper
+    from ..sensitivity import insensitivity
 
     mode = spec.modes[index]
     f0, z0 = mode.nominal
@@ -295,7 +295,7 @@ def run_sweep(spec, parameter: str, values, jobs: int = 1, console=None, source=
     -------
     SweepResult
     """
-    from .batch import design_rows
+    from . import design_rows
 
     if int(jobs) < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs!r}")
