@@ -112,7 +112,7 @@ class CommandKind(ProblemKind):
     spec_source = ("shapedesign.spec.command", "CommandSpec", "parse_command_problem")
 
     def solve(self, spec, progress=None):  # noqa: D102
-        from ..spec.command import solve_command
+        from ..command.problem import solve_command
 
         try:
             return solve_command(spec)
@@ -130,9 +130,9 @@ class CommandKind(ProblemKind):
             return None
         import numpy as np
 
+        from ..command.problem import build_plant
         from ..plants import simulate
         from ..plotting.figures import plot_command
-        from ..spec.command import build_plant
 
         plant = build_plant(spec)
         t = np.linspace(0.0, 1.5 * result.final_time, 1500)

@@ -2,8 +2,8 @@
 
 Pure data, like :mod:`shapedesign.spec`: pydantic models with unknown keys rejected, and a YAML
 loader whose errors name the file, the field and its line (a
-:class:`~shapedesign.spec.ProblemError`). :func:`solve_command` maps the fields one by one onto
-:func:`shapedesign.command.time_optimal`.
+:class:`~shapedesign.spec.ProblemError`). :func:`shapedesign.command.problem.solve_command`
+maps the fields one by one onto :func:`shapedesign.command.time_optimal`.
 
 Example::
 
@@ -35,8 +35,6 @@ __all__ = [
     "CommandSpec",
     "parse_command_problem",
     "load_command_problem",
-    "build_plant",
-    "solve_command",
 ]
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -148,53 +146,3 @@ def load_command_problem(path) -> CommandSpec:
     if data is None:
         raise ProblemError("problem file is empty", path=path)
     return parse_command_problem(data, path=path, node=node)
-
-
-def build_plant(spec: CommandSpec):
-    """The :mod:`shapedesign.plants` model the spec describes.
-
-    Parameters
-    ----------
-    spec : CommandSpec
-        The problem.
-    """
-    from ..plants import Crane, SpringMass, TwoMass
-
-    p = spec.plant
-    if isinstance(p, TwoMassPlant):
-        return TwoMass(p.m1, p.m2, p.k, p.c)
-    if isinstance(p, SpringMassPlant):
-        return SpringMass(p.frequency, p.damping_ratio)
-    return Crane(p.cable_length, g=p.g)
-
-
-def solve_command(spec: CommandSpec):
-    """Run :func:`shapedesign.command.time_optimal` on the spec; returns its result.
-
-    Parameters
-    ----------
-    spec : CommandSpec
-        The problem.
-
-    Raises
-    ------
-    ValueError
-        An unknown ``solver.backend`` (the message names ``backend``).
-    """
-    from ..command import time_optimal
-
-    options = spec.model_dump(
-        include={
-            "robust_derivatives",
-            "deflection_bound",
-            "fuel_bound",
-            "sample_time",
-            "samples_per_period",
-            "max_final_time",
-            "refine",
-            "verify_nonlinear",
-            "verify_tolerance",
-        }
-    )
-    options["backend"] = spec.solver.backend
-    return time_optimal(build_plant(spec), spec.distance, spec.u_max, **options)
