@@ -8,6 +8,9 @@ no solver and no plotting; the designer, verifier and the rest load on first use
 from __future__ import annotations
 
 import importlib
+import sys
+import types
+import warnings
 
 from . import library
 from ._version import __version__ as __version__
@@ -76,17 +79,51 @@ __all__ = [
 ]
 
 
-# Modules that moved into a room keep their old attribute on the package.
+# The top floor's modules of 0.2 moved into rooms in 0.3; their old import paths forward to the
+# new ones (with a DeprecationWarning on first use) so that code written against 0.2 still runs.
 _MOVED_MODULES = {
+    "atomic": "shapedesign.core.atomic",
+    "command_spec": "shapedesign.spec.command",  # its solve: shapedesign.command.problem
     "discretize": "shapedesign.core.discretize",
+    "objective": "shapedesign.spec.objective",
+    "problem_file": "shapedesign.spec.reader",
+    "responses": "shapedesign.plotting.responses",
+    "sample_grid": "shapedesign.core.sample_grid",
     "sweep": "shapedesign.batch.parameter_sweep",
+    "validation": "shapedesign.core.validation",
+    "verify_checks": "shapedesign.verify.checks",
+    "verify_multi": "shapedesign.verify.multi",
+    "verify_report": "shapedesign.verify.report",
 }
+
+
+class _MovedModule(types.ModuleType):
+    """``shapedesign.<old>``: forwards attribute access to the module's new room."""
+
+    def __init__(self, old: str, new: str):
+        super().__init__(f"shapedesign.{old}", f"Moved to :mod:`{new}`.")
+        self.__new_location = new
+
+    def __getattr__(self, name: str):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        new = self.__new_location
+        if self.__name__ == "shapedesign.command_spec" and name in ("build_plant", "solve_command"):
+            new = "shapedesign.command.problem"
+        warnings.warn(
+            f"{self.__name__} moved to {new}; import from there", DeprecationWarning, stacklevel=2
+        )
+        return getattr(importlib.import_module(new), name)
+
+
+for _old, _new in _MOVED_MODULES.items():
+    sys.modules.setdefault(f"shapedesign.{_old}", _MovedModule(_old, _new))
 
 
 def __getattr__(name: str):
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
-    if name in _MOVED_MODULES:
+    if name in _MOVED_MODULES:  # the module itself, in its new room
         return importlib.import_module(_MOVED_MODULES[name])
     if name in _LAZY_MODULES:
         return importlib.import_module(f"shapedesign.{name}")
