@@ -1,18 +1,8 @@
 """A firmware's named shapers fitted to a spectrum the way its own calibration does.
 
-Klipper's ``SHAPER_CALIBRATE`` / ``calibrate_shaper.py`` (Klipper3d/klipper v0.12,
-``klippy/extras/shaper_calibrate.py``; Kalico keeps it), restated:
-
-* for each autotuned type, frequencies from the type's lowest (:data:`LOWEST_FREQUENCY`) to
-  150 Hz in 0.2 Hz steps are scored at damping_ratio 0.1, from the highest down; with a
-  smoothing bound the scan stops at the first frequency that exceeds it;
-* the frequency of least vibrations is the best; the pick is then the lowest-score frequency
-  whose vibrations stay below 1.1 times the best, the score being
-  ``smoothing * (v^1.5 + 0.2 v + 0.01)``;
-* across types, a later type replaces the recommendation when its score is 20 % lower, or
-  5 % lower with 10 % less smoothing.
-
-The shapers themselves come from :func:`shapedesign.firmware.named` — what each firmware
+The frequency scan and each release's rules are in :mod:`.calibration` (Klipper master's
+reworked recommendation and ``max_vibrations``; the older rules of Klipper v0.13.0 and Kalico
+main). The shapers themselves come from :func:`shapedesign.firmware.named` — what each firmware
 executes for its named types — so RepRapFirmware's and Marlin's own formulas are fitted the
 same way. For a named-only target, :func:`best_named` searches type, frequency *and*
 damping_ratio (which the calibration never tunes) for the least vibrations at a smoothing bound.
@@ -26,14 +16,16 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..firmware import get_target
+from .calibration import klipper_score, rules_for, scaled_figures, scan_frequencies, select
 from .score import PrinterSpectrum, max_accel, smoothing, vibrations
 
 __all__ = [
     "Fit",
     "LOWEST_FREQUENCY",
-    "CALIBRATION_TYPES",
+    "CALIBRATION_DAMPING",
     "calibrate",
     "fit_named",
+    "named_scan",
     "recommend",
     "best_named",
 ]
@@ -42,15 +34,10 @@ __all__ = [
 #: Klipper type with the same impulse count or 20 Hz.
 LOWEST_FREQUENCY = {"zv": 21.0, "mzv": 23.0, "zvd": 29.0, "ei": 29.0, "2hump_ei": 39.0}
 LOWEST_FREQUENCY["3hump_ei"] = 48.0
-_HIGHEST_FREQUENCY = 150.0
-_STEP = 0.2
 #: The calibration's default damping_ratio.
 CALIBRATION_DAMPING = 0.1
-#: Types the calibration tries, by target (others: every named type of the target).
-CALIBRATION_TYPES = {
-    "klipper": ("zv", "mzv", "ei", "2hump_ei", "3hump_ei"),
-    "kalico": ("zv", "mzv", "ei", "2hump_ei", "3hump_ei"),
-}
+# Relative agreement at which a type's shape counts as scaling exactly with 1 / frequency.
+_SCALE_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -63,12 +50,17 @@ class Fit:
     shaper: object
     vibrations: float
     smoothing: float
+    params: tuple = ()
 
     @property
     def score(self) -> float:
         """Klipper's ranking score ``smoothing * (v^1.5 + 0.2 v + 0.01)``."""
-        v = self.vibrations
-        return self.smoothing * (v**1.5 + 0.2 * v + 0.01)
+        return float(klipper_score(self.vibrations, self.smoothing))
+
+    @property
+    def max_accel(self) -> float:
+        """mm/s² at which the smoothing reaches 0.12 mm (scv 5 mm/s)."""
+        return max_accel(self.shaper)
 
 
 def _lowest(target, name) -> float:
@@ -79,20 +71,31 @@ def _lowest(target, name) -> float:
     return by_count.get(n, 20.0)
 
 
-def _fit(target, name, frequency, damping_ratio, spectrum, scv) -> Fit:
-    shaper = target.named(name, frequency, damping_ratio)
-    return Fit(
-        name,
-        float(frequency),
-        float(damping_ratio),
-        shaper,
-        vibrations(shaper, spectrum),
-        smoothing(shaper, scv=scv),
+def _shape(target, name, frequency, damping_ratio, params):
+    """The type's shaper by its formula, before any clock rounding (unit sum)."""
+    nt = target.named_type(name)
+    return nt.shaper(frequency, damping_ratio, clocked=False, **params).normalized()
+
+
+def _scales_exactly(target, name, frequency, damping_ratio, shape, params) -> bool:
+    """Whether the type's formula at ``frequency`` is ``shape`` with its times scaled."""
+    other = _shape(target, name, frequency, damping_ratio, params)
+    if other.n_impulses != shape.n_impulses:
+        return False
+    ratio = shape.times[-1] / other.times[-1] if other.times[-1] > 0 else 1.0
+    return bool(
+        np.allclose(other.amplitudes, shape.amplitudes, rtol=0, atol=_SCALE_TOLERANCE)
+        and np.allclose(other.times * ratio, shape.times, rtol=_SCALE_TOLERANCE, atol=0)
     )
 
 
-def fit_named(target, name, spectrum: PrinterSpectrum, scv=5.0, max_smoothing=None) -> Fit:
-    """One named type fitted by the calibration's frequency scan (module notes).
+def named_scan(target, name, spectrum, frequencies, damping_ratio, scv=5.0, **params):
+    """Vibrations and smoothing of a named type's formula at each of ``frequencies`` (Hz).
+
+    One vectorised evaluation (:func:`.calibration.scaled_figures`) when the formula's times
+    scale exactly with ``1 / frequency`` (checked at the middle and the end of the scan), else
+    one shaper per frequency. A firmware clock's rounding (Marlin's 1 kHz) is left out: the
+    scan ranks the formula, and :func:`fit_named` scores the executed shaper it picks.
 
     Parameters
     ----------
@@ -100,32 +103,80 @@ def fit_named(target, name, spectrum: PrinterSpectrum, scv=5.0, max_smoothing=No
     name : str
         A named type of ``target``.
     spectrum : PrinterSpectrum
+    frequencies : array_like, shape (m,)
+        Hz (> 0).
+    damping_ratio : float
+        The type's damping parameter.
+    scv : float
+        Square-corner velocity, mm/s.
+    **params : float
+        Further parameters of the type (Klipper master's ``n``, ``t``, ``v_tol``).
+
+    Returns
+    -------
+    vibrations, smoothing : ndarray, shape (m,)
+    """
+    f = np.asarray(frequencies, dtype=float)
+    f0 = float(f[0])
+    shape = _shape(target, name, f0, damping_ratio, params)
+    if all(
+        _scales_exactly(target, name, x, damping_ratio, shape, params)
+        for x in {float(f[-1]), float(f[len(f) // 2])}
+    ):
+        return scaled_figures(shape, f0 / f, spectrum, scv)
+    shapers = [_shape(target, name, x, damping_ratio, params) for x in f]
+    return (
+        np.array([vibrations(s, spectrum) for s in shapers]),
+        np.array([smoothing(s, scv=scv) for s in shapers]),
+    )
+
+
+def _fit(target, name, frequency, damping_ratio, spectrum, scv, **params) -> Fit:
+    shaper = target.named(name, frequency, damping_ratio, **params)
+    return Fit(
+        name,
+        float(frequency),
+        float(damping_ratio),
+        shaper,
+        vibrations(shaper, spectrum),
+        smoothing(shaper, scv=scv),
+        tuple(sorted(params.items())),
+    )
+
+
+def fit_named(
+    target, name, spectrum: PrinterSpectrum, scv=5.0, max_smoothing=None, max_vibrations=None
+) -> Fit:
+    """One named type fitted by the release's calibration scan (:mod:`.calibration`).
+
+    Parameters
+    ----------
+    target : str or shapedesign.firmware.Target
+    name : str
+        A named type of ``target``.
+    spectrum : PrinterSpectrum
     scv : float
         Square-corner velocity, mm/s.
     max_smoothing : float, optional
         Stop the scan at the first frequency whose smoothing exceeds this (mm).
+    max_vibrations : float, optional
+        Klipper master's vibrations bound (a fraction); other releases ignore it.
 
     Returns
     -------
     Fit
+        At the picked frequency, its figures those of the shaper the firmware executes.
     """
-    freqs = np.arange(_lowest(target, name), _HIGHEST_FREQUENCY, _STEP)[::-1]
-    best, results = None, []
-    for f in freqs:
-        fit = _fit(target, name, f, CALIBRATION_DAMPING, spectrum, scv)
-        if max_smoothing and fit.smoothing > max_smoothing and best is not None:
-            return best
-        results.append(fit)
-        if best is None or fit.vibrations < best.vibrations:
-            best = fit
-    selected = best
-    for fit in results[::-1]:
-        if fit.vibrations < best.vibrations * 1.1 and fit.score < selected.score:
-            selected = fit
-    return selected
+    t = get_target(target)
+    freqs = scan_frequencies(_lowest(t, name))
+    v, s = named_scan(t, name, spectrum, freqs, CALIBRATION_DAMPING, scv)
+    i = select(v, s, rules_for(t), max_smoothing, max_vibrations)
+    return _fit(t, name, freqs[i], CALIBRATION_DAMPING, spectrum, scv)
 
 
-def calibrate(target, spectrum: PrinterSpectrum, scv=5.0, max_smoothing=None) -> list[Fit]:
+def calibrate(
+    target, spectrum: PrinterSpectrum, scv=5.0, max_smoothing=None, max_vibrations=None
+) -> list[Fit]:
     """Every type the target's calibration tries, fitted (:func:`fit_named`).
 
     Parameters
@@ -138,6 +189,8 @@ def calibrate(target, spectrum: PrinterSpectrum, scv=5.0, max_smoothing=None) ->
         Square-corner velocity, mm/s.
     max_smoothing : float, optional
         Smoothing bound of each type's frequency scan, mm (see :func:`fit_named`).
+    max_vibrations : float, optional
+        Klipper master's vibrations bound (a fraction).
 
     Returns
     -------
@@ -145,32 +198,47 @@ def calibrate(target, spectrum: PrinterSpectrum, scv=5.0, max_smoothing=None) ->
         In the calibration's order (what :func:`recommend` expects).
     """
     t = get_target(target)
-    names = CALIBRATION_TYPES.get(t.name, tuple(t.named_types))
-    return [fit_named(t, n, spectrum, scv, max_smoothing) for n in names if n in t.named_types]
+    names = rules_for(t).types or tuple(t.named_types)
+    return [
+        fit_named(t, n, spectrum, scv, max_smoothing, max_vibrations)
+        for n in names
+        if n in t.named_types
+    ]
 
 
-def recommend(fits: list[Fit]) -> Fit:
-    """The calibration's recommendation among ``fits``.
+def recommend(fits: list[Fit], target="klipper", max_vibrations=None) -> Fit:
+    """The release's recommendation among ``fits`` (:mod:`.calibration`).
 
-    A later fit replaces the pick when its score is 20 % lower, or 5 % lower with 10 % less
-    smoothing (Klipper's rule).
+    A later fit replaces the pick when its score is 20 % lower, or — Klipper v0.13.0 and
+    Kalico main — 5 % lower with 10 % less smoothing, or — Klipper master — lower with less
+    than 1.15 times the smoothing. Master with ``max_vibrations`` recommends among the fits that
+    meet it, when any does.
 
     Parameters
     ----------
     fits : list of Fit
         The fitted types, in the calibration's order (:func:`calibrate`).
+    target : str or shapedesign.firmware.Target
+        Whose rules.
+    max_vibrations : float, optional
+        Klipper master's vibrations bound (a fraction).
 
     Returns
     -------
     Fit
     """
+    rules = rules_for(target)
+    pool = fits
+    if rules.max_vibrations and max_vibrations is not None:
+        pool = [f for f in fits if f.vibrations <= max_vibrations] or fits
     best = None
-    for fit in fits:
-        if (
-            best is None
-            or fit.score * 1.2 < best.score
-            or (fit.score * 1.05 < best.score and fit.smoothing * 1.1 < best.smoothing)
-        ):
+    for fit in pool:
+        if best is None or fit.score * 1.2 < best.score:
+            best = fit
+        elif rules.smoothing_ratio is not None:
+            if fit.score < best.score and fit.smoothing < rules.smoothing_ratio * best.smoothing:
+                best = fit
+        elif fit.score * 1.05 < best.score and fit.smoothing * 1.1 < best.smoothing:
             best = fit
     return best
 
@@ -188,11 +256,28 @@ def _penalised(target, name, spectrum, scv, max_smoothing):
     return cost
 
 
+def _coarse_start(t, name, nt, spectrum, max_smoothing, scv):
+    """The best (frequency, damping_ratio) of a 0.5 Hz x 0.025 scan within the bound, or None."""
+    z_lo, z_hi = nt.damping_range
+    dampings = np.arange(max(z_lo, 0.0), min(z_hi, 0.3) + 1e-9, 0.025).clip(z_lo, z_hi)
+    freqs = np.arange(max(_lowest(t, name) - 10.0, nt.frequency_range[0], 1.0), 151.0, 0.5)
+    best = None
+    for z in dampings:
+        if nt.check(float(freqs[0]), float(z)):
+            continue
+        v, s = named_scan(t, name, spectrum, freqs, float(z), scv)
+        v = np.where(s <= max_smoothing, v, np.inf)
+        i = int(np.argmin(v))
+        if np.isfinite(v[i]) and (best is None or v[i] < best[0]):
+            best = (float(v[i]), float(freqs[i]), float(z))
+    return best
+
+
 def best_named(target, spectrum: PrinterSpectrum, max_smoothing: float, scv=5.0) -> Fit | None:
     """The named shaper (type, frequency, damping_ratio) of least vibrations at a smoothing bound.
 
-    A coarse scan (2 Hz, damping_ratio in steps of 0.05 within what the type accepts, up to
-    0.3) finds the best point of each type; Nelder-Mead then refines it, and only refined
+    A vectorised scan (0.5 Hz, damping_ratio in steps of 0.025 within what the type accepts,
+    up to 0.3) finds the best point of each type; Nelder-Mead then refines it, and only refined
     points that meet the bound count.
 
     Parameters
@@ -214,31 +299,24 @@ def best_named(target, spectrum: PrinterSpectrum, max_smoothing: float, scv=5.0)
     t = get_target(target)
     best = None
     for name, nt in t.named_types.items():
-        z_lo, z_hi = nt.damping_range
-        dampings = np.arange(max(z_lo, 0.0), min(z_hi, 0.3) + 1e-9, 0.05).clip(z_lo, z_hi)
-        freqs = np.arange(max(_lowest(t, name) - 10.0, nt.frequency_range[0]), 151.0, 2.0)
-        start = None
-        for z in dampings:
-            for f in freqs:
-                fit = _fit(t, name, f, z, spectrum, scv)
-                if fit.smoothing <= max_smoothing and (
-                    start is None or fit.vibrations < start.vibrations
-                ):
-                    start = fit
+        start = _coarse_start(t, name, nt, spectrum, max_smoothing, scv)
         if start is None:
             continue
+        first = _fit(t, name, start[1], start[2], spectrum, scv)
         res = minimize(
             _penalised(t, name, spectrum, scv, max_smoothing),
-            [start.frequency, start.damping_ratio],
+            [first.frequency, first.damping_ratio],
             method="Nelder-Mead",
-            options={"xatol": 1e-3, "fatol": 1e-7, "maxiter": 200},
+            options={"xatol": 1e-3, "fatol": 1e-7, "maxiter": 120},
         )
-        refined = start
+        refined = first
         if not nt.check(*res.x):
             fit = _fit(t, name, res.x[0], res.x[1], spectrum, scv)
-            if fit.smoothing <= max_smoothing and fit.vibrations < start.vibrations:
+            if fit.smoothing <= max_smoothing and fit.vibrations < first.vibrations:
                 refined = fit
-        if best is None or refined.vibrations < best.vibrations:
+        if refined.smoothing <= max_smoothing and (
+            best is None or refined.vibrations < best.vibrations
+        ):
             best = refined
     return best
 

@@ -303,7 +303,7 @@ def _tune(data, firmware, max_smoothing, scv, axis, progress) -> TuneResult:
     config_axis = _config_axis(source, axis)
     say(f"fitting {target.name}'s named shapers as its calibration does")
     fits = calibrate(target, spectrum, scv)
-    pick = recommend(fits)
+    pick = recommend(fits, target)
     bound = float(max_smoothing) if max_smoothing is not None else pick.smoothing
     candidates = [
         _candidate(f.shaper, spectrum, scv, target, config_axis, f.name, "built-in", f)
