@@ -10,7 +10,7 @@ import typer
 
 from .app import Debug, JsonOut, PlotOut, app
 from .errors import EXIT_FAILED, EXIT_OK, InputError, guard
-from .output import err, out
+from .output import err, out, output_plan, write_outputs
 
 __all__ = ["tune", "identify"]
 
@@ -56,10 +56,56 @@ def identify(
     """Vibration modes of a measurement, with ranges, written as a problem ready to solve."""
     with guard(debug):
         from ..measure import MeasurementError
-        from ..measure.problem import run_identify
 
         try:
             ok = run_identify(data, output, axis, out, err)
         except MeasurementError as exc:
             raise InputError(str(exc)) from None
         raise typer.Exit(EXIT_OK if ok else EXIT_FAILED)
+
+
+def run_identify(data, output, axis, out, err) -> bool:
+    """The ``shapedesign identify`` command: table on stdout, problem YAML to ``output``.
+
+    Parameters
+    ----------
+    data : str or os.PathLike
+        The measurement file (:func:`shapedesign.measure.read_measurement`).
+    output : str or os.PathLike or None
+        Where the problem YAML goes, checked before any work and written atomically; ``None``
+        prints it on ``out``.
+    axis : str
+        Spectrum series (``xyz``, ``x``, ``y``, ``z``).
+    out, err : rich.console.Console
+        Where the table (and the YAML without ``output``) and the error go.
+
+    Returns
+    -------
+    bool
+        ``False`` when no mode was found (nothing written), else ``True``.
+    """
+    from rich.table import Table
+
+    from ..measure.problem import identify, problem_text
+
+    plan, to = output_plan([data], output=("-o", output))
+    ident = identify(data, axis)
+    table = Table(title=f"{data}: {ident.method}")
+    for col in ("frequency Hz", "range", "damping", "range"):
+        table.add_column(col, justify="right")
+    for m in ident.modes:
+        table.add_row(
+            f"{m.frequency:.3f}",
+            f"{m.frequency_range[0]:.3f} - {m.frequency_range[1]:.3f}",
+            f"{m.damping_ratio:.4f}",
+            f"{m.damping_range[0]:.4f} - {m.damping_range[1]:.4f}",
+        )
+    out.print(table)
+    if not ident.modes:
+        err.print(f"error: no vibration mode found in {data}", markup=False)
+        return False
+    text = problem_text(ident)
+    if output is None:
+        out.print(text, markup=False)
+    write_outputs(plan, (to["output"], text))
+    return True

@@ -133,9 +133,9 @@ def _sweep_parameter(problem: Path, chosen: list, outputs: dict, jobs, scheduler
 
 def _sweep_file(problem: Path, files: dict, jobs, scheduler, between: int, resume: bool) -> bool:
     """A problem file's ``sweep:`` section on the batch engine; True when every design passed."""
-    from ..batch.command import sweep_file
     from ..batch.parameter_sweep import PARAMETERS
     from ..batch.sweeps import has_sweep_section
+    from .sweep_file import sweep_file
 
     plan, to = output_plan(
         [problem], json=("--json", files["json"]), out=("--out", files["out"], ("parquet",))

@@ -43,7 +43,7 @@ def _summary(table, swept: list[str], title: str):
 
 def _claim_c_files(sweep, plan, directory: Path | None):
     """Check the C table's two output files before any design is run."""
-    from ..cli.errors import InputError
+    from .errors import InputError
 
     if directory is None:
         return None
@@ -56,8 +56,8 @@ def _claim_c_files(sweep, plan, directory: Path | None):
 
 def _export_schedule(sweep, table, between: int, out, err):
     """The checked schedule's C files ``(header, source)``, or None when the check fails."""
+    from ..batch.schedule import check_schedule, schedule_from_table
     from ..realtime import generate_schedule_c
-    from .schedule import check_schedule, schedule_from_table
 
     parameter = sweep.schedule["parameter"]
     try:
@@ -94,8 +94,8 @@ def _export_schedule(sweep, table, between: int, out, err):
 
 def _frequencies(sweep, table):
     """Column name of the schedule's mode frequency (Hz) per row, added to the table."""
-    from .expressions import evaluate
-    from .sweeps import numeric_value
+    from ..batch.expressions import evaluate
+    from ..batch.sweeps import numeric_value
 
     expr = sweep.schedule.get("frequency")
     if expr is None:
@@ -162,10 +162,10 @@ def sweep_file(
     bool
         True when every point was designed and, with ``schedule_c``, the schedule passed.
     """
-    from ..cli.errors import InputError
-    from ..cli.output import write_outputs
-    from . import run
-    from .sweeps import load_sweep
+    from ..batch import run
+    from ..batch.sweeps import load_sweep
+    from .errors import InputError
+    from .output import write_outputs
 
     sweep = load_sweep(problem)
     c_files = _claim_c_files(sweep, plan, schedule_c)

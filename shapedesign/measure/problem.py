@@ -14,7 +14,7 @@ from .peaks import spectrum_peaks
 from .read import PowerSpectrum, read_measurement
 from .ringdown import ringdown_modes
 
-__all__ = ["Identification", "identify", "problem_text", "run_identify"]
+__all__ = ["Identification", "identify", "problem_text"]
 
 #: Vibration allowed over each identified mode's box.
 TOLERANCE = 0.05
@@ -98,50 +98,3 @@ def problem_text(ident: Identification, name: str | None = None) -> str:
         ]
     lines += ["objective: min-duration", ""]
     return "\n".join(lines)
-
-
-def run_identify(data, output, axis, out, err) -> bool:
-    """The ``shapedesign identify`` command: table on stdout, problem YAML to ``output``.
-
-    Parameters
-    ----------
-    data : str or os.PathLike
-        The measurement file (:func:`.read.read_measurement`).
-    output : str or os.PathLike or None
-        Where the problem YAML goes, checked before any work and written atomically; ``None``
-        prints it on ``out``.
-    axis : str
-        Spectrum series (``xyz``, ``x``, ``y``, ``z``).
-    out, err : rich.console.Console
-        Where the table (and the YAML without ``output``) and the error go.
-
-    Returns
-    -------
-    bool
-        ``False`` when no mode was found (nothing written), else ``True``.
-    """
-    from rich.table import Table
-
-    from ..cli.output import output_plan, write_outputs
-
-    plan, to = output_plan([data], output=("-o", output))
-    ident = identify(data, axis)
-    table = Table(title=f"{data}: {ident.method}")
-    for col in ("frequency Hz", "range", "damping", "range"):
-        table.add_column(col, justify="right")
-    for m in ident.modes:
-        table.add_row(
-            f"{m.frequency:.3f}",
-            f"{m.frequency_range[0]:.3f} - {m.frequency_range[1]:.3f}",
-            f"{m.damping_ratio:.4f}",
-            f"{m.damping_range[0]:.4f} - {m.damping_range[1]:.4f}",
-        )
-    out.print(table)
-    if not ident.modes:
-        err.print(f"error: no vibration mode found in {data}", markup=False)
-        return False
-    text = problem_text(ident)
-    if output is None:
-        out.print(text, markup=False)
-    write_outputs(plan, (to["output"], text))
-    return True
