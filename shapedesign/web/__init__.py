@@ -15,7 +15,7 @@ from the installed ``plotly`` package, so the page needs no network (``pip insta
 from __future__ import annotations
 
 from .app import create_app
-from .server import run
+from .server import run, serving
 from .work import firmware_choices, tradeoff_payload, tune_payload
 
-__all__ = ["create_app", "run", "tune_payload", "tradeoff_payload", "firmware_choices"]
+__all__ = ["create_app", "run", "serving", "tune_payload", "tradeoff_payload", "firmware_choices"]

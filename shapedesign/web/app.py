@@ -11,6 +11,8 @@ JSON ``shapedesign tune --json`` writes for it.
 from __future__ import annotations
 
 import contextlib
+import functools
+import gzip
 import importlib.util
 import json
 from pathlib import Path
@@ -20,7 +22,7 @@ from fastapi.responses import FileResponse, JSONResponse, Response
 from pydantic import BaseModel
 from starlette.concurrency import run_in_threadpool
 
-from .jobs import JobStore, Uploads
+from .jobs import MAX_UPLOAD_BYTES, JobStore, Uploads
 from .work import (
     TRADEOFF_FACTORS,
     firmware_choices,
@@ -92,7 +94,9 @@ def _json_download(payload: dict, name: str) -> Response:
     return Response(text, media_type="application/json", headers=headers)
 
 
-def create_app(preload: dict | None = None, workers: int = 2) -> FastAPI:
+def create_app(
+    preload: dict | None = None, workers: int = 2, max_upload_bytes: int = MAX_UPLOAD_BYTES
+) -> FastAPI:
     """The page's application, with its own upload folder and job pool.
 
     Parameters
@@ -103,6 +107,8 @@ def create_app(preload: dict | None = None, workers: int = 2) -> FastAPI:
         once.
     workers : int
         Tunes run at once.
+    max_upload_bytes : int
+        Largest upload accepted, bytes (50 MB).
 
     Returns
     -------
@@ -110,7 +116,7 @@ def create_app(preload: dict | None = None, workers: int = 2) -> FastAPI:
         ``app.state.uploads`` (:class:`~.jobs.Uploads`) and ``app.state.jobs``
         (:class:`~.jobs.JobStore`) are removed and stopped when the application shuts down.
     """
-    uploads, jobs = Uploads(), JobStore(workers=workers)
+    uploads, jobs = Uploads(max_upload_bytes), JobStore(workers=workers)
     shipped = measurement_choices()
     opening = None
     if preload is not None:
@@ -188,6 +194,13 @@ def create_app(preload: dict | None = None, workers: int = 2) -> FastAPI:
     return app
 
 
+@functools.lru_cache(maxsize=1)
+def _plotly_bytes() -> tuple[bytes, bytes]:
+    """Plotly's JavaScript as it is and gzipped, read and packed once (1.4 MB of 4.8 MB)."""
+    raw = plotly_js().read_bytes()
+    return raw, gzip.compress(raw, compresslevel=6)
+
+
 def _routes_static(app: FastAPI) -> None:
     """The page, its script and style, and Plotly's JavaScript from the installed package."""
     files = {"page.js": "text/javascript", "page.css": "text/css"}
@@ -197,9 +210,13 @@ def _routes_static(app: FastAPI) -> None:
         return FileResponse(STATIC / "page.html", media_type="text/html")
 
     @app.get("/static/plotly.min.js")
-    def plotly():
-        headers = {"Cache-Control": "max-age=86400"}
-        return FileResponse(plotly_js(), media_type="text/javascript", headers=headers)
+    def plotly(request: Request):
+        raw, packed = _plotly_bytes()
+        headers = {"Cache-Control": "max-age=86400", "Vary": "Accept-Encoding"}
+        if "gzip" in request.headers.get("accept-encoding", ""):
+            headers["Content-Encoding"] = "gzip"
+            return Response(packed, media_type="text/javascript", headers=headers)
+        return Response(raw, media_type="text/javascript", headers=headers)
 
     @app.get("/static/{name}")
     def static(name: str):

@@ -67,9 +67,10 @@ class Uploads:
         size : int
             Bytes (at least).
         """
+        mb = 1024 * 1024
         return (
-            f"error: {name}: {size / 1e6:.1f} MB or more; the page reads measurements up to "
-            f"{self.max_bytes / 1e6:.0f} MB (run `shapedesign tune` on larger files)"
+            f"error: {name}: {size / mb:.3g} MB or more; the page reads measurements up to "
+            f"{self.max_bytes / mb:.3g} MB (run `shapedesign tune` on larger files)"
         )
 
     def save(self, name: str, chunks) -> tuple[str, Path]:

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import ipaddress
 import threading
 import webbrowser
 
-__all__ = ["is_loopback", "exposure_warning", "run"]
+__all__ = ["is_loopback", "exposure_warning", "run", "serving"]
 
 
 def is_loopback(host: str) -> bool:
@@ -41,6 +42,28 @@ def exposure_warning(host: str, port: int) -> str:
     )
 
 
+def _server(app, host: str, port: int):
+    """A uvicorn server for ``app`` (warnings only in its log)."""
+    import uvicorn
+
+    config = uvicorn.Config(app, host=host, port=int(port), log_level="warning", lifespan="on")
+    return uvicorn.Server(config)
+
+
+def _url(server, host: str, timeout: float | None = None) -> str | None:
+    """The page's address once ``server`` listens (``None`` if it stopped or timed out)."""
+    waited, step = 0.0, 0.05
+    while not server.started and not server.should_exit:
+        if timeout is not None and waited >= timeout:
+            return None
+        threading.Event().wait(step)
+        waited += step
+    if not server.started:
+        return None
+    port = server.servers[0].sockets[0].getsockname()[1]
+    return f"http://{f'[{host}]' if ':' in host else host}:{port}/"
+
+
 def run(
     app, host: str = "127.0.0.1", port: int = 8000, open_browser: bool = False, say=print
 ) -> None:
@@ -59,28 +82,58 @@ def run(
     say : callable
         Where the address and the warning go.
     """
-    import uvicorn
-
     if not is_loopback(host):
         say(exposure_warning(host, port))
-    config = uvicorn.Config(app, host=host, port=int(port), log_level="warning", lifespan="on")
-    server = uvicorn.Server(config)
-    shown = f"[{host}]" if ":" in host else host
+    server = _server(app, host, port)
 
     def announce():
-        while not server.started and not server.should_exit:
-            threading.Event().wait(0.05)
-        if not server.started:
-            return
-        bound = server.servers[0].sockets[0].getsockname()[1] if server.servers else port
-        url = f"http://{shown}:{bound}/"
-        say(f"shapedesign tune page at {url} (Ctrl-C stops it)")
-        if open_browser:
-            webbrowser.open(url)
+        url = _url(server, host)
+        if url is not None:
+            say(f"shapedesign tune page at {url} (Ctrl-C stops it)")
+            if open_browser:
+                webbrowser.open(url)
 
     threading.Thread(target=announce, daemon=True).start()
     try:
         server.run()
     finally:
+        app.state.jobs.close()
+        app.state.uploads.close()
+
+
+@contextlib.contextmanager
+def serving(app, host: str = "127.0.0.1", port: int = 0, timeout: float = 30.0):
+    """Serve ``app`` on a background thread for the ``with`` block; yields the page's URL.
+
+    For scripts and tests that drive the page (a browser, HTTP calls); the uploads are removed
+    when the block ends.
+
+    Parameters
+    ----------
+    app : fastapi.FastAPI
+        From :func:`shapedesign.web.create_app`.
+    host : str
+        Interface to bind.
+    port : int
+        TCP port (0: any free one).
+    timeout : float
+        Seconds to wait for the server to listen.
+
+    Yields
+    ------
+    str
+        ``http://host:port/``.
+    """
+    server = _server(app, host, port)
+    thread = threading.Thread(target=server.run, name="shapedesign-serve", daemon=True)
+    thread.start()
+    try:
+        url = _url(server, host, timeout)
+        if url is None:
+            raise RuntimeError(f"the page's server did not start on {host}:{port}")
+        yield url
+    finally:
+        server.should_exit = True
+        thread.join(timeout)
         app.state.jobs.close()
         app.state.uploads.close()

@@ -4,6 +4,16 @@
 "use strict";
 
 const $ = (id) => document.getElementById(id);
+let loadPlotly;
+const plotlyReady = new Promise((resolve, reject) => {
+  loadPlotly = () => {
+    const tag = document.createElement("script");
+    tag.src = "/static/plotly.min.js";
+    tag.addEventListener("load", () => { document.body.dataset.plotly = "ready"; resolve(window.Plotly); });
+    tag.addEventListener("error", () => reject(new Error("error: could not load /static/plotly.min.js")));
+    document.head.appendChild(tag);
+  };
+});
 const state = { source: null, tuneJob: null, generation: 0, tradeoff: null, scv: 5.0 };
 
 function setStatus(text, cls) {
@@ -93,7 +103,13 @@ async function tune() {
   if (gen !== state.generation) return;
   if (job.state === "error") { setStatus(job.error, "error"); return; }
   state.tuneJob = job.id;
-  show(job.result, `/api/jobs/${job.id}/json`);
+  try {
+    await show(job.result, `/api/jobs/${job.id}/json`);
+  } catch (e) {
+    setStatus(e.message, "error");
+    return;
+  }
+  if (gen !== state.generation) return;
   $("tradeoff-start").disabled = false;
   const r = job.result.result;
   const head = `${state.sourceName}, ${r.firmware}, axis ${r.axis}: `;
@@ -131,7 +147,8 @@ function showTable(r) {
   }
 }
 
-function showFigure(payload) {
+async function showFigure(payload) {
+  const Plotly = await plotlyReady;
   const f = payload.figure, r = payload.result;
   const traces = [
     { x: f.frequencies, y: f.psd, name: `PSD (${r.axis}) / (f + 0.1)`, line: { color: "black", width: 2 } },
@@ -150,21 +167,22 @@ function showFigure(payload) {
     margin: { t: 30, r: 60, b: 45, l: 70 },
     title: { text: `${r.firmware} shapers at smoothing <= ${r.max_smoothing.toFixed(3)} mm`, font: { size: 14 } },
     xaxis: { title: { text: "frequency (Hz)" }, range: [0, Math.max(...f.frequencies)] },
-    yaxis: { title: { text: "PSD / (f + 0.1), as the calibration divides it" }, exponentformat: "e" },
-    yaxis2: { title: { text: "shaper vibration" }, overlaying: "y", side: "right", range: [0, 1.05] },
+    yaxis: { title: { text: "PSD / (f + 0.1), as the calibration divides it" }, exponentformat: "power", rangemode: "tozero" },
+    yaxis2: { title: { text: "shaper vibration (worst over damping)" }, overlaying: "y", side: "right",
+      range: [0, 1.05], tickmode: "auto", showgrid: false, zeroline: false },
     legend: { font: { size: 10 }, x: 1.08, xanchor: "left" },
   };
-  Plotly.react($("psd"), traces, layout, { responsive: true, displaylogo: false });
+  await Plotly.react($("psd"), traces, layout, { responsive: true, displaylogo: false });
 }
 
-function show(payload, downloadUrl) {
+async function show(payload, downloadUrl) {
   const r = payload.result;
-  showFigure(payload);
   showTable(r);
   $("config").textContent = (r.config || "").replace(/\s+$/, "");
   $("copy").disabled = !r.config;
   $("download").href = downloadUrl;
   $("download").classList.remove("disabled");
+  await showFigure(payload);
 }
 
 async function upload(file) {
@@ -216,10 +234,10 @@ async function tradeoff() {
   $("tradeoff-progress").max = job.total;
   $("tradeoff-progress").value = job.total;
   $("tradeoff-status").textContent = `${job.result.points.length} bounds in ${job.elapsed.toFixed(1)} s`;
-  showTradeoff(job);
+  await showTradeoff(job);
 }
 
-function showTradeoff(job) {
+async function showTradeoff(job) {
   const pts = job.result.points;
   const sel = $("tradeoff-point");
   sel.replaceChildren();
@@ -228,7 +246,8 @@ function showTradeoff(job) {
   sel.disabled = false;
   sel.value = String(Math.max(0, pts.findIndex((p) => p.factor === 1)));
   const ok = pts.filter((p) => p.vibrations !== null);
-  Plotly.react($("tradeoff"), [{
+  const Plotly = await plotlyReady;
+  await Plotly.react($("tradeoff"), [{
     x: ok.map((p) => p.bound), y: ok.map((p) => 100 * p.vibrations), mode: "lines+markers",
     marker: { size: 10 }, name: "best loadable shaper",
     customdata: ok.map((p) => pts.indexOf(p)),
@@ -238,15 +257,16 @@ function showTradeoff(job) {
     xaxis: { title: { text: "smoothing bound (mm)" } },
     yaxis: { title: { text: "vibrations (%)" }, rangemode: "tozero" },
   }, { responsive: true, displaylogo: false });
+  $("tradeoff").removeAllListeners("plotly_click");
   $("tradeoff").on("plotly_click", (ev) => pickPoint(ev.points[0].customdata));
 }
 
-function pickPoint(index) {
+async function pickPoint(index) {
   const job = state.tradeoff;
   if (!job) return;
   const p = job.result.points[index];
   $("tradeoff-point").value = String(index);
-  show(p.payload, `/api/jobs/${job.id}/json?point=${index}`);
+  await show(p.payload, `/api/jobs/${job.id}/json?point=${index}`);
   const r = p.payload.result;
   setStatus(`${state.sourceName}, ${r.firmware}: the point at smoothing <= ${p.bound.toFixed(4)} mm: ` +
     (r.success ? `vibrations ${(100 * r.vibrations).toFixed(3)} %, smoothing ${r.smoothing.toFixed(4)} mm`
@@ -293,6 +313,7 @@ async function start() {
   $("copy").addEventListener("click", copyConfig);
   $("tradeoff-start").addEventListener("click", tradeoff);
   $("tradeoff-point").addEventListener("change", (ev) => pickPoint(Number(ev.target.value)));
+  setTimeout(loadPlotly, 0);
   setStatus("ready: upload a resonance measurement (Klipper's TEST_RESONANCES CSV) or pick a shipped one", "ready");
   const pre = opts.preload;
   if (pre) {
