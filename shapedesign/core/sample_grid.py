@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..sensitivity.kernel import vibration_kernels
+from ..sensitivity.kernel import kernel_parts, vibration_kernels
 from . import validation
 
 __all__ = ["DISCRETIZE_METHODS", "grid_impulses", "sample_positions"]
@@ -108,12 +108,13 @@ def _phase_split(amplitudes, frac, dt, frequency, damping_ratio):
             f"sample_time = {dt!r} s is too long for a phase-preserving split at {f} Hz "
             "(needs fewer than half a damped period per sample)"
         )
-    # Relative to the lower sample: a + b e^{s dt} = A e^{s delta}, delta = frac * dt.
-    sigma = zeta * omega
-    delta = frac * dt
-    rhs_mag = amplitudes * np.exp(sigma * delta)
-    b = rhs_mag * np.sin(omega_d * delta) / (np.exp(sigma * dt) * np.sin(omega_d * dt))
-    a = rhs_mag * np.cos(omega_d * delta) - b * np.exp(sigma * dt) * np.cos(omega_d * dt)
+    # Relative to the lower sample: a + b e^{s dt} = A e^{s delta}, delta = frac * dt; the mode
+    # vector e^{s t} is the vibration kernel measured from t_end = 0 (one formula, sensitivity).
+    rate, damped = np.array([zeta * omega]), np.array([omega_d])
+    c_dt, s_dt = (part[0, 0] for part in kernel_parts(np.array([dt]), rate, damped, 0.0))
+    c_delta, s_delta = (part[0] for part in kernel_parts(frac * dt, rate, damped, 0.0))
+    b = amplitudes * s_delta / s_dt
+    a = amplitudes * c_delta - b * c_dt
     return a, b
 
 

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from ..sensitivity.kernel import kernel_parts
+
 __all__ = ["RingdownMode", "ringdown_modes", "matrix_pencil_poles"]
 
 _SIGMAS = 3.0
@@ -79,7 +81,10 @@ def _model(x, t, n):
     out = np.full(t.shape, x[0])
     for i in range(n):
         amp, sigma, omega_d, phase = x[1 + 4 * i : 5 + 4 * i]
-        out = out + amp * np.exp(-sigma * t) * np.cos(omega_d * t + phase)
+        # A e^{-sigma t} cos(omega_d t + phase): the vibration kernel with decay rate -sigma
+        # measured from t = 0 (the one formula, shapedesign.sensitivity.kernel).
+        c, s = kernel_parts(t, np.array([-sigma]), np.array([omega_d]), 0.0)
+        out = out + amp * (np.cos(phase) * c[0] - np.sin(phase) * s[0])
     return out
 
 
@@ -87,8 +92,8 @@ def _start(t, y, poles):
     """Linear least-squares amplitudes and phases for the oscillating poles."""
     cols = [np.ones_like(t)]
     for s in poles:
-        decay = np.exp(s.real * t)
-        cols += [decay * np.cos(s.imag * t), decay * np.sin(s.imag * t)]
+        c, s_part = kernel_parts(t, np.array([s.real]), np.array([s.imag]), 0.0)
+        cols += [c[0], s_part[0]]
     coef = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)[0]
     x = [coef[0]]
     for i, s in enumerate(poles):
