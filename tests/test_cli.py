@@ -162,7 +162,7 @@ BAD_PROBLEMS = [
     (
         "objective: min-weighted-vibration\nmax_duration: 0.02\n"
         "spectrum: {file: spectrum.csv, column: psd_q}\n",
-        [":3: spectrum.file", "no column 'psd_q'"],
+        [":3: spectrum.column", "no column 'psd_q'"],
     ),
 ]
 

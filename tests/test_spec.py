@@ -258,13 +258,12 @@ def test_spectrum_csv_is_read_relative_to_the_problem(tmp_path):
     [
         ("freq,psd_x\n", "psd_x", "no data rows"),
         ("", "psd_x", "no data rows"),
-        ("freq,psd_x\n10,1\n", "psd_xyz", "no column 'psd_xyz'"),
         ("freq,psd_x\n10,one\n", "psd_x", "row 2"),
         ("freq,psd_x\n10,1\n20\n", "psd_x", "row 3"),
         ("freq,psd_x\n-10,1\n", "psd_x", "greater than 0"),
         ("freq,psd_x\n10,0\n20,0\n", "psd_x", "zero"),
     ],
-    ids=["header only", "empty", "wrong column", "not a number", "short row", "bad freq", "zeros"],
+    ids=["header only", "empty", "not a number", "short row", "bad freq", "zeros"],
 )
 def test_bad_spectrum_csv(tmp_path, content, column, words):
     (tmp_path / "spectrum.csv").write_text(content)

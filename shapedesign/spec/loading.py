@@ -46,7 +46,7 @@ def parse_problem(data, path=None, node=None) -> ShaperSpec:
     try:
         spec = ShaperSpec.model_validate(data)
     except ValidationError as exc:
-        raise problem_error(exc, path, node) from None
+        raise problem_error(exc, path, node, model=ShaperSpec) from None
     if spec.spectrum is not None and spec.spectrum.file is not None:
         spec = _resolve_spectrum(spec, path, node)
     return spec
@@ -75,9 +75,19 @@ def _resolve_spectrum(spec: ShaperSpec, path, node) -> ShaperSpec:
     if len(rows) < 2:
         raise fail(f"spectrum file {csv_path} has no data rows")
     header = [h.strip() for h in rows[0]]
-    for col in (spectrum.frequency_column, spectrum.column):
+    for key in ("frequency_column", "column"):
+        col = getattr(spectrum, key)
         if col not in header:
-            raise fail(f"spectrum file {csv_path} has no column {col!r} (columns: {header})")
+            # Blame the key that names the column; a default column, the file that lacks it.
+            given = key in spectrum.model_fields_set
+            where = ("spectrum", key if given else "file")
+            default = "" if given else f" ({key} defaults to {col!r})"
+            raise ProblemError(
+                f"spectrum file {csv_path} has no column {col!r}{default} (columns: {header})",
+                path=path,
+                field=".".join(where),
+                line=node_line(node, where),
+            )
     fi, wi = header.index(spectrum.frequency_column), header.index(spectrum.column)
     freqs, weights = [], []
     for n, row in enumerate(rows[1:], start=2):
@@ -131,6 +141,8 @@ def load_problem(path) -> ShaperSpec:
     Parameters
     ----------
     path : str or os.PathLike
+        The file, or the name of a shipped problem (``"crane"``, as ``shapedesign solve crane``
+        takes it) when no such file exists.
 
     Returns
     -------
@@ -143,10 +155,29 @@ def load_problem(path) -> ShaperSpec:
         For a missing or unreadable file, malformed YAML, an unknown key, a wrong type or an
         out-of-range value; the message names the file, the field and its line.
     """
+    path = _shipped(path)
     data, node = read_problem_yaml(path)
     if data is None:
         raise ProblemError("problem file is empty", path=path)
+    kind = data.get("kind", "shaper") if isinstance(data, dict) else "shaper"
+    if kind != "shaper" and isinstance(kind, str):
+        raise ProblemError(
+            f"a kind: {kind} problem; load_problem reads shaper problems (kind: shaper), "
+            f"shapedesign solve reads every kind",
+            path=path,
+            field="kind",
+            line=node_line(node, ("kind",)),
+        )
     return parse_problem(data, path=path, node=node)
+
+
+def _shipped(path):
+    """``path`` when it exists, else the shipped problem of that name (if there is one)."""
+    if Path(path).exists():
+        return path
+    from ..problems import find  # the shipped files' folder: data, no solver
+
+    return find(str(path)) or path
 
 
 def problem_schema() -> dict:

@@ -11,7 +11,7 @@ from typing import Annotated
 
 from pydantic import Field, field_validator, model_validator
 
-from .base import FieldError, PositiveFinite
+from .base import FieldError, PositiveFinite, fraction
 from .reader import ProblemModel
 from .sections import Resolution
 
@@ -72,6 +72,11 @@ class Mode(ProblemModel):
         description="Modal input gains b_1..b_N, one per input (the mode's residue for each "
         "input; needed when inputs > 1)",
     )
+
+    @field_validator("tolerance", mode="before")
+    @classmethod
+    def _tolerance_fraction(cls, value):
+        return fraction(value, "tolerance")
 
     @field_validator("frequency")
     @classmethod

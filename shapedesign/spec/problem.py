@@ -6,12 +6,12 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
-from .base import FieldError, PositiveFinite
+from .base import FieldError, PositiveFinite, fraction
 from .modes import Mode
 from .plant import PlantModel
-from .reader import ProblemModel
+from .reader import ProblemModel, problem_error
 from .sections import Bounds, Resolution, Resources, SolverOptions, Spectrum
 
 __all__ = ["Objective", "ShaperSpec"]
@@ -20,7 +20,20 @@ __all__ = ["Objective", "ShaperSpec"]
 Objective = Literal["min-duration", "min-vibration", "min-weighted-vibration"]
 
 
-class ShaperSpec(ProblemModel):
+class _ReadableErrors(type(ProblemModel)):
+    """Built in Python (``ShaperSpec(...)``), a bad field reads as a problem file's error would
+    (the field and what was expected), not as pydantic's union members
+    (``function-after[_ordered(), Range]``). Only the direct call: validation of plain data
+    (:func:`~shapedesign.spec.parse_problem`) reports with the file's lines itself."""
+
+    def __call__(cls, *args, **kwargs):
+        try:
+            return super().__call__(*args, **kwargs)
+        except ValidationError as exc:
+            raise problem_error(exc, model=cls) from None
+
+
+class ShaperSpec(ProblemModel, metaclass=_ReadableErrors):
     """A shaper-design problem (the YAML problem file, design.md §3).
 
     ``amplitudes`` bounds every *impulse* of the shaper. With a ``sample_time`` (or the polish
@@ -104,6 +117,23 @@ class ShaperSpec(ProblemModel):
     max_impulses: Annotated[int, Field(ge=1)] | None = Field(
         default=None, description="Most impulses the shaper may have"
     )
+    optimality_margin: float | None = Field(
+        default=None,
+        description="How far above the convex lower bound on the objective the verifier "
+        "accepts a shaper, as a fraction (default 0.05 = 5 %; min-vibration and "
+        "min-weighted-vibration only)",
+    )
+    max_weighted_vibration: float | None = Field(
+        default=None,
+        description="Largest weighted RMS vibration over the spectrum the verifier accepts, "
+        "as a fraction of an unshaped step's (0.1 = 10 %)",
+    )
+
+    @field_validator("optimality_margin", "max_weighted_vibration", mode="before")
+    @classmethod
+    def _fraction(cls, value, info):
+        margin = info.field_name == "optimality_margin"
+        return fraction(value, info.field_name, zero=margin, one=margin)
 
     @field_validator("firmware")
     @classmethod
@@ -140,6 +170,7 @@ class ShaperSpec(ProblemModel):
             )
         if self.objective == "min-weighted-vibration" and self.spectrum is None:
             raise FieldError(("spectrum",), "objective min-weighted-vibration needs spectrum")
+        self._check_verifier_limits()
         if self.amplitudes.max <= 0:
             raise FieldError(("amplitudes", "max"), "amplitudes max must be > 0")
         if self.partial_sums is not None and not (
@@ -149,6 +180,21 @@ class ShaperSpec(ProblemModel):
                 ("partial_sums",), "partial_sums must contain 1 (the shaper's final sum)"
             )
         return self
+
+    def _check_verifier_limits(self):
+        """``optimality_margin`` and ``max_weighted_vibration`` only where they are read."""
+        if self.optimality_margin is not None and self.objective == "min-duration":
+            raise FieldError(
+                ("optimality_margin",),
+                "optimality_margin applies to objectives min-vibration and "
+                "min-weighted-vibration (a min-duration shaper meets limits, it has no "
+                "objective value to bound)",
+            )
+        if self.max_weighted_vibration is not None and self.spectrum is None:
+            raise FieldError(
+                ("max_weighted_vibration",),
+                "max_weighted_vibration needs a spectrum (objective min-weighted-vibration)",
+            )
 
     def _check_inputs(self):
         """Participation and directions match ``inputs``; multi-input limits (Pao 1999)."""

@@ -14,6 +14,7 @@ what the file holds, and carries the line from the YAML node tree.
 
 from __future__ import annotations
 
+import difflib
 import re
 import typing
 from pathlib import Path
@@ -311,6 +312,42 @@ def _shown(value) -> str:
 _SEXAGESIMAL = re.compile(r"^[-+]?[0-9]+(?::[0-5]?[0-9])+(?:\.[0-9]*)?$")
 
 
+def _models_at(model, loc) -> list:
+    """The pydantic models a location's parent may hold, descending ``model``'s annotations."""
+    models = [model] if isinstance(model, type) and issubclass(model, BaseModel) else []
+    for part in loc[:-1]:
+        if not isinstance(part, str) or _is_branch(part):
+            continue  # a list index or a union member: the same models hold the next key
+        found = []
+        for m in models:
+            field = m.model_fields.get(part)
+            if field is not None:
+                found += _annotation_models(field.annotation)
+        models = found
+    return models
+
+
+def _annotation_models(annotation) -> list:
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return [m for arg in typing.get_args(annotation) for m in _annotation_models(arg)]
+
+
+def _unknown_key(err: dict, errors: list[dict], model) -> str:
+    """``unknown key 'frequncy'; did you mean 'frequency'?``: the close match among the keys
+    the mapping takes (its model's fields, or the required fields reported missing beside it).
+    """
+    key, parent = str(err["loc"][-1]), field_path(err["loc"][:-1])
+    names = {n for m in _models_at(model, tuple(err["loc"])) for n in m.model_fields}
+    names |= {
+        str(e["loc"][-1])
+        for e in errors
+        if e["type"] == "missing" and field_path(e["loc"][:-1]) == parent
+    }
+    close = difflib.get_close_matches(key, sorted(names), n=1, cutoff=0.6)
+    return f"unknown key {key!r}" + (f"; did you mean {close[0]!r}?" if close else "")
+
+
 def _message(err: dict, takes_mapping: bool) -> str:
     kind, value = err["type"], err.get("input")
     if kind == "extra_forbidden":
@@ -337,8 +374,12 @@ def _message(err: dict, takes_mapping: bool) -> str:
     return err["msg"].removeprefix("Value error, ").removeprefix("Assertion failed, ")
 
 
-def problem_error(exc, path=None, node=None, drop_after=None) -> ProblemError:
+def problem_error(exc, path=None, node=None, drop_after=None, model=None) -> ProblemError:
     """The :class:`ProblemError` for a pydantic ``ValidationError`` of problem-file data.
+
+    An unknown key beside a missing required field is reported first (a misspelt key leaves
+    the field it meant missing); an unknown key's message names the close match among the
+    keys its mapping takes.
 
     Parameters
     ----------
@@ -350,15 +391,24 @@ def problem_error(exc, path=None, node=None, drop_after=None) -> ProblemError:
     drop_after : dict, optional
         ``{field: tags}``: location parts among ``tags`` right after ``field`` are pydantic's
         discriminated-union tags (``plant.two_mass.m1``), not keys of the file.
+    model : type of pydantic.BaseModel, optional
+        The model validated, whose fields give an unknown key's suggestion.
     """
-    err, takes_mapping = _most_relevant(exc.errors())
+    errors = exc.errors()
+    missing = {field_path(e["loc"][:-1]) for e in errors if e["type"] == "missing"}
+    misspelt = [
+        e for e in errors if e["type"] == "extra_forbidden" and field_path(e["loc"][:-1]) in missing
+    ]
+    err, takes_mapping = (misspelt[0], False) if misspelt else _most_relevant(errors)
     loc = tuple(err["loc"]) + getattr(err.get("ctx", {}).get("error"), "field", ())
     for field, tags in (drop_after or {}).items():
         loc = tuple(
             p for i, p in enumerate(loc) if not (i > 0 and loc[i - 1] == field and p in tags)
         )
+    unknown = err["type"] == "extra_forbidden"
+    message = _unknown_key(err, errors, model) if unknown else _message(err, takes_mapping)
     return ProblemError(
-        _message(err, takes_mapping),
+        message,
         path=path,
         field=field_path(loc) or None,
         line=node_line(node, loc),
