@@ -1,5 +1,6 @@
-"""Measure the house rules of the package (issue 12): import cycles, module and function sizes,
-private names imported across modules.
+"""Measure the house rules of the package (issues 12 and 26): import cycles, module and function
+sizes, private names imported across modules, the top floor, the order of the rooms, and the one
+vibration kernel.
 
 Run ``python scripts/house_rules.py`` for a report; ``tests/test_house_rules.py`` asserts the
 limits so they stay true.
@@ -19,6 +20,45 @@ MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
 #: Most private names (``_name``, not a module) one module may import from another.
 MAX_PRIVATE_IMPORTS = 3
+#: The only modules on the package's top floor: entry points and the value type.
+TOP_FLOOR = ("__init__", "__main__", "_version", "shaper")
+#: The rooms from the ground up (docs/contributing.md draws the map). A module may import its
+#: own room and the rooms of lower rank, never a higher one; rooms of one rank may import each
+#: other (no module-level cycle is allowed anywhere). The top floor (``shapedesign``,
+#: ``__main__``) may import every room.
+RANKS = {
+    # the ground floor: argument checks, sample grids, output files; and the one vibration
+    # formula that the sample-grid split and everything above it evaluates
+    "core": 0,
+    "sensitivity": 0,
+    "_version": 0,
+    "shaper": 1,  # the value type
+    "library": 2,  # closed-form shapers
+    "firmware": 3,  # what each firmware release loads and executes
+    "plants": 3,  # models to simulate, python-control interop
+    "solvers": 3,  # the cone program and its backends
+    "measure": 3,  # spectra and ring-downs in
+    "realtime": 3,  # streaming filters and C generation
+    "problems": 3,  # shipped problem files (data)
+    "spec": 4,  # problem models: pure data, no solver
+    "verify": 5,  # the independent checks
+    "export": 5,  # file formats
+    "design": 6,
+    "command": 6,
+    "feedforward": 6,
+    "plotting": 6,  # figures and their data
+    "tuning": 7,
+    "batch": 7,
+    "cli": 8,  # thin glue over every room
+    "web": 8,  # the tuning page, over the same handlers as the command line
+}
+#: Room imports that break the order, each with the reason it stands: may shrink, never grow.
+#: plants -> spec: python-control interop returns spec modes, and a problem's ``plant:`` model
+#: becomes its modes through that interop.
+RANK_EXCEPTIONS = {("plants", "spec")}
+#: Functions whose product of an exponential and a cosine or sine is the vibration kernel: only
+#: :mod:`shapedesign.sensitivity` writes them.
+KERNEL_ROOM = "sensitivity"
 
 
 def modules(package: Path = PACKAGE) -> dict[str, Path]:
@@ -232,6 +272,80 @@ def private_imports(package: Path = PACKAGE):
     return out
 
 
+def top_floor(package: Path = PACKAGE) -> list[str]:
+    """Modules on the package's top floor beyond :data:`TOP_FLOOR` (should be none)."""
+    return sorted(p.stem for p in package.glob("*.py") if p.stem not in TOP_FLOOR)
+
+
+def room_of(module: str) -> str:
+    """The room of a dotted module name: its first part below the package (``""``: top)."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 and parts[1] != "__main__" else ""
+
+
+def rank_violations(package: Path = PACKAGE):
+    """``[(module, imported module)]``: imports of a room of higher rank (or of a room that has
+    no rank yet), :data:`RANK_EXCEPTIONS` aside."""
+    out = []
+    for name, imported in import_graph(package).items():
+        here = room_of(name)
+        if not here:
+            continue
+        for other in sorted(imported):
+            there = room_of(other)
+            if there in ("", here) or (here, there) in RANK_EXCEPTIONS:
+                if there == "":
+                    out.append((name, other))
+                continue
+            if here not in RANKS or there not in RANKS or RANKS[there] > RANKS[here]:
+                out.append((name, other))
+    return sorted(out)
+
+
+def _call_name(node) -> str:
+    if not isinstance(node, ast.Call):
+        return ""
+    func = node.func
+    return func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", "")
+
+
+def _calls(node, names) -> bool:
+    return any(_call_name(n) in names for n in ast.walk(node))
+
+
+def kernel_copies(package: Path = PACKAGE):
+    """``[(module, line)]``: a product of an exponential and a cosine or sine outside
+    :data:`KERNEL_ROOM` — the residual-vibration kernel written by hand. A name assigned from an
+    exponential in the same function counts as one (``decay = exp(...); decay * cos(...)``)."""
+    out = []
+    for name, path in modules(package).items():
+        if room_of(name) == KERNEL_ROOM:
+            continue
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        scopes = [n for n in ast.walk(tree) if isinstance(n, (ast.FunctionDef, ast.Lambda))]
+        for scope in [tree, *scopes]:
+            decays = {
+                t.id
+                for n in ast.walk(scope)
+                if isinstance(n, ast.Assign) and _calls(n.value, {"exp"})
+                for t in n.targets
+                if isinstance(t, ast.Name)
+            }
+
+            def exponential(node, decays=decays):
+                names = {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+                return _calls(node, {"exp"}) or bool(names & decays)
+
+            for n in ast.walk(scope):
+                if isinstance(n, ast.BinOp) and isinstance(n.op, ast.Mult):
+                    pair = (n.left, n.right)
+                    for a, b in (pair, pair[::-1]):
+                        if exponential(a) and _calls(b, {"cos", "sin"}):
+                            out.append((name, n.lineno))
+                            break
+    return sorted(set(out))
+
+
 def main() -> int:
     cycles = room_cycles()
     print(f"import cycles: {len(cycles)}")
@@ -249,6 +363,18 @@ def main() -> int:
     print(f"private names imported across modules: {len(priv)}")
     for mod, src, nm in priv:
         print(f"  {mod} <- {src}.{nm}")
+    extra = top_floor()
+    print(f"top-floor modules beyond {', '.join(TOP_FLOOR)}: {len(extra)}")
+    for stem in extra:
+        print(f"  {stem}")
+    ranks = rank_violations()
+    print(f"imports of a higher room: {len(ranks)}")
+    for mod, other in ranks:
+        print(f"  {mod} -> {other}")
+    copies = kernel_copies()
+    print(f"vibration kernels written outside {KERNEL_ROOM}/: {len(copies)}")
+    for mod, line in copies:
+        print(f"  {mod}:{line}")
     return 0
 
 
