@@ -77,6 +77,7 @@ nav:
   - Reference:
       - Problem files (YAML): reference/yaml.md
       - Command line: reference/cli.md
+  - Contributing: contributing.md
   # Filled in by docs/_hooks.py from the package and the notebooks folder.
   - API reference: []
   - Notebooks: []
