@@ -24,9 +24,23 @@ import typer
 from rich.table import Table
 
 from .._version import __version__
+from ..export.files import FORMATS
+from ..firmware import TARGETS
 from .errors import EXIT_FAILED, EXIT_OK, InputError, guard
-from .inputs import find_problems_dir, load_input_shapers, load_shaper_file, shaper_format
-from .kinds import KINDS, load_problem_file, load_shaper_problem, solve_with_progress
+from .inputs import (
+    echoed_spec,
+    find_problems_dir,
+    load_input_shapers,
+    load_shaper_file,
+    shaper_format,
+)
+from .kinds import (
+    KINDS,
+    describe_sweep,
+    load_problem_file,
+    load_shaper_problem,
+    solve_with_progress,
+)
 from .output import emit, err, out, output_plan, plot_formats, write_outputs, write_result
 from .reports import impulse_table, print_shapers, print_verification
 
@@ -38,10 +52,18 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode="markdown",
 )
 
 
 # -- commands --------------------------------------------------------------------------------
+def _listed(names) -> str:
+    *others, last = names
+    return f"{', '.join(others)} or {last}" if others else last
+
+
+#: The shaper file formats and firmware targets, for the help (their registries' keys).
+SHAPER_FORMATS = _listed([*FORMATS, *TARGETS])
 Debug = Annotated[bool, typer.Option("--debug", help="Show tracebacks of errors.")]
 JsonOut = Annotated[Path | None, typer.Option("--json", help="Write the result as JSON here.")]
 PlotOut = Annotated[
@@ -52,7 +74,13 @@ PlotOut = Annotated[
 
 @app.command()
 def solve(
-    problem: Annotated[Path, typer.Argument(help="YAML problem file.")],
+    problem: Annotated[
+        Path,
+        typer.Argument(
+            help="YAML problem file, or the name of a shipped one (crane, crane_move, ...: "
+            "see shapedesign list)."
+        ),
+    ],
     json_out: JsonOut = None,
     plot: PlotOut = None,
     backend: Annotated[
@@ -99,13 +127,19 @@ def verify(
         Path | None,
         typer.Argument(help="YAML problem file (default: the spec inside a solve --json result)."),
     ] = None,
-    fmt: Annotated[str | None, typer.Option("--format", help="Shaper file format.")] = None,
+    fmt: Annotated[
+        str | None,
+        typer.Option(
+            "--format",
+            help=f"Shaper file format: {SHAPER_FORMATS} (default: by suffix, .json .csv .h .cfg).",
+        ),
+    ] = None,
     firmware: Annotated[
         str | None,
         typer.Option(
             "--firmware",
-            help="Read SHAPER_FILE as this firmware's config (klipper, kalico, rrf-3.5, "
-            "rrf-3.6, marlin-ft) and verify the shaper it executes.",
+            help=f"Read SHAPER_FILE as this firmware's config ({_listed(TARGETS)}) and "
+            "verify the shaper it executes.",
         ),
     ] = None,
     axis: Annotated[str | None, typer.Option(help="Axis of the firmware config.")] = None,
@@ -119,8 +153,6 @@ def verify(
         if firmware is not None and fmt is not None:
             raise InputError("--firmware and --format: give one of them")
         if firmware is not None:
-            from ..firmware import TARGETS
-
             fmt = shaper_format(firmware, "--firmware")
             if fmt not in TARGETS:
                 raise InputError(f"--firmware {firmware}: expected one of {', '.join(TARGETS)}")
@@ -128,9 +160,8 @@ def verify(
         if problem is not None:
             spec = load_shaper_problem(problem, plan)
         else:
-            echoed = (data or {}).get("problem")
-            echoed = echoed.get("spec") if isinstance(echoed, dict) else None
-            if not isinstance(echoed, dict):
+            echoed = echoed_spec(data)
+            if echoed is None:
                 raise InputError(f"{shaper_file}: no problem given and none echoed in the file")
             from ..spec import parse_problem
 
@@ -221,6 +252,12 @@ def list_all(debug: Debug = False):
                     table.add_row(shown, "-", "INVALID", str(exc))
                     continue
                 table.add_row(shown, spec.name, *kind.describe(spec))
+            for path in sorted((folder / "sweeps").glob("*.yaml")):  # run by shapedesign sweep
+                shown = str(path.relative_to(folder))
+                try:
+                    table.add_row(shown, *describe_sweep(path))
+                except ProblemError as exc:
+                    table.add_row(shown, "-", "INVALID", str(exc))
             out.print(table)
         from ..library import SHAPERS
         from ..sensitivity import insensitivity
@@ -266,9 +303,7 @@ def export(
     shaper_file: Annotated[Path, typer.Argument(help="Shaper: JSON, or an export format.")],
     fmt: Annotated[
         str,
-        typer.Option(
-            "--format", help="json, csv, c, klipper, kalico, rrf-3.5, rrf-3.6 or marlin-ft."
-        ),
+        typer.Option("--format", help=f"{SHAPER_FORMATS}."),
     ] = "json",
     sample_time: Annotated[
         float | None, typer.Option(help="Controller sample time, s (csv, c).")
@@ -277,7 +312,11 @@ def export(
     prefix: Annotated[str, typer.Option(help="C identifier prefix.")] = "SHAPER",
     axis: Annotated[str, typer.Option(help="Firmware axis (x or y).")] = "x",
     method: Annotated[
-        str, typer.Option(help="How the C/CSV sample form moves impulses onto the grid.")
+        str,
+        typer.Option(
+            help="How the C/CSV sample form moves off-grid impulses onto the grid: linear "
+            "(each split between its two nearest samples) or round (each to the nearest one)."
+        ),
     ] = "linear",
     debug: Debug = False,
 ):
@@ -287,15 +326,18 @@ def export(
     executes the shaper as designed; otherwise exit 1 with the reason and nothing written.
     """
     with guard(debug):
-        from ..export.files import FORMATS, export_shaper
+        from ..export.files import export_shaper
 
         key = shaper_format(fmt)
+        if method not in ("linear", "round"):
+            raise InputError(f"--method {method}: expected linear or round")
         if sample_time is not None and (key not in FORMATS or not FORMATS[key].sampled):
             raise InputError(f"--sample-time: not used by --format {key} (only csv and c)")
         if sample_time is not None and not (sample_time > 0 and np.isfinite(sample_time)):
             raise InputError(f"--sample-time {sample_time}: expected a number of seconds > 0")
         plan, to = output_plan([shaper_file], output=("--output", output))
-        shaper, _ = load_shaper_file(shaper_file)
+        shaper, data = load_shaper_file(shaper_file)
+        shaper, sample_time = _as_designed(shaper, echoed_spec(data), key, sample_time)
         if key not in FORMATS:
             text = _firmware_text(shaper, key, axis, shaper_file)
             if text is None:
@@ -316,6 +358,33 @@ def export(
                 markup=False,
             )
         emit(text, plan, to["output"])
+
+
+def _as_designed(shaper, spec: dict | None, key: str, sample_time: float | None):
+    """The shaper named after the problem it was designed for, and the sample time to export.
+
+    A ``solve --json`` result echoes its problem: its ``name`` names an unnamed shaper, and a
+    sampled format (csv, c) without ``--sample-time`` uses the design's ``sample_time``, saying
+    so on standard error, as it does when a C header gets no sample-index form at all.
+    """
+    spec = spec or {}
+    if not shaper.name and isinstance(spec.get("name"), str) and spec["name"]:
+        shaper = type(shaper)(shaper.amplitudes, shaper.times, name=spec["name"])
+    if key not in FORMATS or not FORMATS[key].sampled or sample_time is not None:
+        return shaper, sample_time
+    designed = spec.get("sample_time")
+    if isinstance(designed, (int, float)) and not isinstance(designed, bool) and designed > 0:
+        err.print(
+            f"note: sample-index form on the design's own grid, sample_time {designed:g} s "
+            "(--sample-time chooses another)"
+        )
+        return shaper, float(designed)
+    if key == "c":
+        err.print(
+            "note: no --sample-time: the header holds the impulse times in seconds only, no "
+            "sample-index taps for a controller"
+        )
+    return shaper, sample_time
 
 
 def _firmware_text(shaper, target: str, axis: str, source: Path) -> str | None:

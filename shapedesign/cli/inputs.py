@@ -18,6 +18,7 @@ __all__ = [
     "find_problems_dir",
     "problem_path",
     "json_error",
+    "echoed_spec",
 ]
 
 
@@ -118,6 +119,19 @@ def load_shaper_file(path: Path, fmt: str | None = None, axis: str | None = None
         return Shaper.from_dict(body), data
     except ValueError as exc:
         raise InputError(f"{path}: field {where.rstrip('.') or 'shaper'}: {exc}") from None
+
+
+def echoed_spec(data) -> dict | None:
+    """The problem a ``solve --json`` result echoes (its ``problem.spec`` mapping), or ``None``.
+
+    Parameters
+    ----------
+    data : dict or None
+        The parsed result file (:func:`load_shaper_file`'s second value).
+    """
+    echoed = (data or {}).get("problem")
+    echoed = echoed.get("spec") if isinstance(echoed, dict) else None
+    return echoed if isinstance(echoed, dict) else None
 
 
 def find_problems_dir() -> Path | None:

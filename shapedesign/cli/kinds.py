@@ -27,6 +27,7 @@ __all__ = [
     "KINDS",
     "register_kind",
     "load_problem_file",
+    "describe_sweep",
 ]
 
 
@@ -268,7 +269,7 @@ def load_problem_file(path: Path, plan=None):
     """
     from ..spec.reader import ProblemError, node_line, read_yaml
 
-    path = problem_path(path)
+    given, path = path, problem_path(path)
     data, node = read_yaml(path)
     if data is None:
         raise ProblemError("problem file is empty", path=path)
@@ -281,6 +282,13 @@ def load_problem_file(path: Path, plan=None):
             expected = ", ".join([expected, *others[:-1]]) + f" or {others[-1]}"
         line = node_line(node, ("kind",))
         raise ProblemError(f"expected {expected}", path=path, field="kind", line=line)
+    if kind.name == "shaper" and "sweep" in data:
+        raise ProblemError(
+            f"a sweep file designs many problems: run it with shapedesign sweep {given}",
+            path=path,
+            field="sweep",
+            line=node_line(node, ("sweep",)),
+        )
     spec = kind.parse(data, path, node)
     _read_too(kind.inputs(spec, path), plan)
     return kind, spec
@@ -313,6 +321,29 @@ def solve_with_progress(kind: ProblemKind, spec, source: Path, backend: str | No
                     raise InputError(f"--backend {backend}: {source}: {text}") from exc
                 raise InputError(f"{source}: field solver.backend: {text}") from exc
             raise InputError(f"{source}: {text}") from exc
+
+
+def describe_sweep(path: Path) -> tuple[str, str, str]:
+    """``(name, what, modes)`` of a sweep file, for ``shapedesign list``.
+
+    Parameters
+    ----------
+    path : Path
+        A problem file with a ``sweep:`` section (:mod:`shapedesign.batch.sweeps`).
+
+    Raises
+    ------
+    ProblemError
+        For an invalid base problem or sweep section.
+    """
+    from ..batch.sweeps import load_sweep
+    from ..spec import parse_problem
+
+    sweep = load_sweep(path)
+    spec = parse_problem(sweep.base, path=path)
+    objective, bands = KINDS["shaper"].describe(spec)
+    what = f"sweep of {len(sweep.variables)} designs, {objective}"
+    return spec.name or "-", what, f"{bands} (base problem)"
 
 
 def load_shaper_problem(path: Path, plan=None):

@@ -12,6 +12,7 @@ import typer
 from rich.console import Console
 
 __all__ = [
+    "StreamConsole",
     "out",
     "err",
     "plain_json",
@@ -23,11 +24,63 @@ __all__ = [
     "emit",
 ]
 
+#: Width given to tables written to a pipe or a file: wide enough that no row is ever cut.
+UNCUT_WIDTH = 100_000
+
+
+class StreamConsole(Console):
+    """A console that fits a terminal, writes whole tables elsewhere and survives a closed pipe.
+
+    On a terminal the tables fit its width, as ``rich`` lays them out. Written to a pipe or a
+    file (``shapedesign list | grep``, ``> report.txt``) a table keeps its natural width when
+    ``uncut`` is set, whatever ``COLUMNS`` says, so no number or file name is folded or cut
+    with an ellipsis. When the reader of the pipe goes away (``| head -1``) the console goes
+    quiet instead of ending the run, so the command still writes its output files and exits
+    with its own code.
+
+    Parameters
+    ----------
+    uncut : bool
+        Give tables their natural width when not writing to a terminal.
+    **kwargs
+        Passed to :class:`rich.console.Console`.
+    """
+
+    def __init__(self, *, uncut: bool = False, **kwargs):
+        super().__init__(**kwargs)
+        # rich reads COLUMNS into the width at construction; only a width given here is kept.
+        self.uncut = uncut and kwargs.get("width") is None
+
+    @property
+    def size(self):
+        """The console's dimensions; the width is :data:`UNCUT_WIDTH` off a terminal."""
+        size = Console.size.fget(self)
+        if not self.uncut or self.is_terminal:
+            return size
+        return type(size)(UNCUT_WIDTH, size.height)
+
+    @size.setter
+    def size(self, new_size) -> None:
+        Console.size.fset(self, new_size)
+
+    def on_broken_pipe(self) -> None:
+        """Stop writing to a closed pipe: the rest of the run carries on, silently here."""
+        self.quiet = True
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            try:
+                os.dup2(devnull, self.file.fileno())
+            finally:
+                os.close(devnull)
+        except (OSError, ValueError, AttributeError):  # not a file descriptor (a test capture)
+            pass
+
+
 # Standard output (reports) and standard error (progress, notes, "wrote ..."). No markup and no
 # emoji codes: problem names, file names and messages are user text, and "a:b:c" must print as
 # typed, not as an emoji (nor "[bold]" as a style).
-out = Console(highlight=False, soft_wrap=True, markup=False, emoji=False)
-err = Console(stderr=True, highlight=False, soft_wrap=True, markup=False, emoji=False)
+out = StreamConsole(uncut=True, highlight=False, soft_wrap=True, markup=False, emoji=False)
+err = StreamConsole(stderr=True, highlight=False, soft_wrap=True, markup=False, emoji=False)
 
 
 def plain_json(value):
@@ -140,7 +193,10 @@ def emit(text: str, plan, target) -> None:
         The file; ``None`` prints.
     """
     if target is None:
-        typer.echo(text, nl=False)
+        try:
+            typer.echo(text, nl=False)
+        except BrokenPipeError:  # the reader went away (| head): nothing more to print
+            out.on_broken_pipe()
         return
     write_outputs(plan, (target, text))
 

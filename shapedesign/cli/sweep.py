@@ -11,6 +11,7 @@ import typer
 
 from .app import Debug, JsonOut, PlotOut, app
 from .errors import EXIT_FAILED, EXIT_OK, InputError, guard
+from .inputs import problem_path
 from .kinds import load_shaper_problem
 from .output import err, out, output_plan, plot_formats, use_agg, write_outputs
 
@@ -58,8 +59,13 @@ def sweep(
     plot: PlotOut = None,
     debug: Debug = False,
 ):
-    """Many designs: a sweep: section of the problem file, or one parameter of it."""
+    """Many designs: a sweep: section of the problem file, or one parameter of it.
+
+    PROBLEM is a file, or the name of a shipped one (crane_schedule, crane: see shapedesign
+    list).
+    """
     with guard(debug):
+        problem = problem_path(problem)
         given = {
             "insensitivity": insensitivity,
             "tolerance": tolerance,

@@ -20,6 +20,7 @@ import json
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
+from decimal import Decimal
 
 import numpy as np
 
@@ -38,6 +39,7 @@ __all__ = [
     "parse_csv",
     "to_c_header",
     "parse_c_header",
+    "grid_literal",
 ]
 
 
@@ -79,13 +81,38 @@ def parse_json(text: str) -> Shaper:
     return Shaper.from_json(text)
 
 
+def grid_literal(value: float, sample_time: float | None) -> str:
+    """``repr`` of ``value``, or of the nearest double to the decimal ``k * sample_time``.
+
+    A time on the sample grid is ``k * sample_time`` in exact decimal arithmetic; the double a
+    design holds is the binary product (``13 * 0.001 = 0.013000000000000001``), one unit in the
+    last place away. Written as the decimal (``0.013``) it reads back as the double nearest to
+    the intended time, and a file shows the numbers a person typed. Values off the grid, and
+    all values without ``sample_time``, keep their round-trip ``repr``.
+
+    Parameters
+    ----------
+    value : float
+        A time, s.
+    sample_time : float or None
+        The grid's period, s.
+    """
+    x = float(value)
+    if sample_time is None or not np.isfinite(x):
+        return repr(x)
+    k = round(x / sample_time)
+    grid = float(Decimal(repr(float(sample_time))) * k)
+    return repr(grid) if abs(grid - x) <= 4 * np.spacing(max(abs(x), abs(grid))) else repr(x)
+
+
 # -- CSV ------------------------------------------------------------------------------------
 def to_csv(shaper: Shaper, sample_time: float | None = None) -> str:
     """CSV with header ``index,time_s,amplitude`` (plus ``sample_index`` with ``sample_time``).
 
     ``time_s`` in seconds, ``amplitude`` dimensionless; lines starting with ``#`` are comments.
     With ``sample_time`` the shaper must already lie on the sample grid (see
-    :meth:`Shaper.discretize`); ``sample_index = round(time_s / sample_time)``.
+    :meth:`Shaper.discretize`); ``sample_index = round(time_s / sample_time)``, and each time
+    is written as the decimal ``sample_index * sample_time`` (:func:`grid_literal`).
 
     Parameters
     ----------
@@ -94,19 +121,20 @@ def to_csv(shaper: Shaper, sample_time: float | None = None) -> str:
     sample_time : float, optional
         Add the sample index for this period, s (the shaper must lie on its grid).
     """
+    indices = None if sample_time is None else shaper.sample_indices(sample_time)
+    dt = None if sample_time is None else float(sample_time)
     out = io.StringIO()
     out.write(f"# shaper {shaper.name or '(unnamed)'}: {shaper.n_impulses} impulses, ")
-    out.write(f"duration {shaper.duration!r} s; time_s in seconds, amplitude dimensionless\n")
+    duration = grid_literal(shaper.duration, dt)
+    out.write(f"duration {duration} s; time_s in seconds, amplitude dimensionless\n")
     header = ["index", "time_s", "amplitude"]
-    indices = None
     if sample_time is not None:
-        indices = shaper.sample_indices(sample_time)
-        out.write(f"# sample_time {float(sample_time)!r} s\n")
+        out.write(f"# sample_time {dt!r} s\n")
         header.append("sample_index")
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(header)
     for i, (a, t) in enumerate(zip(shaper.amplitudes, shaper.times, strict=True)):
-        row = [i, repr(float(t)), repr(float(a))]
+        row = [i, grid_literal(t, dt), repr(float(a))]
         if indices is not None:
             row.append(int(indices[i]))
         writer.writerow(row)
@@ -154,6 +182,8 @@ def to_c_header(
     ``unsigned <P>_TAP_INDICES[]`` (delay in samples): the shaper itself when it lies on the
     grid, otherwise its :meth:`Shaper.discretize` image with ``method`` (the header says so).
     A real-time filter then computes ``y[k] = sum_i TAP_AMPLITUDES[i] * u[k - TAP_INDICES[i]]``.
+    The times of a shaper on the grid are written as decimal multiples of ``sample_time``
+    (:func:`grid_literal`).
 
     Parameters
     ----------
@@ -175,10 +205,11 @@ def to_c_header(
         " * Impulse i has amplitude " + p + "_AMPLITUDES[i] (fraction of the command) at time",
         " * " + p + "_TIMES_S[i] seconds after the first impulse.",
     ]
-    taps = None
+    taps, grid = None, None
     if sample_time is not None:
         dt = float(sample_time)
         aligned = shaper.is_aligned(dt)
+        grid = dt if aligned else None
         taps = shaper if aligned else shaper.discretize(dt, method=method)
         how = "lies on the grid" if aligned else f"moved onto the grid by the {method!r} method"
         lines += [
@@ -187,13 +218,12 @@ def to_c_header(
         ]
     lines.append(" */")
     body = f"#define {p}_N_IMPULSES {shaper.n_impulses}\n"
-    body += f"#define {p}_DURATION_S {c.literal(shaper.duration)}\n"
+    body += f"#define {p}_DURATION_S {grid_literal(shaper.duration, grid)}\n"
     body += c.array(
         "double", f"{p}_AMPLITUDES", f"{p}_N_IMPULSES", [c.literal(a) for a in shaper.amplitudes]
     )
-    body += c.array(
-        "double", f"{p}_TIMES_S", f"{p}_N_IMPULSES", [c.literal(t) for t in shaper.times]
-    )
+    times = [grid_literal(t, grid) for t in shaper.times]
+    body += c.array("double", f"{p}_TIMES_S", f"{p}_N_IMPULSES", times)
     if taps is not None:
         body += f"\n#define {p}_SAMPLE_TIME_S {c.literal(sample_time)}\n"
         body += f"#define {p}_N_TAPS {taps.n_impulses}\n"
@@ -305,8 +335,10 @@ def export_shaper(shaper: Shaper, fmt: str, sample_time: float | None = None, **
                 "samples, which no longer shape the mode; use a shorter sample_time, or design "
                 "the shaper on this grid (sample_time in the problem file)"
             )
-        if spec.name == "csv" and not shaper.is_aligned(sample_time):
-            shaper = shaper.discretize(sample_time, method=options.pop("method", "linear"))
+        if spec.name == "csv":  # to_csv takes a shaper on the grid, and no method
+            method = options.pop("method", "linear")
+            if not shaper.is_aligned(sample_time):
+                shaper = shaper.discretize(sample_time, method=method)
         return spec.write(shaper, sample_time=sample_time, **options)
     return spec.write(shaper, **options)
 
