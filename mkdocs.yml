@@ -70,6 +70,7 @@ nav:
       - From a python-control model: guides/from-a-model.md
       - Several actuators: guides/multi-input.md
       - Tune a printer: guides/tune-a-printer.md
+      - Tune in the browser: guides/tune-in-the-browser.md
       - Time-optimal commands: guides/time-optimal-commands.md
       - Feedforward: guides/feedforward.md
       - Real-time filters and C code: guides/realtime-and-c.md

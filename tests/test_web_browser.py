@@ -86,7 +86,7 @@ def test_the_page_tunes_as_the_cli_in_chromium(tmp_path):
     with serving(app) as url, sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=executable, args=LAUNCH_FLAGS)
         try:
-            one = browser.new_context(viewport={"width": 1200, "height": 1500})
+            one = browser.new_context(viewport={"width": 1200, "height": 900})
             other = browser.new_context()
             page, closing = one.new_page(), other.new_page()
             errors = []
