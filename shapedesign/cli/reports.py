@@ -145,7 +145,7 @@ def print_command(result, spec, problem: Path) -> None:
     out.print(line, markup=False)
     if result.message:
         out.print(f"  {result.message}", markup=False)
-    if result.status != "optimal":
+    if result.status not in ("optimal", "verification-failed"):
         return
     table = Table(title=f"final time {result.final_time:.6g} s, {result.n_switches} switches")
     for col in ("stretch", "from (s)", "to (s)", "input"):

@@ -40,6 +40,8 @@ __all__ = [
     "terminal_conditions",
     "grid_program",
     "solve_grid",
+    "reach_program",
+    "solve_reach",
 ]
 
 # Relative step of the frequency used to read off the quadratic coefficients of A(eps), B(eps).
@@ -100,7 +102,11 @@ def _coefficients(plant: Plant):
 
 
 def lift(plant: Plant, distance: float, derivatives: int, dt: float) -> LiftedModel:
-    """The lifted model of ``plant`` for a move of ``distance`` (see the module docstring)."""
+    """The lifted model of ``plant`` for a move of ``distance`` (see the module docstring).
+
+    ``dt`` (the LP's sample time, s) no longer shapes the model: the reachable subspace is
+    the continuous pair's (:func:`_reachable_basis`), the same on every grid.
+    """
     x_goal, u_goal = plant.rest_state(distance)
     n = plant.n_states
     r = int(derivatives)
@@ -119,27 +125,42 @@ def lift(plant: Plant, distance: float, derivatives: int, dt: float) -> LiftedMo
     x0 = np.zeros(n * (r + 1))
     target = np.zeros(n * (r + 1))
     target[:n] = x_goal
-    basis = _reachable_basis(a_l, b_l, dt)
+    basis = _reachable_basis(a_l, b_l)
     return LiftedModel(a_l, b_l, n, r, x0, target, float(u_goal[0]), basis)
 
 
-def _reachable_basis(a, b, dt, tol=1e-9):
-    """Orthonormal basis of the reachable subspace of the sampled pair, via an orthogonalised
-    Krylov sequence (numerically safer than the powers of the controllability matrix)."""
-    phi, gamma = zoh_matrices(a, b, dt)
+def _reachable_basis(a, b, tol=1e-9):
+    """Orthonormal basis of the reachable subspace of ``x' = A x + B u``.
+
+    Arnoldi's orthogonalised Krylov sequence ``B, A B, A^2 B, ...`` on the balanced pair
+    (:func:`scipy.linalg.matrix_balance`: positions, velocities and frequency derivatives of
+    very different sizes), stopped when ``A`` maps the span into itself to ``tol`` relative to
+    ``||A||``. The subspace is that of the continuous pair, so it does not depend on the LP's
+    sample time: a sampled Krylov sequence ``Phi^k Gamma`` is nearly parallel on a fine grid
+    (it lost a reachable direction at 1e-4 s on the floating oscillator), and repeated
+    products with ``Phi`` let rounding grow into the unreachable frequency derivatives of the
+    rigid-body states (two spurious conditions with three robust derivatives, which no input
+    meets: the grid optimum chattered and no switch-time refinement converged).
+    """
+    from scipy.linalg import matrix_balance
+
+    a_b, (scaling, perm) = matrix_balance(a, permute=False, separate=True)
+    b_b = b[:, 0] / scaling
     size = a.shape[0]
+    norm_a = max(float(np.linalg.norm(a_b, 2)), 1e-300)
     basis = np.zeros((size, 0))
-    v = gamma[:, 0]
-    for _ in range(4 * size):
+    v = b_b / max(np.linalg.norm(b_b), 1e-300)
+    for _ in range(size):
         w = v - basis @ (basis.T @ v)
         w = w - basis @ (basis.T @ w)
-        norm = np.linalg.norm(w)
-        if norm > tol * max(np.linalg.norm(v), 1e-300):
-            basis = np.column_stack([basis, w / norm])
-        if basis.shape[1] == size:
+        length = np.linalg.norm(w)
+        if basis.shape[1] and length <= tol * norm_a:
             break
-        v = phi @ (v / max(np.linalg.norm(v), 1e-300))
-    return basis
+        basis = np.column_stack([basis, w / length])
+        v = a_b @ basis[:, -1]
+    # Back to the plant's coordinates: x = diag(scaling) x_b, orthonormalised again.
+    q, _ = np.linalg.qr(scaling[:, None] * basis)
+    return q
 
 
 @dataclass(frozen=True)
@@ -269,6 +290,58 @@ def grid_program(problem: GridProblem, n_samples: int) -> ConeProgram:
         times=np.arange(n) * dt,
         index=index,
     )
+
+
+def reach_program(problem: GridProblem, n_samples: int) -> ConeProgram:
+    """The farthest rest-to-rest move in ``n_samples`` samples, as an LP.
+
+    The terminal conditions of :func:`grid_program` with the goal scaled by a free factor
+    ``s >= 0`` (the rest state at ``s`` times the distance: ``rhs`` is linear in it), and the
+    objective ``max s``; every other row is kept. The minimum-time and the maximum-distance
+    problems share their optimal inputs (Pontryagin: the time-optimal command of a move is the
+    farthest move in its time), and unlike the feasibility LP, whose vertex at the shortest
+    grid is any of many (the grid's final time is up to a sample longer than the optimum, so
+    the feasible set has room, and its vertices chatter with spurious switches), this LP's
+    optimum is the unique bang-bang input (bang-off-bang under a fuel bound) of the plant's
+    switching function: the structure the switch-time refinement starts from. Its ``s`` is
+    at least 1 when the grid is feasible.
+
+    Returns
+    -------
+    ConeProgram
+        Variables as :func:`grid_program`'s, then ``s`` (``index["reach"]``).
+
+    Raises
+    ------
+    ValueError
+        Under a deflection bound, whose rows depend on the holding input of the goal.
+    """
+    if problem.deflection_bound is not None:
+        raise ValueError("reach_program: no farthest-move LP under a deflection bound")
+    base = grid_program(problem, n_samples)
+    n_var = base.q.size
+    a_ub = base.A_ub if base.A_ub.shape[0] else None
+    return linear_program(
+        np.append(np.zeros(n_var), -1.0),
+        np.hstack([base.A_eq, -base.b_eq[:, None]]),
+        np.zeros(base.b_eq.size),
+        None if a_ub is None else np.hstack([a_ub, np.zeros((a_ub.shape[0], 1))]),
+        None if a_ub is None else base.b_ub,
+        lower=np.append(base.lower, 0.0),
+        upper=np.append(base.upper, np.inf),
+        times=base.times,
+        index={**base.index, "reach": slice(n_var, n_var + 1)},
+    )
+
+
+def solve_reach(problem: GridProblem, n_samples: int) -> LPSolution:
+    """Solve :func:`reach_program` with ``problem.backend``; ``x`` holds the input samples
+    only, shape (N,), and ``objective`` is ``-s``."""
+    program = reach_program(problem, n_samples)
+    sol = solve_program(program, problem.backend, **problem.backend_options)
+    if sol.x is not None:
+        return replace(sol, x=program.amplitudes(sol.x))
+    return sol
 
 
 def solve_grid(problem: GridProblem, n_samples: int) -> LPSolution:

@@ -1,9 +1,11 @@
 """Step 3 of :func:`~shapedesign.command.optimal.time_optimal`: switch times off the grid.
 
-The grid optimum's switching structure (:func:`~shapedesign.command._switching.extract_switches`)
-starts IPOPT (:func:`~shapedesign.command._switching.refine_switches`, which also folds away the
-stretches shorter than a sample it leaves); when that fails, a grid of half the step or folding
-away the shortest stretches of the grid's structure usually shows the structure.
+The switching structure is read off the farthest move in the grid's final time
+(:func:`~shapedesign.command._lp.solve_reach`), whose optimum is the unique bang-bang input,
+rather than off the feasibility LP's vertex, which at the shortest grid chatters with spurious
+switches; it starts IPOPT (:func:`~shapedesign.command._switching.refine_switches`, which also
+folds away the stretches shorter than a sample it leaves). When that fails, a grid of half the
+step or folding away the shortest stretches of the structure usually shows the structure.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import numpy as np
 
 from ._arguments import Setup
 from ._bounds import memory_samples
-from ._lp import GridProblem, lift, terminal_conditions
+from ._lp import GridProblem, lift, solve_reach, terminal_conditions
 from ._search import shortest_grid
 from ._switching import extract_switches, fold_stretch, refine_switches
 
@@ -25,26 +27,44 @@ def refine_command(setup: Setup, model, problem: GridProblem, grid, n: int, n_ma
     """Step 3: switch times refined off the grid, ``(refined, note)``.
 
     ``refined`` is ``(levels, durations)`` or ``None`` (the grid command is kept; ``note`` says
-    why).
+    why). The structure comes from the farthest move in ``n`` samples; where that move is
+    degenerate (fewer stretches than terminal conditions: a rigid-body bang-bang that lasts a
+    whole number of periods cancels the vibration by itself), from ``grid``, the feasibility
+    LP's input, as well.
     """
     dt, u_max, fuel = problem.sample_time, setup.u_max, setup.fuel_bound
-    refined, note = _refine_from_grid(model, grid, dt, n, u_max, fuel)
+    start, note = _start(problem, n, grid)
+    refined, note1 = _refine_from_grid(model, start, dt, n, u_max, fuel)
+    note = f"{note}: {note1}"
+    if refined is None and start is not grid:
+        refined, note1 = _refine_from_grid(model, grid, dt, n, u_max, fuel)
+        note = f"{note}; from the grid command: {note1}"
     n_finer = memory_samples(model.basis.shape[1], False, fuel is not None)
     if refined is None and n < n_max and 2 * n <= n_finer:
-        # A chattering grid optimum (several vertices at nearly the same final time) can
-        # hide the switching structure; a finer grid usually shows it.
+        # A switch being born (a stretch much shorter than a sample) can hide the switching
+        # structure; a finer grid usually shows it.
         finer_model = lift(setup.plant, setup.distance, setup.derivatives, dt / 2)
         finer = replace(problem, model=finer_model, sample_time=dt / 2)
         best2, _ = shortest_grid(finer, max(model.basis.shape[1], 2), 2 * n)
         if best2 is not None:
-            grid2 = np.clip(best2[1].x, -u_max, u_max)
-            refined, note2 = _refine_from_grid(finer.model, grid2, dt / 2, best2[0], u_max, fuel)
-            note = f"{note}; from a grid of {dt / 2:.6g} s: {note2}"
+            start2, note2 = _start(finer, best2[0], np.clip(best2[1].x, -u_max, u_max))
+            refined, note3 = _refine_from_grid(finer.model, start2, dt / 2, best2[0], u_max, fuel)
+            note = f"{note}; on a grid of {dt / 2:.6g} s, {note2}: {note3}"
     if refined is None:
         # Otherwise simplify the structure: fold away the shortest excursions.
-        refined, note3 = _refine_from_grid(model, grid, dt, n, u_max, fuel, folds=4)
-        note = f"{note}; folding short stretches: {note3}"
+        refined, note4 = _refine_from_grid(model, grid, dt, n, u_max, fuel, folds=4)
+        note = f"{note}; folding short stretches of the grid command: {note4}"
     return refined, note
+
+
+def _start(problem: GridProblem, n: int, grid):
+    """The input the switching structure is read from: the farthest move in ``n`` samples
+    (:func:`solve_reach`), or ``grid`` when that LP fails; ``(input, note)``."""
+    reach = solve_reach(problem, n)
+    if reach.x is None:
+        return grid, f"from the grid command (farthest-move LP: {reach.message})"
+    u_max = problem.u_max
+    return np.clip(reach.x, -u_max, u_max), f"from the farthest move in {n} samples"
 
 
 def _refine_from_grid(model, grid, dt, n, u_max, fuel_bound, folds=0):
@@ -56,6 +76,9 @@ def _refine_from_grid(model, grid, dt, n, u_max, fuel_bound, folds=0):
     levels, durations = extract_switches(grid, dt, u_max, allow_coast=fuel_bound is not None)
     if not levels.size:
         return None, "no switching structure"
+    if levels.size < model.basis.shape[1]:
+        # As many durations as terminal conditions at least, or IPOPT has no room.
+        return None, f"{levels.size} stretches for {model.basis.shape[1]} terminal conditions"
     *_, scale = terminal_conditions(model, dt, n)
     # A grid optimum that chatters (short excursions between saturated stretches) gives too
     # many switches for IPOPT to sort out; fold the shortest interior stretch into its

@@ -25,14 +25,12 @@ from ._lp import LiftedModel
 __all__ = ["extract_switches", "terminal_state", "refine_switches", "fold_stretch"]
 
 _SAT = 1e-6  # a sample within this fraction of u_max of a level is saturated
-#: IPOPT's budget for one switch-time solve. A grid optimum that chatters (the exact optimum
-#: has stretches shorter than a sample, so the LP's vertex alternates between the levels)
-#: starts IPOPT with several spurious stretches; the interior-point method removes each by
-#: driving its duration to the bound ``h >= 0``, which took 50-200 iterations on floating
-#: oscillators where the true optimum has 10 ms pulses between 2 s stretches (a budget of 40
-#: stopped those with Maximum_Iterations_Exceeded). A well-started solve takes under 10.
+#: IPOPT's budget for one switch-time solve, in iterations only (no CPU-time cap, so the
+#: outcome is the same on a loaded machine). Started from the farthest move's structure a
+#: solve takes 5-25 iterations (robust floating oscillators with 7-11 switches); a start with
+#: spurious stretches, which the interior-point method removes by driving their durations to
+#: the bound ``h >= 0``, took 50-200.
 MAX_ITERATIONS = 400
-MAX_CPU_SECONDS = 10.0
 
 
 def _nearest(value, levels):
@@ -337,7 +335,6 @@ def _solve_durations(ca, w, q, target, levels, h0, fuel_bound):
             "tol": 1e-12,
             "constr_viol_tol": 1e-12,
             "max_iter": MAX_ITERATIONS,
-            "max_cpu_time": MAX_CPU_SECONDS,
         },
     )
     try:

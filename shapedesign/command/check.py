@@ -80,8 +80,11 @@ def verify_command(
         t,
         nonlinear=nonlinear,
         breakpoints=result.breakpoints[:-1],
-        # The residual is computed below at t_f itself; keep simulate's read-out inside [0, t_f].
-        settle_time=max(0.0, tf - plant.settling_margin),
+        # The residual is computed below at t_f itself; simulate reads its own at
+        # settle_time + settling_margin, so put that read-out at t_f exactly. For a move
+        # shorter than the margin (a velocity-input crane's 12 speed-loop time constants) the
+        # settle time is negative; clamping it at 0 read past the end of t and raised.
+        settle_time=tf - plant.settling_margin,
         method=method,
         rtol=1e-10,
         atol=1e-12,

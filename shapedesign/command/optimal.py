@@ -133,7 +133,9 @@ def time_optimal(
     -------
     TimeOptimalResult
         ``status`` is ``"optimal"``, ``"infeasible"`` (no command within ``max_final_time``,
-        or limits no input can meet) or ``"solver-error"``; failures never raise.
+        or limits no input can meet), ``"solver-error"`` or ``"verification-failed"`` (a
+        command the simulation check rejects, kept with its check); ``success`` is true
+        exactly when the status is ``"optimal"``. Failures never raise.
 
     Raises
     ------
@@ -207,7 +209,11 @@ def time_optimal(
             verify_tolerance,
             nonlinear=verify_nonlinear,
         )
-        result = done(Status.OPTIMAL, message, verification=check, **kw)
+        # The status says what success says: a command the simulation rejects is not optimal.
+        status = Status.OPTIMAL if check.passed else Status.VERIFICATION_FAILED
+        if not check.passed:
+            message = f"{message}; the simulation check failed: {'; '.join(check.messages)}"
+        result = done(status, message, verification=check, **kw)
     return result
 
 

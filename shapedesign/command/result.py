@@ -12,7 +12,15 @@ from ._lp import DEFAULT_BACKEND
 __all__ = ["TimeOptimalResult", "TimeOptimalVerification", "STATUSES"]
 
 #: Values of :attr:`TimeOptimalResult.status`.
-STATUSES = (Status.OPTIMAL.value, Status.INFEASIBLE.value, Status.SOLVER_ERROR.value)
+STATUSES = (
+    Status.OPTIMAL.value,
+    Status.INFEASIBLE.value,
+    Status.SOLVER_ERROR.value,
+    Status.VERIFICATION_FAILED.value,
+)
+
+#: Statuses that carry a command (the verification-failed one keeps it for inspection).
+_WITH_COMMAND = (Status.OPTIMAL, Status.VERIFICATION_FAILED)
 
 
 @dataclass(frozen=True)
@@ -61,10 +69,11 @@ class TimeOptimalResult:
     Attributes
     ----------
     status : shapedesign.solvers.Status
-        ``"optimal"``, ``"infeasible"`` or ``"solver-error"`` (compares equal to the text).
+        ``"optimal"``, ``"infeasible"``, ``"solver-error"`` or ``"verification-failed"`` (a
+        command was found but its simulation check failed; compares equal to the text).
     message : str
     final_time : float
-        Seconds (NaN unless optimal).
+        Seconds (NaN unless a command was found).
     levels : ndarray, shape (m,)
         Input on each stretch of the bang-bang command (empty if not refined).
     durations : ndarray, shape (m,)
@@ -140,7 +149,7 @@ class TimeOptimalResult:
             Time in seconds.
         """
         t = np.asarray(t, dtype=float)
-        if self.status is not Status.OPTIMAL:
+        if self.status not in _WITH_COMMAND:
             raise ValueError(f"no command: status is {self.status.value!r}")
         if self.refined:
             edges = np.concatenate([[0.0], np.cumsum(self.durations)])
