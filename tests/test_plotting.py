@@ -135,10 +135,11 @@ def test_shaped_response_fig_9_15():
     assert ax_u.get_ylabel() and ax_y.get_ylabel()
     legend = [t.get_text() for t in ax_u.get_legend().get_texts()]
     assert legend == ["unshaped", "ZV", "ZVD", "EI"]
-    # Each command ends at the setpoint; its first level is the first impulse.
+    # Each command starts from rest, ends at the setpoint; its first level is the first impulse.
     for line, s in zip(ax_u.get_lines()[1:], shapers, strict=True):
         y = line.get_ydata()
-        assert y[0] == pytest.approx(s.amplitudes[0]) and y[-1] == pytest.approx(1.0)
+        assert y[0] == 0.0 and y[1] == pytest.approx(s.amplitudes[0])
+        assert y[-1] == pytest.approx(1.0)
     # Residual swing after the shapers end, relative to the unshaped one, is the V of each
     # shaper at 30 % frequency error (Fig. 9.15 b).
     t = ax_y.get_lines()[0].get_xdata()

@@ -48,7 +48,7 @@ class ShaperKind(ProblemKind):
         from ..design import design
 
         try:
-            return design(spec)
+            return design(spec, progress=progress)  # a max_impulses search reports its steps
         except (KeyError, ValueError) as exc:
             # The designer raises for a spec it cannot use (e.g. an unknown backend name).
             raise InputError(str(exc)) from exc
@@ -78,15 +78,20 @@ class ShaperKind(ProblemKind):
     def figure(self, result, spec):  # noqa: D102
         if result.shaper is None:
             return None
+        verdict = None
+        if not self.succeeded(result):
+            verdict = f"{status_text(result.status)}: {result.message or 'no message'}"
         if spec.inputs > 1:
             from ..plotting.figures import plot_inputs
             from ..plotting.responses import input_curves
 
-            return plot_inputs(result.shapers, spec, *input_curves(result.shapers, spec))
+            curves = input_curves(result.shapers, spec)
+            return plot_inputs(result.shapers, spec, *curves, verdict=verdict)
         from ..plotting.figures import plot_design
         from ..plotting.responses import design_response
 
-        return plot_design(result.shaper, spec, design_response(result.shaper, spec))
+        response = design_response(result.shaper, spec)
+        return plot_design(result.shaper, spec, response, verdict=verdict)
 
     def describe(self, spec):  # noqa: D102
         bands = ", ".join(

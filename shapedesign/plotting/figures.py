@@ -24,6 +24,7 @@ __all__ = [
     "plot_command",
     "plot_inputs",
     "plot_tune",
+    "nearest_mode",
 ]
 
 SURFACE_KINDS = ("heatmap", "surface")
@@ -223,11 +224,15 @@ def plot_response(data: ShapedResponse, axes=None):
     else:
         ax_u, ax_y = axes
         fig = ax_u.figure
-    t = data.time
+    # Each curve starts from rest a moment before the move, so the command axis shows the
+    # whole step from 0 (the unshaped step's jump, the shaped command's first impulse).
+    t = np.asarray(data.time, dtype=float)
+    lead = 0.03 * (t[-1] - t[0]) if t.size > 1 else 1.0
+    t = np.concatenate([[t[0] - lead], t])
     for shaped, response, name in zip(data.commands, data.outputs, data.labels, strict=True):
         style = {"color": "0.5", "linestyle": ":"} if name == "unshaped" else {}
-        ax_u.step(t, shaped, where="post", label=name, **style)
-        ax_y.plot(t, response, label=name, **style)
+        ax_u.step(t, np.concatenate([[0.0], shaped]), where="post", label=name, **style)
+        ax_y.plot(t, np.concatenate([[0.0], response]), label=name, **style)
     ax_u.set_ylabel("Command")
     ax_u.legend()
     ax_y.set_ylabel("Position (command units)")
@@ -238,11 +243,13 @@ def plot_response(data: ShapedResponse, axes=None):
     return fig
 
 
-def plot_design(shaper, spec, response: ShapedResponse):
+def plot_design(shaper, spec, response: ShapedResponse, verdict: str | None = None):
     """Sensitivity over each mode's band (top) and the shaped step response (bottom).
 
     Each mode's curve is drawn at its highest damping ratio, its band shaded (a single
     frequency marked by a dotted line); a measured spectrum is drawn, scaled, behind the curves.
+    Each tolerance level is one dashed line with one legend entry, and the legend sits beside
+    the axes, never over the curves.
 
     Parameters
     ----------
@@ -253,6 +260,9 @@ def plot_design(shaper, spec, response: ShapedResponse):
     response : ShapedResponse
         The step response to draw below, e.g.
         :func:`shapedesign.plotting.responses.design_response`.
+    verdict : str, optional
+        Why the design did not succeed (its status and message); drawn in red above the
+        figure, so a failed design's figure says so.
 
     Returns
     -------
@@ -260,7 +270,7 @@ def plot_design(shaper, spec, response: ShapedResponse):
     """
     import matplotlib.pyplot as plt
 
-    fig = plt.figure(figsize=(8, 9))
+    fig = plt.figure(figsize=(9, 9))
     grid = fig.add_gridspec(3, 1, height_ratios=[1.2, 1, 1])
     ax_v = fig.add_subplot(grid[0])
     lo, hi = spec.lowest_frequency, spec.highest_frequency
@@ -272,21 +282,37 @@ def plot_design(shaper, spec, response: ShapedResponse):
     for i, mode in enumerate(spec.modes):
         z = mode.damping_range[1]
         label = f"mode {i} (ζ = {z:g})"
-        plot_sensitivity(
-            shaper, f, damping_ratio=z, tolerance=mode.tolerance, labels=[label], ax=ax_v
-        )
+        plot_sensitivity(shaper, f, damping_ratio=z, labels=[label], ax=ax_v)
+        ax_v.lines[-1].set_color(f"C{i}")
         f_lo, f_hi = mode.frequency_range
         if f_hi > f_lo:
             ax_v.axvspan(f_lo, f_hi, color=f"C{i}", alpha=0.12)
         else:
             ax_v.axvline(f_lo, color=f"C{i}", linestyle=":")
+    _tolerance_lines(ax_v, [m.tolerance for m in spec.modes])
     if not spec.modes:
         plot_sensitivity(shaper, f, labels=["undamped"], ax=ax_v)
     shaded = " (shaded: each mode's band)" if spec.modes else " against the measured spectrum"
     ax_v.set_title(f"{spec.name or 'shaper'}: residual vibration{shaded}")
-    plot_response(response, axes=(fig.add_subplot(grid[1]), fig.add_subplot(grid[2])))
-    fig.tight_layout()
+    ax_v.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    ax_u, ax_y = fig.add_subplot(grid[1]), fig.add_subplot(grid[2])
+    plot_response(response, axes=(ax_u, ax_y))
+    ax_u.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    _verdict(fig, verdict)
     return fig
+
+
+def _tolerance_lines(ax, tolerances) -> None:
+    """One dashed line, and one legend entry, per distinct tolerance (in percent)."""
+    for level in sorted({float(t) for t in tolerances if t is not None}):
+        ax.axhline(100.0 * level, color="0.4", linestyle="--", label=f"Vtol = {100 * level:g} %")
+
+
+def _verdict(fig, verdict: str | None) -> None:
+    """Lay the figure out, with a failed design's verdict in red above it."""
+    if verdict:
+        fig.suptitle(f"NOT A SUCCESS: {verdict}", color="red", fontsize="medium", wrap=True)
+    fig.tight_layout()
 
 
 def plot_command(time, command, outputs, output_names, *, target, input_name, title):
@@ -330,11 +356,14 @@ def plot_command(time, command, outputs, output_names, *, target, input_name, ti
     return fig
 
 
-def plot_inputs(shapers, spec, frequencies, curves):
+def plot_inputs(shapers, spec, frequencies, curves, verdict: str | None = None):
     """A multi-input design: each mode's joint vibration (top), each input's impulses (bottom).
 
-    Each mode's band is shaded (a single frequency marked by a dotted line); the impulses of
-    input ``j`` are drawn as stems, slightly offset so that shared times stay visible.
+    Each mode's band is shaded (a single frequency marked by a dotted line) and its joint
+    vibration drawn solid only where that mode is the nearest one (in log frequency): a mode's
+    ``V`` is its own requirement, so it is not drawn across another mode's band, where it
+    would read as that band's vibration. The impulses of input ``j`` are drawn as stems,
+    slightly offset so that shared times stay visible.
 
     Parameters
     ----------
@@ -346,6 +375,8 @@ def plot_inputs(shapers, spec, frequencies, curves):
         Hz, from :func:`shapedesign.plotting.responses.input_curves`.
     curves : sequence of ndarray, shape (n,)
         Each mode's joint ``V`` at its highest damping ratio.
+    verdict : str, optional
+        Why the design did not succeed; drawn in red above the figure.
 
     Returns
     -------
@@ -353,29 +384,52 @@ def plot_inputs(shapers, spec, frequencies, curves):
     """
     import matplotlib.pyplot as plt
 
-    fig, (ax_v, ax_a) = plt.subplots(2, 1, figsize=(8, 7), height_ratios=[1.3, 1])
+    fig, (ax_v, ax_a) = plt.subplots(2, 1, figsize=(9, 7), height_ratios=[1.3, 1])
+    frequencies = np.asarray(frequencies, dtype=float)
+    nearest = nearest_mode([m.frequency_range for m in spec.modes], frequencies)
     for i, (mode, v) in enumerate(zip(spec.modes, curves, strict=True)):
         z = mode.damping_range[1]
-        ax_v.plot(frequencies, 100.0 * v, color=f"C{i}", label=f"mode {i} (ζ = {z:g})")
+        own = np.where(nearest == i, 100.0 * np.asarray(v), np.nan)
+        ax_v.plot(frequencies, own, color=f"C{i}", label=f"mode {i} (ζ = {z:g})")
         f_lo, f_hi = mode.frequency_range
         if f_hi > f_lo:
             ax_v.axvspan(f_lo, f_hi, color=f"C{i}", alpha=0.12)
         else:
             ax_v.axvline(f_lo, color=f"C{i}", linestyle=":")
-        if mode.tolerance is not None:
-            ax_v.axhline(100.0 * mode.tolerance, color=f"C{i}", linestyle="--", linewidth=0.8)
+    _tolerance_lines(ax_v, [m.tolerance for m in spec.modes])
     ax_v.set(xlabel="Frequency (Hz)", ylabel="Residual vibration (%)", ylim=(0, None))
     ax_v.set_title(f"{spec.name or 'shapers'}: joint residual vibration of {len(shapers)} inputs")
-    ax_v.legend()
+    ax_v.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     span = max(max(s.duration for s in shapers), 1e-9)
     for j, s in enumerate(shapers):
         t = s.times + (j - (len(shapers) - 1) / 2) * 0.006 * span
         ax_a.stem(t, s.amplitudes, linefmt=f"C{j}-", markerfmt=f"C{j}o", label=f"input {j}")
     ax_a.axhline(0.0, color="0.5", linewidth=0.6)
     ax_a.set(xlabel="Time (s)", ylabel="Amplitude")
-    ax_a.legend()
-    fig.tight_layout()
+    ax_a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    _verdict(fig, verdict)
     return fig
+
+
+def nearest_mode(bands, frequencies) -> np.ndarray:
+    """Index of the band nearest to each frequency, by distance in log frequency (0 inside).
+
+    Parameters
+    ----------
+    bands : sequence of (float, float)
+        Each mode's ``(f_lo, f_hi)`` in Hz (equal for a single frequency).
+    frequencies : ndarray, shape (n,)
+        Hz, positive.
+
+    Returns
+    -------
+    ndarray of int, shape (n,)
+    """
+    logf = np.log(np.maximum(frequencies, 1e-300))[:, None]
+    lo = np.log([b[0] for b in bands])[None, :]
+    hi = np.log([b[1] for b in bands])[None, :]
+    distance = np.maximum(lo - logf, 0.0) + np.maximum(logf - hi, 0.0)
+    return np.argmin(distance, axis=1)
 
 
 def plot_tune(result, frequencies, curves):
