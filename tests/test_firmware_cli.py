@@ -2,7 +2,7 @@
 
 import pytest
 
-from shapedesign import firmware, library, residual_vibration
+from shapedesign import firmware, residual_vibration
 from tests.cli_helpers import assert_bad_input, run, write
 
 PROBLEM = """\
@@ -36,13 +36,21 @@ def test_klipper_section_and_marlin_line_verify(tmp_path):
     assert marlin.exit_code == 1 and "0.04679" in marlin.stdout  # Marlin's MZV on its 1 ms clock
 
 
-def test_export_writes_a_library_mzv_as_marlins_mzv(tmp_path):
+def test_export_refuses_a_library_mzv_that_marlins_clock_changes(tmp_path):
     shaper = tmp_path / "mzv.json"
     assert run("shaper", "mzv", "-f", 40, "--damping-ratio", 0.1, "--json", shaper).exit_code == 0
     exported = run("export", shaper, "--format", "marlin-ft")
+    assert exported.exit_code == 1 and exported.stdout == ""
+    assert "as executed it leaves V" in exported.output
+    # Marlin's own MZV on its clock is written as itself.
+    own = tmp_path / "own.json"
+    own.write_text(firmware.named("marlin-ft", "mzv", 37.5, 0.1).to_json())
+    exported = run("export", own, "--format", "marlin-ft")
     assert exported.exit_code == 0, exported.output
-    assert exported.stdout == firmware.emit(library.mzv(40.0, 0.1), "marlin-ft")
-    assert exported.stdout.startswith("M493 S1 X C8 A39.912404087 I0.075164603 ;")
+    assert exported.stdout.startswith("M493 S1 X C8 A")
+    assert firmware.parse(exported.stdout, "marlin-ft").isclose(
+        firmware.named("marlin-ft", "mzv", 37.5, 0.1), atol=1e-6
+    )
 
 
 def test_verify_firmware_bad_input(tmp_path):

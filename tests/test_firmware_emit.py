@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from shapedesign import Shaper, firmware, library
+from shapedesign import Shaper, firmware, library, residual_vibration
 from shapedesign.firmware import FirmwareLimitError
 from shapedesign.firmware.base import AMPLITUDE_TOLERANCE, mismatch
 
@@ -39,7 +39,8 @@ def round_trip(shaper, target):
 def test_library_shapers_round_trip_or_are_refused(name, f, z):
     shaper = library.get_shaper(name, frequency=f, damping_ratio=z)
     loaded = {t for t in TARGETS if round_trip(shaper, t)[0] is not None}
-    assert "kalico" in loaded  # all fit 25 impulses and 0.2 s
+    if shaper.n_impulses <= 5:  # Kalico bleeding-edge's custom list: 5 pulses, 0.2 s
+        assert "kalico-bleeding-edge" in loaded
     if shaper.n_impulses <= 5 and np.all(
         (shaper.partial_sums > -1e-12) & (shaper.partial_sums < 1 + 1e-12)
     ):
@@ -48,6 +49,9 @@ def test_library_shapers_round_trip_or_are_refused(name, f, z):
 
 def test_named_forms_are_written_when_a_named_type_reproduces_the_shaper():
     assert "shaper_type_x: zvd" in firmware.emit(library.zvd(40.0, 0.1), "kalico")
+    assert "shaper_type_x: ei(v_tol=0.1)" in firmware.emit(
+        library.ei(40, 0.1, tolerance=0.1), "klipper"
+    )
     assert 'M593 P"zvd" F40 S0.1' in firmware.emit(library.zvd(40.0, 0.1), "rrf-3.6")
     assert "shaper_type_y: 3hump_ei" in firmware.emit(library.ei3(55.0, 0.1), "klipper", axis="y")
     # What each firmware's own named type executes comes back as that same named line.
@@ -62,37 +66,40 @@ def test_named_forms_are_written_when_a_named_type_reproduces_the_shaper():
 def test_marlin_refuses_shapers_its_named_types_cannot_reproduce():
     with pytest.raises(FirmwareLimitError, match="only its named shapers") as info:
         firmware.emit(library.ei(40.0, 0.1), "marlin-ft")
-    assert info.value.carriers == ["klipper", "kalico", "rrf-3.5", "rrf-3.6"]
+    # Klipper master and Kalico bleeding-edge run the damped EI fit; 0.13 and Kalico main not.
+    assert info.value.carriers == ["klipper", "kalico-bleeding-edge", "rrf-3.5", "rrf-3.6"]
     with pytest.raises(FirmwareLimitError):
         firmware.emit(library.zvd(40.0, 0.0), "marlin-ft")  # M493 I takes 0.01 at least
 
 
-def test_library_damped_mzv_is_written_as_marlins_mzv_at_other_numbers():
+def test_library_damped_mzv_is_marlins_mzv_at_other_numbers_but_the_clock_refuses_it():
     # Marlin's mzv(40, 0.1) is a different shaper, but both are [1, sqrt2 K, K^2] spaced by
     # 0.375 damped periods, with Marlin's K(I) = exp(-I pi / sqrt(1 - I^2)) in place of MZV's
     # exp(-0.75 zeta pi / sqrt(1 - zeta^2)), so I = 0.0752 and A = 39.91 Hz give MZV(40, 0.1).
     target = library.mzv(40.0, 0.1)
     marlin_mzv = firmware.get_target("marlin-ft").named_type("mzv")
     assert marlin_mzv.shaper(39.912404087, 0.075164603, clocked=False).isclose(target, atol=1e-8)
-    # Marlin's EI at vtol = 3 - 2 sqrt 2 executes the same impulses; the shaper's own name wins.
-    text, executed = round_trip(target, "marlin-ft")
-    line = text.split(";")[0].split()
-    assert line[:4] == ["M493", "S1", "X", "C8"] and "C8 A40 I0.1" not in text
-    assert float(line[4][1:]) == pytest.approx(39.912404, abs=1e-6)
-    assert float(line[5][1:]) == pytest.approx(0.075165, abs=1e-6)
-    assert executed.name == "mzv" and executed.n_impulses == 3
-    assert np.max(np.abs(executed.amplitudes - target.amplitudes)) < 1e-6
-    assert np.max(np.abs(executed.times - target.times)) < 1e-3  # Marlin's 1 ms clock
+    # On the 1 kHz clock its echoes land at 9 and 18 ms: V at 40 Hz, damping 0.1, is 3.6 %
+    # where the design leaves 0 — refused, naming the executed V.
+    executed = marlin_mzv.shaper(39.912404, 0.075165)
+    assert np.allclose(executed.times, [0.0, 0.009, 0.018])
+    assert residual_vibration(executed, 40.0, 0.1) == pytest.approx(0.036, abs=5e-4)
+    with pytest.raises(FirmwareLimitError, match=r"as executed it leaves V = .* a difference"):
+        firmware.emit(target, "marlin-ft")
+    with pytest.raises(FirmwareLimitError, match=r"as executed it leaves V ="):
+        firmware.emit(library.zv(60.0, 0.2), "marlin-ft")  # 6.3 % where 0 was designed
 
 
 def test_a_shaper_without_its_own_type_keeps_the_firmware_order():
-    mzv = library.mzv(40.0, 0.1)
-    ei_line = "M493 S1 X C5 A53.216538783 I0.075164603 Q0.171572875"
-    for name in ("", "EI", "ZVD", "designed"):  # unnamed, EI, a type that cannot carry it ...
+    # Marlin's own MZV on its clock (10 ms echoes) is also its EI at vtol = 3 - 2 sqrt 2 (the
+    # same amplitudes, the spacing of the other frequency): unnamed, the firmware's order wins.
+    mzv = firmware.named("marlin-ft", "mzv", 37.5, 0.1)
+    assert np.allclose(mzv.times, [0.0, 0.01, 0.02])
+    for name, code in (("", "C5"), ("EI", "C5"), ("ZVD", "C5"), ("mzv", "C8")):
         shaper = Shaper(mzv.amplitudes, mzv.times, name=name)
         text, executed = round_trip(shaper, "marlin-ft")
-        assert text.startswith(ei_line + " ;"), name
-        assert executed.name == "ei"
+        assert text.startswith(f"M493 S1 X {code} "), name
+        assert executed.name == ("ei" if code == "C5" else "mzv")
 
 
 def test_name_first_on_klipper():
@@ -119,25 +126,27 @@ def test_limits_are_refused_with_the_reason_and_the_carriers():
     for target in ("rrf-3.5", "rrf-3.6"):
         with pytest.raises(FirmwareLimitError, match="6 impulses, at most 5") as info:
             firmware.emit(six, target)
-        assert info.value.carriers == ["kalico"]
+        assert info.value.carriers == []  # Kalico bleeding-edge's table holds 5 pulses too
     long = Shaper([0.3, 0.4, 0.3], [0.0, 0.1, 0.21])  # no named type has these amplitudes
     with pytest.raises(
-        FirmwareLimitError, match=r"lasts 0.21 s, kalico takes at most 0.2 s"
+        FirmwareLimitError, match=r"lasts 0.21 s, kalico-bleeding-edge takes at most 0.2 s"
     ) as info:
-        firmware.emit(long, "kalico")
+        firmware.emit(long, "kalico-bleeding-edge")
     assert "rrf-3.6" in info.value.carriers
     unnormalised = Shaper([0.5, 0.6], [0.0, 0.01])
     with pytest.raises(FirmwareLimitError, match="sum to 1.1"):
-        firmware.emit(unnormalised, "kalico")
+        firmware.emit(unnormalised, "kalico-bleeding-edge")
+    with pytest.raises(FirmwareLimitError, match="no custom impulse list"):
+        firmware.emit(Shaper([0.3, 0.4, 0.3], [0.0, 0.01, 0.021]), "kalico")
     outside = Shaper([1.2, -0.4, 0.2], [0.0, 0.005, 0.01])
     with pytest.raises(FirmwareLimitError, match="running sums leave"):
         firmware.emit(outside, "rrf-3.5")
     assert round_trip(outside, "rrf-3.6")[0] is not None
-    assert round_trip(outside, "kalico")[0] is not None
+    assert round_trip(outside, "kalico-bleeding-edge")[0] is not None
     with pytest.raises(ValueError, match="rrf-3.5 or rrf-3.6"):
         firmware.emit(library.zvd(40.0), "rrf")
     with pytest.raises(ValueError, match="axis must be one of x, y"):
-        firmware.emit(library.zvd(40.0), "kalico", axis="z")
+        firmware.emit(library.zvd(40.0), "kalico-bleeding-edge", axis="z")
 
 
 @st.composite
@@ -156,8 +165,9 @@ def designed(draw):
 @settings(max_examples=25, deadline=None)
 @given(designed())
 def test_designed_shapers_round_trip_on_custom_targets(shaper):
-    text, executed = round_trip(shaper, "kalico")
-    assert text is not None and "custom" in text  # every one fits Kalico's limits
+    text, executed = round_trip(shaper, "kalico-bleeding-edge")
+    # Every one up to 5 pulses fits Kalico bleeding-edge's limits (0.2 s, 5 pulses).
+    assert (text is not None) == (shaper.n_impulses <= 5)
     for target in ("rrf-3.5", "rrf-3.6"):
         text, result = round_trip(shaper, target)
         fits = shaper.n_impulses <= 5 and (
@@ -165,7 +175,8 @@ def test_designed_shapers_round_trip_on_custom_targets(shaper):
         )
         assert (text is not None) == fits, (target, result)
     if shaper.n_impulses > 5:  # no named type has more than five impulses
-        assert round_trip(shaper, "klipper")[0] is None
+        assert round_trip(shaper, "klipper-0.13")[0] is None
+        assert round_trip(shaper, "kalico")[0] is None
 
 
 def test_readme_printer_section_says_what_the_code_gives():

@@ -95,7 +95,7 @@ def test_klipper_ei_undamped_is_the_fit_not_the_exact_shaper():
 
 
 def test_named_rejects_unknown_names_and_parameters():
-    with pytest.raises(ValueError, match="has no named shaper 'zvdd'.*2hump_ei"):
+    with pytest.raises(ValueError, match="unsupported shaper type 'zvdd'.*2hump_ei"):
         firmware.named("klipper", "zvdd", 40.0, 0.1)
     with pytest.raises(ValueError, match="has no named shaper"):
         firmware.named("rrf-3.6", "zv", 40.0, 0.1)
@@ -109,11 +109,13 @@ def test_named_rejects_unknown_names_and_parameters():
 
 def test_target_limits_are_exposed():
     t = firmware.TARGETS
-    assert (t["kalico"].max_impulses, t["kalico"].max_duration, t["kalico"].accepts_custom) == (
-        25,
-        0.2,
-        True,
-    )
+    be = t["kalico-bleeding-edge"]
+    assert (be.max_impulses, be.max_duration, be.accepts_custom) == (5, 0.2, True)
+    assert not t["kalico"].accepts_custom and not t["klipper-0.13"].accepts_custom
+    assert list(t) == [
+        "klipper", "klipper-0.13", "kalico", "kalico-bleeding-edge", "rrf-3.5", "rrf-3.6",
+        "marlin-ft",
+    ]  # fmt: skip
     assert (t["rrf-3.6"].max_impulses, t["rrf-3.5"].max_impulses) == (5, 5)
     assert not t["klipper"].accepts_custom and not t["marlin-ft"].accepts_custom
     assert set(t["klipper"].named_types) == {"zv", "mzv", "zvd", "ei", "2hump_ei", "3hump_ei"}

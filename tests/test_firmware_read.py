@@ -21,12 +21,20 @@ shaper_type_y: ei
 """
 
 
-@pytest.mark.parametrize("target", ["klipper", "kalico"])
+@pytest.mark.parametrize("target", list(firmware.TARGETS)[:4])
 def test_klipper_section_from_the_documentation(target):
     x = firmware.parse(KLIPPER_DOC, target, axis="x")
     y = firmware.parse(KLIPPER_DOC, target, axis="y")
     assert x.isclose(library.mzv(45.2, 0.1), atol=1e-12)  # damping_ratio defaults to 0.1
-    assert y.isclose(library.ei(37.6, 0.1), atol=1e-12)
+    # The damped EI fit on master and bleeding-edge; the old closed form (V = 0.05, K-scaled
+    # undamped EI) on v0.13.0 and Kalico main.
+    if target in ("klipper", "kalico-bleeding-edge"):
+        assert y.isclose(library.ei(37.6, 0.1), atol=1e-12)
+    else:
+        k = np.exp(-0.1 * np.pi / np.sqrt(0.99))
+        a = np.array([0.2625, 0.475 * k, 0.2625 * k * k])
+        td = 1 / (37.6 * np.sqrt(0.99))
+        assert y.isclose(Shaper(a / a.sum(), [0, td / 2, td]), atol=1e-12)
     assert firmware.parse(KLIPPER_DOC, target).isclose(x, atol=0)  # first axis found
 
 
@@ -34,10 +42,23 @@ def test_klipper_run_time_command_and_rejections():
     cmd = "SET_INPUT_SHAPER SHAPER_FREQ_X=52.5 SHAPER_TYPE_X=zvd DAMPING_RATIO_X=0.05"
     assert firmware.parse(cmd, "klipper").isclose(library.zvd(52.5, 0.05), atol=1e-12)
     custom = "[input_shaper]\nshaper_type_x: custom\nshaper_a_x: 1, 1\nshaper_t_x: 0, 0.01\n"
-    with pytest.raises(FirmwareConfigError, match="Unsupported shaper type: custom"):
+    with pytest.raises(FirmwareConfigError, match="unsupported shaper type 'custom'"):
         firmware.parse(custom, "klipper")
     with pytest.raises(FirmwareConfigError, match="shaper_freq_x"):
         firmware.parse("[input_shaper]\nshaper_type_x: zv\n", "klipper")
+    off = "[input_shaper]\nshaper_type_x: zv\nshaper_freq_x: 0\n"  # 0 turns shaping off
+    assert firmware.parse(off, "klipper") == Shaper([1.0], [0.0])
+    for text, what in (
+        ("shaper_type_x: MZV\nshaper_freq_x: 40", "case-sensitive"),
+        ("shaper_type_x: ei\nshaper_freq_x: 40\ndamping_ratio_x: 0.5", r"\[0, 0.4\]"),
+        ("shaper_type_x: mzv(n=11)\nshaper_freq_x: 40", "at most 10"),
+    ):
+        with pytest.raises(FirmwareConfigError, match=what):
+            firmware.parse(text, "klipper")
+    with pytest.raises(FirmwareConfigError, match="no shaper parameters|unsupported"):
+        firmware.parse("shaper_type_x: mzv(n=4)\nshaper_freq_x: 40", "klipper-0.13")
+    mixed = "SET_INPUT_SHAPER SHAPER_TYPE_X=MZV SHAPER_FREQ_X=40"  # the command lower-cases
+    assert firmware.parse(mixed, "klipper").isclose(library.mzv(40, 0.1), atol=1e-12)
     with pytest.raises(FirmwareConfigError, match="no shaper_type"):
         firmware.parse("[printer]\nkinematics: corexy\n", "klipper")
 
@@ -49,12 +70,16 @@ shaper_a_y: 1, 2,
    1  # a continuation line
 shaper_t_y: 0.010, 0.0225, 0.035
 """
-    s = firmware.parse(text, "kalico", axis="y")
+    s = firmware.parse(text, "kalico-bleeding-edge", axis="y")
+    with pytest.raises(FirmwareConfigError, match="unsupported shaper type 'custom'"):
+        firmware.parse(text, "kalico", axis="y")  # Kalico main has no custom type
     assert s.isclose(Shaper([0.25, 0.5, 0.25], [0.0, 0.0125, 0.025]), atol=1e-15)
     negative = (
         "SET_INPUT_SHAPER SHAPER_TYPE_X=custom SHAPER_A_X=1.5,-1,0.5 SHAPER_T_X=0,0.004,0.008"
     )
-    assert firmware.parse(negative, "kalico").isclose(Shaper([1.5, -1, 0.5], [0, 0.004, 0.008]))
+    assert firmware.parse(negative, "kalico-bleeding-edge").isclose(
+        Shaper([1.5, -1, 0.5], [0, 0.004, 0.008])
+    )
     bad = {
         "shaper_a_x: 1, 0.0005\nshaper_t_x: 0, 0.01": "non-zero",
         "shaper_a_x: 1, 1\nshaper_t_x: 0.01, 0": "not ordered",
@@ -62,12 +87,12 @@ shaper_t_y: 0.010, 0.0225, 0.035
         "shaper_a_x: 1, 1\nshaper_t_x: 0, 0.25": "too large",
         "shaper_a_x: 1, 1, 1\nshaper_t_x: 0, 0.01": "same length",
         "shaper_a_x: -1, 0.5\nshaper_t_x: 0, 0.01": "sum up to a positive",
-        f"shaper_a_x: {', '.join(['1'] * 26)}\nshaper_t_x: "
-        + ", ".join(str(0.001 * i) for i in range(26)): "Too many",
+        f"shaper_a_x: {', '.join(['1'] * 6)}\nshaper_t_x: "
+        + ", ".join(str(0.001 * i) for i in range(6)): "at most 5",
     }
     for body, message in bad.items():
         with pytest.raises(FirmwareConfigError, match=message):
-            firmware.parse("[input_shaper]\nshaper_type_x: custom\n" + body, "kalico")
+            firmware.parse("[input_shaper]\nshaper_type_x: custom\n" + body, "kalico-bleeding-edge")
 
 
 def test_the_same_m593_line_means_two_shapers():

@@ -29,8 +29,8 @@ from .base import (
     NamedType,
     Target,
 )
-from .kalico import Kalico
-from .klipper import Klipper
+from .kalico import Kalico, KalicoBleedingEdge
+from .klipper import Klipper, Klipper013
 from .marlin import MarlinFT
 from .rrf35 import RRF35
 from .rrf36 import RRF36
@@ -53,7 +53,18 @@ __all__ = [
 
 #: Target name -> :class:`Target` (read-only), in the order users usually meet them.
 TARGETS: Mapping[str, Target] = MappingProxyType(
-    {t.name: t for t in (Klipper(), Kalico(), RRF35(), RRF36(), MarlinFT())}
+    {
+        t.name: t
+        for t in (
+            Klipper(),
+            Klipper013(),
+            Kalico(),
+            KalicoBleedingEdge(),
+            RRF35(),
+            RRF36(),
+            MarlinFT(),
+        )
+    }
 )
 
 

@@ -29,7 +29,6 @@ import numpy as np
 
 from ..library import EI2_A, EI2_T, EI3_A, EI3_T
 from .base import FirmwareConfigError, NamedType, numbers, strip_comments
-from .klipper import cubic_fit
 
 #: Step clock of every Duet 3 board, Hz (48 MHz / 64; ``src/RepRapFirmware.h``).
 STEP_CLOCK_RATE = 750_000
@@ -43,6 +42,11 @@ DAMPING_RANGE = (0.0, 0.99)
 DEFAULT_FREQUENCY, DEFAULT_DAMPING = 40.0, 0.1
 #: Named types of both releases and their impulse counts.
 NAMED = {"zvd": 3, "zvdd": 4, "zvddd": 5, "mzv": 3, "ei2": 4, "ei3": 5}
+
+
+def cubic_fit(rows, z):
+    """``rows @ [1, z, z^2, z^3]``: the published cubic fits in the damping ratio."""
+    return np.asarray(rows, dtype=float) @ (z ** np.arange(4))
 
 
 def float_array(text: str, letter: str, pad: bool) -> np.ndarray:

@@ -18,7 +18,8 @@ from types import MappingProxyType
 import numpy as np
 
 from ..shaper import Shaper
-from .named_types import NamedForm, NamedType, fit_named
+from .executed import vibration_reason
+from .named_types import NamedForm, NamedType, fit_named, mismatch, number, printed_form
 
 __all__ = [
     "FirmwareLimitError",
@@ -28,6 +29,8 @@ __all__ = [
     "Target",
     "AMPLITUDE_TOLERANCE",
     "NAMED_TOLERANCE",
+    "number",
+    "mismatch",
 ]
 
 #: Largest amplitude difference between the executed and the intended shaper an emit accepts.
@@ -66,12 +69,6 @@ class FirmwareConfigError(ValueError):
     """Config text the firmware would reject (the message says what the firmware objects to)."""
 
 
-def number(x: float, digits: int = 9) -> str:
-    """Fixed-point text without exponent (G-code and config parsers do not all read ``1e-5``)."""
-    text = f"{x:.{digits}f}".rstrip("0").rstrip(".")
-    return "0" if text in ("-0", "") else text
-
-
 def numbers(text: str, sep: str, what: str) -> np.ndarray:
     """The numbers of a ``sep``-separated list, or :class:`FirmwareConfigError` naming ``what``."""
     parts = [p.strip() for p in text.replace("\n", sep).split(sep)]
@@ -85,24 +82,6 @@ def numbers(text: str, sep: str, what: str) -> np.ndarray:
     if values.size == 0 or not np.all(np.isfinite(values)):
         raise FirmwareConfigError(f"{what} must be a non-empty list of finite numbers")
     return values
-
-
-def mismatch(
-    executed: Shaper, intended: Shaper, amplitude_tolerance: float, time_tolerance: float
-) -> str | None:
-    """Why ``executed`` is not ``intended`` within the tolerances (``None`` when it is)."""
-    if executed.n_impulses != intended.n_impulses:
-        return (
-            f"the firmware would execute {executed.n_impulses} impulses, "
-            f"not the {intended.n_impulses} intended"
-        )
-    da = float(np.max(np.abs(executed.amplitudes - intended.amplitudes)))
-    dt = float(np.max(np.abs(executed.times - intended.times)))
-    if da > amplitude_tolerance:
-        return f"an executed amplitude differs by {da:.3g} (limit {amplitude_tolerance:g})"
-    if dt > time_tolerance:
-        return f"an executed impulse time differs by {dt:.3g} s (limit {time_tolerance:.3g} s)"
-    return None
 
 
 class Target:
@@ -239,22 +218,19 @@ class Target:
         """
         own = str(shaper.name).strip().lower()
         # A stable sort: the type of the shaper's name first, the others in the firmware's order.
-        for nt in sorted(self.named_types.values(), key=lambda t: t.name != own):
+        for nt in sorted(self.candidate_types(), key=lambda t: t.name != own):
             fit = fit_named(nt, shaper)
             if fit is None or fit[1] > 100 * tolerance:
                 continue
-            p = [float(number(v)) for v in fit[0]]  # the digits the writer prints
-            extra = dict(zip(nt.extra, p[2:], strict=True))
-            if nt.check(p[0], p[1], **extra):
-                continue
-            form = NamedForm(nt, p[0], p[1], extra)
-            try:
-                executed = form.shaper()
-            except ValueError:  # parameters where the formula degenerates
-                continue
-            if mismatch(executed, shaper, tolerance, self.time_tolerance(shaper)) is None:
+            form = printed_form(nt, fit[0], shaper, tolerance, self.time_tolerance(shaper))
+            if form is not None:
                 return form
         return None
+
+    def candidate_types(self):
+        """The types :meth:`match_named` tries, in order (the named types; Klipper master adds
+        its parameterised family)."""
+        return tuple(self.named_types.values())
 
     # -- the custom impulse list --------------------------------------------------------------
     def check(self, shaper: Shaper) -> list[str]:
@@ -467,6 +443,8 @@ class Target:
                 self.name, [f"the firmware would reject it: {exc}"], []
             ) from exc
         wrong = mismatch(executed, shaper, AMPLITUDE_TOLERANCE, self.time_tolerance(shaper))
+        if wrong is None:
+            wrong = vibration_reason(executed, shaper, form)
         if wrong:
             raise FirmwareLimitError(self.name, [wrong], carriers(shaper) if carriers else [])
         return text

@@ -1,12 +1,19 @@
-"""Kalico (a Klipper fork): Klipper's named types plus ``shaper_type_<axis>: custom``.
+"""Kalico (a Klipper fork): main (f2532ee3, 2026-07-19) and bleeding-edge-v2 (e0a57a0b).
 
-Model of Kalico's ``klippy/extras/input_shaper.py`` (2025 main): a custom shaper is
-``shaper_a_<axis>: a1, a2, ...`` and ``shaper_t_<axis>: t1, t2, ...`` (seconds) on x or y.
-The config is rejected unless both lists have the same length, the times are sorted, every
-``|a| >= 0.001``, ``sum(a) >= 0.001``, the duration ``t_N - t_1`` is at least 0.001 s (with more
-than one impulse) and at most 0.2 s, and there are at most 25 impulses. Negative amplitudes
-are allowed. The step generator divides the amplitudes by their sum and shifts the times to
-the first; times are doubles (no clock rounding).
+Restated in our words from ``shared/reference/firmware.md`` (the releases' own numbers are in
+the conformance data the tests load):
+
+- **main** (``kalico``): Klipper's named types with the *old* EI closed forms, no parameters,
+  no damping caps, a 25-pulse table, and **no custom type**; the config's type name is
+  case-sensitive.
+- **bleeding-edge-v2** (``kalico-bleeding-edge``, 2026-06-19): the new EI fits, but its
+  ``3hump_ei`` keeps the missing-comma row (:mod:`.klipper_defs`); ``shaper_type`` is
+  lower-cased; ``shaper_type_<axis>: custom`` (a3ff7f49) with ``shaper_a_<axis>: a1, a2, ...``
+  and ``shaper_t_<axis>: t1, t2, ...`` (s), separated by commas or newlines. Its checks, in
+  order: every ``|a| >= 0.001`` (negative allowed), ``sum(a) >= 0.001``, times non-decreasing,
+  equal counts, duration ``>= 0.001`` s (more than one pulse) and ``<= 0.2`` s. Its pulse table
+  holds **5** pulses: a sixth passes those checks and fails when the shaper is set up. The
+  step generator divides the amplitudes by their sum; times are doubles.
 """
 
 from __future__ import annotations
@@ -15,18 +22,39 @@ import numpy as np
 
 from ..shaper import Shaper
 from .base import FirmwareConfigError, numbers
-from .klipper import Klipper, config_entries
+from .klipper import Klipper, named_table
+from .klipper_config import config_entries
 
-__all__ = ["Kalico"]
+__all__ = ["Kalico", "KalicoBleedingEdge"]
 
 
 class Kalico(Klipper):
-    """Kalico: Klipper's named shapers and a custom impulse list of up to 25 impulses."""
+    """Kalico main f2532ee3 (2026-07-19): named types only, the old EI forms."""
 
     name = "kalico"
-    release = "Kalico main 2025 (klippy/extras/input_shaper.py, shaper_type custom)"
+    release = "Kalico main f2532ee3 (2026-07-19)"
+    forms = "old"
+    damping_caps = None
+    parameterised = False
+    pulse_capacity = 25
+    strictly_increasing = False
+    named_types = named_table("old", None, v_tol=False)
+
+
+class KalicoBleedingEdge(Klipper):
+    """Kalico bleeding-edge-v2 e0a57a0b (2026-06-19): new EI forms, custom lists of ≤ 5."""
+
+    name = "kalico-bleeding-edge"
+    release = "Kalico bleeding-edge-v2 e0a57a0b (2026-06-19)"
+    forms = "new-typo"
+    damping_caps = None
+    parameterised = False
+    pulse_capacity = 5
+    strictly_increasing = False
+    config_lowercase = True
+    named_types = named_table("new-typo", None, v_tol=False)
     accepts_custom = True
-    max_impulses = 25
+    max_impulses = 5
     max_duration = 0.2
     min_duration = 0.001
     min_amplitude = 0.001
@@ -47,14 +75,14 @@ class Kalico(Klipper):
         )
 
     def read(self, text: str, axis: str | None = None) -> Shaper:
-        """The shaper Kalico executes for an ``[input_shaper]`` section or ``SET_INPUT_SHAPER``.
+        """The shaper bleeding-edge-v2 executes for an ``[input_shaper]`` section or command.
 
         Parameters
         ----------
         text : str
             Klipper's named-type entries, or ``shaper_type_<axis>: custom`` with
-            ``shaper_a_<axis>`` (amplitudes) and ``shaper_t_<axis>`` (times, s), comma
-            separated; a list may continue on indented lines.
+            ``shaper_a_<axis>`` (amplitudes) and ``shaper_t_<axis>`` (times, s), separated by
+            commas or newlines (a list may continue on indented lines).
         axis : str, optional
             ``x`` or ``y``; ``None`` reads the first axis the text configures.
 
@@ -62,24 +90,18 @@ class Kalico(Klipper):
         -------
         Shaper
             For ``custom``: the amplitudes divided by their sum and the times shifted to the
-            first, as Kalico's step generator applies them; otherwise Klipper's named type.
+            first, as the step generator applies them; otherwise the release's named type.
 
         Raises
         ------
         FirmwareConfigError
-            A list Kalico rejects (module docstring: counts, order, ``|a| >= 0.001``,
-            ``sum(a) >= 0.001``, 1 ms to 0.2 s, at most 25 impulses), or as
-            :meth:`Klipper.read`.
+            A list the release rejects (module docstring), more than 5 pulses (its table),
+            or as :meth:`Klipper.read`.
         """
         entries = config_entries(text)
-        if axis is None:
-            found = [
-                a for a in self.axes if f"shaper_type_{a}" in entries or f"shaper_a_{a}" in entries
-            ]
-            axis = found[0] if found else self._axis_of(entries, None, "shaper_type")
-        axis = self.check_axis(axis)
-        kind = entries.get(f"shaper_type_{axis}", entries.get("shaper_type", "mzv")).lower()
-        if kind == "custom":
+        axis = self.axis_of(entries, axis, ("shaper_type", "shaper_a"))
+        kind = self.type_value(entries, axis)
+        if kind.strip() == "custom":
             return self._read_custom(entries, axis)
         return self.read_entries(entries, axis, kind)
 
@@ -87,11 +109,11 @@ class Kalico(Klipper):
         if f"shaper_a_{axis}" not in entries or f"shaper_t_{axis}" not in entries:
             raise FirmwareConfigError(f"custom shaper needs shaper_a_{axis} and shaper_t_{axis}")
         a = numbers(entries[f"shaper_a_{axis}"], ",", f"shaper_a_{axis}")
-        t = numbers(entries[f"shaper_t_{axis}"], ",", f"shaper_t_{axis}")
         if np.min(np.abs(a)) < self.min_amplitude:
             raise FirmwareConfigError("All shaper A coefficients must be non-zero (|a| >= 0.001)")
         if a.sum() < 0.001:
             raise FirmwareConfigError("Shaper A parameter must sum up to a positive number")
+        t = numbers(entries[f"shaper_t_{axis}"], ",", f"shaper_t_{axis}")
         if np.any(np.diff(t) < 0):
             raise FirmwareConfigError(f"Shaper T parameter is not ordered: {t.tolist()}")
         if a.size != t.size:
@@ -103,6 +125,5 @@ class Kalico(Klipper):
             raise FirmwareConfigError(f"Shaper duration is too small ({duration:.6f} sec)")
         if duration > self.max_duration:
             raise FirmwareConfigError(f"Shaper duration is too large ({duration:.6f} sec)")
-        if a.size > self.max_impulses:
-            raise FirmwareConfigError(f"Too many shaper impulses ({a.size} > {self.max_impulses})")
+        self._check_table(t)
         return Shaper.from_impulses(a / a.sum(), t - t[0], name="custom")

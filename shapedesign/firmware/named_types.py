@@ -16,7 +16,13 @@ from scipy.optimize import least_squares
 
 from ..shaper import Shaper
 
-__all__ = ["NamedType", "NamedForm", "fit_named"]
+__all__ = ["NamedType", "NamedForm", "fit_named", "printed_form", "mismatch", "number"]
+
+
+def number(x: float, digits: int = 9) -> str:
+    """Fixed-point text without exponent (G-code and config parsers do not all read ``1e-5``)."""
+    text = f"{x:.{digits}f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
 
 
 @dataclass(frozen=True)
@@ -116,6 +122,9 @@ class NamedType:
             raise ValueError("; ".join(problems))
         values = {k: extra.get(k, v[2]) for k, v in self.extra.items()}
         amps, times = self.build(float(frequency), float(damping_ratio), clocked, **values)
+        amps, times = np.asarray(amps, dtype=float), np.asarray(times, dtype=float)
+        if np.all(np.diff(times) > 0):  # as the firmware holds it, a zero amplitude included
+            return Shaper(amps, times - times[0], name=self.name)
         return Shaper.from_impulses(amps, times, name=self.name)
 
 
@@ -197,10 +206,85 @@ def fit_named(nt: NamedType, shaper: Shaper) -> tuple[np.ndarray, float] | None:
         x0 = np.array([1.0, z0, *defaults])
         unit_duration = impulses(x0)[1][-1]
         x0[0] = np.clip(unit_duration / duration, lo[0], hi[0])
-        fit = least_squares(residual, x0, bounds=(lo, hi + 1e-300), xtol=1e-15, ftol=1e-15)
+        fit = least_squares(
+            residual, x0, bounds=(lo, hi + 1e-300), xtol=1e-15, ftol=1e-15, method="dogbox"
+        )
         cost = float(np.max(np.abs(fit.fun)))
         if best is None or cost < best[1]:
             best = (fit.x, cost)
         if cost < 1e-12:
             break
     return best
+
+
+def _distance(a: Shaper, b: Shaper) -> float:
+    """Largest amplitude or time (s) difference of two shapers of equal impulse count."""
+    if a.n_impulses != b.n_impulses:
+        return float("inf")
+    return float(
+        max(np.max(np.abs(a.amplitudes - b.amplitudes)), np.max(np.abs(a.times - b.times)))
+    )
+
+
+def mismatch(
+    executed: Shaper, intended: Shaper, amplitude_tolerance: float, time_tolerance: float
+) -> str | None:
+    """Why ``executed`` is not ``intended`` within the tolerances (``None`` when it is)."""
+    if executed.n_impulses != intended.n_impulses:
+        return (
+            f"the firmware would execute {executed.n_impulses} impulses, "
+            f"not the {intended.n_impulses} intended"
+        )
+    da = float(np.max(np.abs(executed.amplitudes - intended.amplitudes)))
+    dt = float(np.max(np.abs(executed.times - intended.times)))
+    if da > amplitude_tolerance:
+        return f"an executed amplitude differs by {da:.3g} (limit {amplitude_tolerance:g})"
+    if dt > time_tolerance:
+        return f"an executed impulse time differs by {dt:.3g} s (limit {time_tolerance:.3g} s)"
+    return None
+
+
+def printed_form(nt: NamedType, params, shaper: Shaper, tolerance: float, time_tolerance: float):
+    """The form of ``nt`` at ``params`` as the writer prints it, if it reproduces ``shaper``.
+
+    The parameters are rounded to 4, 6, 8 then 9 decimals: the first rounding whose
+    executed shaper equals the one at the 9-decimal print (to 1e-12) is written, so a
+    shaper built at ``damping_ratio=0.1`` is written with ``0.1``, not ``0.100000001``.
+
+    Parameters
+    ----------
+    nt : NamedType
+        The type.
+    params : sequence of float
+        Fitted ``[frequency, damping_ratio, *extra]``.
+    shaper : Shaper
+        The shaper to reproduce.
+    tolerance : float
+        Largest amplitude difference accepted.
+    time_tolerance : float
+        Largest time difference accepted, s (the target's :meth:`~.base.Target.time_tolerance`).
+
+    Returns
+    -------
+    NamedForm or None
+        ``None`` when the firmware refuses the printed parameters or they do not
+        reproduce ``shaper`` (amplitudes to ``tolerance``, times to :meth:`time_tolerance`).
+    """
+    forms = []
+    for digits in (9, 8, 6, 4):
+        p = [float(number(v, digits)) for v in params]  # the digits the writer prints
+        extra = dict(zip(nt.extra, p[2:], strict=True))
+        if nt.check(p[0], p[1], **extra):
+            continue
+        form = NamedForm(nt, p[0], p[1], extra)
+        try:
+            executed = form.shaper()
+        except ValueError:  # parameters where the formula degenerates
+            continue
+        if mismatch(executed, shaper, tolerance, time_tolerance) is None:
+            # Compared before the clock: the clock's rounding would hide the digits' effect.
+            forms.append((_distance(form.shaper(clocked=False), shaper), -digits, form))
+    if not forms:
+        return None
+    floor = max(min(f[0] for f in forms), 1e-12)
+    return min((-d, form) for err, d, form in forms if err <= floor)[1]
