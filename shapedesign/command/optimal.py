@@ -14,10 +14,12 @@ Singer & Seering; Singh & Vadali 1993; Liu & Wie 1992; Pao & Singhose). The meth
 2. **Grid search** on the number of samples: feasibility is monotone in the final time (a
    feasible input can wait at the goal), so the shortest feasible grid final time is found with
    a doubling search and the bisection of :func:`shapedesign.solvers.bisect` (:mod:`._search`).
-3. **Refinement.** The grid input is bang-bang (or bang-off-bang under a fuel bound) except at
+3. **Refinement.** The farthest move in the shortest grid's time (an LP with the goal scaled
+   by a free factor, maximised) is bang-bang (or bang-off-bang under a fuel bound) except at
    the samples a switch falls in; the switch times are read off and moved off the grid by IPOPT
-   (CasADi) to the exact optimum. Under a deflection bound the optimum has singular arcs, so the
-   grid solution is returned as is (:mod:`._refinement`, :mod:`._switching`).
+   (CasADi) to the exact optimum, on an iteration budget (no CPU-time cap, so the outcome does
+   not depend on the machine's load). Under a deflection bound the optimum has singular arcs,
+   so the grid solution is returned as is (:mod:`._refinement`, :mod:`._switching`).
 4. **Verification** (:mod:`.check`) by simulating the plant's own ODE with a stiff solver
    (Radau), integrated piecewise between the switches, independently of the LP's
    discretisation.
@@ -84,8 +86,8 @@ def time_optimal(
         0: the terminal state is exact for the nominal mode. ``r >= 1``: also its first ``r``
         derivatives with respect to the mode frequency vanish (robust time-optimal; Liu & Wie
         1992, Singh & Vadali 1993), at most 4. For the floating oscillator 1 and 2 refine to
-        5 and 7 switches; higher orders may keep the (verified) grid command when the LP's
-        optimum chatters. YAML ``robust_derivatives``.
+        5 and 7 switches; issue 24's two-mass plants with 2 and 3 refine to 9-11 switches in
+        about 2 s of CPU. YAML ``robust_derivatives``.
     deflection_bound : float, optional
         ``|deflection| <= deflection_bound`` at every grid sample (spring stretch, payload sway
         in m); the command then has singular arcs and is returned on the grid.
