@@ -36,11 +36,13 @@ def test_shipped_ringdown_is_its_scripts_output_and_says_it_is_synthetic():
     assert rows.shape == (1200, 2) and np.allclose(rows, again, rtol=0, atol=1.5e-4)
     # The noise is what the header says (the residual from the noise-free model).
     t, y = rows.T
-    clean = script.OFFSET + sum(
-        a * np.exp(-z * 2 * np.pi * f * t) * np.cos(2 * np.pi * f * np.sqrt(1 - z * z) * t + p)
-        for f, z, a, p in script.MODES
-    )
-    assert np.std(y - clean) == pytest.approx(script.NOISE, rel=0.1)
+    assert np.std(y - script.model(t)) == pytest.approx(script.NOISE, rel=0.1)
+    # The model's pole form is the damped cosine sum the header and docstring state.
+    cosines = script.OFFSET
+    for f, z, a, p in script.MODES:
+        w = 2 * np.pi * f
+        cosines = cosines + a * np.exp(-z * w * t) * np.cos(w * np.sqrt(1 - z * z) * t + p)
+    assert np.allclose(script.model(t), cosines, rtol=0, atol=1e-12)
 
 
 def test_identify_recovers_the_model_and_its_problem_solves(tmp_path):

@@ -5,10 +5,11 @@ made, not measured, and says so in its own header. It stands for what a laser di
 sensor at the tip of a long-reach arm records after a move stops: two lightly damped bending
 modes over a small sensor offset, with white measurement noise.
 
-The model (SI units: seconds; displacement in mm), sampled at 200 Hz for 6 s::
+The model (SI units: seconds; displacement in mm), sampled at 200 Hz for 6 s, each mode a
+complex pole pair ``s_i = w_i (-zeta_i + j sqrt(1 - zeta_i^2))`` with ``w_i = 2 pi f_i``::
 
-    y(t) = c + sum_i A_i exp(-zeta_i w_i t) cos(w_i sqrt(1 - zeta_i^2) t + phi_i) + e(t)
-    w_i = 2 pi f_i
+    y(t) = c + sum_i Re(A_i exp(j phi_i) exp(s_i t)) + e(t)
+         = c + sum_i A_i exp(-zeta_i w_i t) cos(w_i sqrt(1 - zeta_i^2) t + phi_i) + e(t)
 
     mode 1: f = 1.2 Hz, zeta = 0.02, A = 2.0 mm, phi = 0
     mode 2: f = 4.8 Hz, zeta = 0.01, A = 0.5 mm, phi = -pi / 3
@@ -36,15 +37,27 @@ SEED = 2005
 FILE = "ringdown_arm.csv"
 
 
-def ringdown() -> tuple[np.ndarray, np.ndarray]:
-    """The model's samples: ``(time s, displacement mm)``, noise included."""
-    t = np.arange(round(DURATION / SAMPLE_TIME)) * SAMPLE_TIME
+def model(t) -> np.ndarray:
+    """The noise-free response at times ``t`` (s): offset plus each pole pair's free decay, mm.
+
+    Parameters
+    ----------
+    t : array_like
+        Seconds.
+    """
+    t = np.asarray(t, dtype=float)
     y = np.full_like(t, OFFSET)
     for f, zeta, amplitude, phase in MODES:
         w = 2.0 * math.pi * f
-        y += amplitude * np.exp(-zeta * w * t) * np.cos(w * math.sqrt(1.0 - zeta**2) * t + phase)
-    y += np.random.default_rng(SEED).normal(0.0, NOISE, t.size)
-    return t, y
+        pole = w * complex(-zeta, math.sqrt(1.0 - zeta**2))
+        y += np.real(amplitude * np.exp(1j * phase) * np.exp(pole * t))
+    return y
+
+
+def ringdown() -> tuple[np.ndarray, np.ndarray]:
+    """The model's samples: ``(time s, displacement mm)``, noise included."""
+    t = np.arange(round(DURATION / SAMPLE_TIME)) * SAMPLE_TIME
+    return t, model(t) + np.random.default_rng(SEED).normal(0.0, NOISE, t.size)
 
 
 def text() -> str:
