@@ -240,3 +240,46 @@ def test_serve_checks_its_port_and_problem_file(tmp_path):
         _, body = call(url + "api/options")
     assert body["preload"]["source"] == "shipped:ender3_x.csv"
     assert body["preload"]["firmware"] == "kalico"
+
+
+def test_serve_runs_on_loopback_and_removes_its_uploads_on_exit(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
+    cmd = [sys.executable, "-m", "shapedesign", "serve", "--port", "0"]
+    proc = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stderr.readline()
+        assert line.startswith("shapedesign tune page at http://127.0.0.1:"), line
+        url = line.split(" at ", 1)[1].split()[0]
+        (folder,) = tmp_path.glob("shapedesign-serve-*")
+        status, body = call(
+            f"{url}api/upload?name=ender3_y.csv", (DATA / "ender3_y.csv").read_bytes()
+        )
+        assert status == 200 and (folder / body["id"] / "ender3_y.csv").is_file()
+        with urllib.request.urlopen(url, timeout=30) as page:
+            assert 'data-testid="config"' in page.read().decode()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        rest = proc.communicate(timeout=60)[1]
+    assert "warning" not in line + rest
+    assert list(tmp_path.glob("shapedesign-serve-*")) == []
+
+
+def test_another_host_is_warned_about_before_serving(monkeypatch):
+    said = []
+
+    class Server:
+        started, should_exit, servers = False, True, []
+
+        def run(self):
+            said.append("ran")
+
+    monkeypatch.setattr(web_server, "_server", lambda app, host, port: Server())
+    app = web.create_app()
+    web_server.run(app, host="0.0.0.0", port=8123, say=said.append)
+    assert said[0] == web_server.exposure_warning("0.0.0.0", 8123) and "ran" in said
+    assert not app.state.uploads.root.exists()

@@ -139,7 +139,7 @@ def check_shown(page, result, cli_doc, tmp_path):
     saved = tmp_path / "page.json"
     download.value.save_as(str(saved))
     assert without_time(json.loads(saved.read_text())) == without_time(cli_doc)
-    assert page.locator("#psd .main-svg").count() > 0  # the figure is drawn
+    page.wait_for_selector("#psd .main-svg")  # the figure follows once Plotly has run
 
 
 def check_closed_tab(app, job_id, fresh, url):

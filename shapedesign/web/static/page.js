@@ -103,13 +103,9 @@ async function tune() {
   if (gen !== state.generation) return;
   if (job.state === "error") { setStatus(job.error, "error"); return; }
   state.tuneJob = job.id;
-  try {
-    await show(job.result, `/api/jobs/${job.id}/json`);
-  } catch (e) {
-    setStatus(e.message, "error");
-    return;
-  }
-  if (gen !== state.generation) return;
+  // The numbers first; the figure follows once Plotly has run (a first visit's few seconds).
+  const drawn = show(job.result, `/api/jobs/${job.id}/json`);
+  drawn.catch((e) => setStatus(e.message, "error"));
   $("tradeoff-start").disabled = false;
   const r = job.result.result;
   const head = `${state.sourceName}, ${r.firmware}, axis ${r.axis}: `;
@@ -175,14 +171,14 @@ async function showFigure(payload) {
   await Plotly.react($("psd"), traces, layout, { responsive: true, displaylogo: false });
 }
 
-async function show(payload, downloadUrl) {
+function show(payload, downloadUrl) {
   const r = payload.result;
   showTable(r);
   $("config").textContent = (r.config || "").replace(/\s+$/, "");
   $("copy").disabled = !r.config;
   $("download").href = downloadUrl;
   $("download").classList.remove("disabled");
-  await showFigure(payload);
+  return showFigure(payload);
 }
 
 async function upload(file) {
@@ -262,15 +258,17 @@ async function showTradeoff(job) {
 }
 
 async function pickPoint(index) {
+  // The point's shaper, candidates, config and JSON: a tune of its own at that bound.
   const job = state.tradeoff;
   if (!job) return;
   const p = job.result.points[index];
   $("tradeoff-point").value = String(index);
-  await show(p.payload, `/api/jobs/${job.id}/json?point=${index}`);
+  const drawn = show(p.payload, `/api/jobs/${job.id}/json?point=${index}`);
   const r = p.payload.result;
   setStatus(`${state.sourceName}, ${r.firmware}: the point at smoothing <= ${p.bound.toFixed(4)} mm: ` +
     (r.success ? `vibrations ${(100 * r.vibrations).toFixed(3)} %, smoothing ${r.smoothing.toFixed(4)} mm`
       : `failed: ${r.message}`), r.success ? "done" : "failed");
+  await drawn;
 }
 
 async function copyConfig() {
