@@ -30,16 +30,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "problems" / "data"
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+
+
+from shapedesign.web.browser import CHROMIUM_FLAGS, chromium_path  # noqa: E402
 
 
 def call(url, body=None, json_body=None):
@@ -84,9 +77,14 @@ def differences(a: dict, b: dict) -> list[str]:
     return [k for k in keys if k != "solve_time" and a.get(k) != b.get(k)]
 
 
+def launch(pw):
+    """Debian's headless Chromium, with the flags that work here."""
+    return pw.chromium.launch(executable_path=str(chromium_path()), args=list(CHROMIUM_FLAGS))
+
+
 def load_times(pw, url, repeats: int):
     """Median seconds: baseline file, page ready and Plotly ready, first and repeat visits."""
-    browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=FLAGS)
+    browser = launch(pw)
     rows = {k: [] for k in ("base", "ready1", "plotly1", "ready2", "plotly2")}
     try:
         for _ in range(repeats):
@@ -110,7 +108,7 @@ def load_times(pw, url, repeats: int):
 
 def browser_tune(pw, url, path: Path, firmware: str) -> float:
     """Seconds from choosing the file in the page to the result shown."""
-    browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=FLAGS)
+    browser = launch(pw)
     try:
         page = browser.new_page()
         page.goto(url)

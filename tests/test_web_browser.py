@@ -24,19 +24,10 @@ from typer.testing import CliRunner
 
 from shapedesign.cli import app as cli_app
 from shapedesign.web import create_app, serving
+from shapedesign.web.browser import CHROMIUM_FLAGS, chromium_path
 
 DATA = Path(__file__).resolve().parent.parent / "problems" / "data"
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-LAUNCH_FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+LAUNCH_FLAGS = list(CHROMIUM_FLAGS)
 FIRMWARE = "kalico-bleeding-edge"  # a release that loads the designed impulse list
 runner = CliRunner()
 SETTLED = "[data-testid=status].done, [data-testid=status].failed, [data-testid=status].error"
@@ -44,16 +35,17 @@ SETTLED = "[data-testid=status].done, [data-testid=status].failed, [data-testid=
 
 def chromium():
     """Debian's Chromium, or a failure saying how to install it (never a skip)."""
-    if not Path(CHROMIUM).is_file():
+    executable = chromium_path()
+    if executable is None:
         pytest.fail(
-            f"no Chromium at {CHROMIUM}: the browser test needs Debian's packages, "
-            "`apt-get install -y chromium chromium-driver` (README, Tests)"
+            "no chromium on PATH nor at /usr/bin/chromium: the browser test needs Debian's "
+            "packages, `apt-get install -y chromium chromium-driver` (README, Tests)"
         )
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
         pytest.fail("playwright is missing: pip install -e '.[dev]'")
-    return sync_playwright, CHROMIUM
+    return sync_playwright, str(executable)
 
 
 def cli_tune(folder: Path, name: str, firmware: str, out: Path):

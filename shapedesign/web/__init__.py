@@ -10,6 +10,7 @@ from the installed ``plotly`` package, so the page needs no network (``pip insta
 * :mod:`.work` — the computation: :func:`~.work.tune_payload` is ``shapedesign tune --json``;
 * :mod:`.jobs` — uploads in a temporary folder, tunes on worker threads, found by id;
 * :mod:`.app` — the routes; :mod:`.server` — running it (loopback unless asked otherwise).
+* :mod:`.browser` — Debian's headless Chromium and its flags, to drive the page from scripts.
 """
 
 from __future__ import annotations
