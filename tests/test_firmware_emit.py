@@ -117,7 +117,9 @@ def test_rrf_two_impulse_shapers_use_a_line_the_parser_accepts(target):
     zv = library.zv(40.0, 0.1)
     text, executed = round_trip(zv, target)
     h = text.split(" H", 1)[1].split()[0]
-    assert len(h.split(":")) == 2  # one H and one T would be rejected: a zero impulse is added
+    # 3.6 pads one T to four slots and rejects one H with it: a zero impulse is added there;
+    # 3.5.3 repeats a single T for every H, so one H and one T load.
+    assert len(h.split(":")) == (2 if target == "rrf-3.6" else 1)
     assert executed.n_impulses == 2
 
 
@@ -203,3 +205,21 @@ def test_readme_printer_section_says_what_the_code_gives():
             v = float(sd.residual_vibration(text, f, 0.1))
             percent = float(re.search(r"([\d.]+) %", claim).group(1))
             assert round(100 * v, 1) == pytest.approx(percent, abs=0.05 if percent < 10 else 0.5)
+
+
+def test_two_axes_are_written_as_the_firmware_runs_them_together():
+    zvd, mzv = library.zvd(40.0, 0.1), library.mzv(50.0, 0.1)
+    text = firmware.emit_axes({"x": zvd, "y": mzv}, "klipper")
+    assert text.count("[input_shaper]") == 1
+    assert firmware.parse(text, "klipper", "x").isclose(zvd, atol=1e-12)
+    assert firmware.parse(text, "klipper", "y").isclose(mzv, atol=1e-12)
+    # Marlin FTM V2: C sets the type of both axes, so MZV on X and ZVD on Y cannot be had.
+    x = firmware.named("marlin-ft", "mzv", 37.5, 0.1)
+    y = firmware.named("marlin-ft", "zvd", 50.0, 0.1)
+    with pytest.raises(FirmwareLimitError, match="axis x: .* read together"):
+        firmware.emit_axes({"x": x, "y": y}, "marlin-ft")
+    same = firmware.named("marlin-ft", "mzv", 50.0, 0.05)
+    text = firmware.emit_axes({"x": x, "y": same}, "marlin-ft")
+    assert firmware.parse(text, "marlin-ft", "y").isclose(same, atol=1e-9)
+    with pytest.raises(FirmwareLimitError, match="one setting serves several axes"):
+        firmware.emit_axes({"x": zvd, "y": library.zvd(45.0, 0.1)}, "rrf-3.6")

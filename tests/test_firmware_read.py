@@ -119,9 +119,26 @@ def test_m593_named_state_and_rejections(target):
     two = firmware.parse('M593 P"ei3" F30\nM593 S0.05 ; damping only', target)
     assert two.isclose(firmware.named(target, "ei3", 30.0, 0.05), atol=1e-14)
     assert firmware.parse('M593 P"none"', target) == Shaper([1.0], [0.0])
-    # Two impulses: one H value and one T value; the single T is padded to four and rejected.
-    with pytest.raises(FirmwareConfigError, match="(Number of delays|Too few durations)"):
-        firmware.parse('M593 P"custom" H0.5 T0.0125', target)
+    # Two impulses: one H value and one T value. 3.6 pads the single T to four slots and
+    # rejects the line; 3.5.3 repeats it for every H.
+    if target == "rrf-3.6":
+        with pytest.raises(FirmwareConfigError, match="Number of delays"):
+            firmware.parse('M593 P"custom" H0.5 T0.0125', target)
+    else:
+        two = firmware.parse('M593 P"custom" H0.5 T0.0125', target)
+        assert two.isclose(Shaper([0.5, 0.5], [0.0, 0.0125]), atol=1e-15)
+        three = firmware.parse('M593 P"custom" H0.25:0.75 T0.01', target)
+        assert three.isclose(Shaper([0.25, 0.5, 0.25], [0.0, 0.01, 0.02]), atol=1e-15)
+    # RRF lower-cases the type and drops '-', '_' and spaces; H/T need F, S or P on the line.
+    assert firmware.parse('M593 P"EI-3" F30', target).isclose(
+        firmware.parse('M593 P"ei3" F30', target), atol=0
+    )
+    ignored = firmware.parse('M593 P"custom" H0.5:0.3 T0.01:0.02\nM593 H0.1:0.1', target)
+    assert ignored.isclose(firmware.parse('M593 P"custom" H0.5:0.3 T0.01:0.02', target), atol=0)
+    # Power-on damping: 0.1 on 3.5.3, 0.05 on 3.6.
+    default = firmware.parse('M593 P"zvd" F40', target)
+    s_default = 0.05 if target == "rrf-3.6" else 0.1
+    assert default.isclose(firmware.parse(f'M593 P"zvd" F40 S{s_default}', target), atol=0)
     with pytest.raises(FirmwareConfigError, match="array too long"):
         firmware.parse('M593 P"custom" H0.1:0.1:0.1:0.1:0.1 T0.01:0.02:0.03:0.04:0.05', target)
     with pytest.raises(FirmwareConfigError, match="Unknown input shaper type 'zv'"):
@@ -149,8 +166,13 @@ def test_marlin_m493_lines():
     both = "M493 S1 C8 A37.5 I0.15"  # no X/Y flag: both axes
     y = firmware.parse(both, "marlin-ft", axis="y")
     assert y.isclose(firmware.named("marlin-ft", "mzv", 37.5, 0.15), atol=1e-14)
+    # FTM V2: C sets the type of every shaped axis; A, I, Q only the flagged ones.
     other = firmware.parse("M493 S1 Y C1 A40 I0.1", "marlin-ft", axis="x")
-    assert other == Shaper([1.0], [0.0])  # only Y was set: X is not shaped
+    assert other.isclose(firmware.named("marlin-ft", "zv", 37.0, 0.1), atol=1e-14)  # X's A, I
+    two = "M493 S1 X C8 A40 I0.1 ; MZV meant for X\nM493 S1 Y C2 A50 I0.05 ; ZVD for Y"
+    x, y = (firmware.parse(two, "marlin-ft", axis=a) for a in "xy")
+    assert x.isclose(firmware.named("marlin-ft", "zvd", 40.0, 0.1), atol=1e-14)  # not MZV
+    assert y.isclose(firmware.named("marlin-ft", "zvd", 50.0, 0.05), atol=1e-14)
     ei = firmware.parse("M493 X C5 A50 I0.1 Q0.1", "marlin-ft")
     assert ei.isclose(firmware.named("marlin-ft", "ei", 50.0, 0.1, vtol=0.1), atol=1e-14)
     for line, message in (("M493 C9", "ompensator"), ("M493 C2 A600", "Base Frequency"),

@@ -28,6 +28,7 @@ from .base import (
     NamedForm,
     NamedType,
     Target,
+    mismatch,
 )
 from .kalico import Kalico, KalicoBleedingEdge
 from .klipper import Klipper, Klipper013
@@ -37,6 +38,7 @@ from .rrf36 import RRF36
 
 __all__ = [
     "emit",
+    "emit_axes",
     "parse",
     "named",
     "carriers",
@@ -150,6 +152,61 @@ def emit(shaper: Shaper, target: str | Target, axis: str = "x") -> str:
     """
     t = get_target(target)
     return t.emit(shaper, axis, carriers=lambda s: carriers(s, exclude=t.name))
+
+
+def emit_axes(shapers: Mapping[str, Shaper], target: str | Target) -> str:
+    """Config text for several axes at once, verified per axis as the firmware runs it all.
+
+    Each axis's text is :func:`emit`'s; the joined text is then read back for every axis, and
+    each executed shaper compared with its own (amplitudes, times and residual vibration as in
+    :func:`emit`). Where the firmware runs one setting for several axes — RepRapFirmware's one
+    shaper, Marlin FTM V2's ``C`` that sets the type of every shaped axis — different shapers
+    are refused rather than written to run as something else.
+
+    Parameters
+    ----------
+    shapers : mapping of str to Shaper
+        Axis (``x``, ``y``) -> the shaper meant for it.
+    target : str or Target
+        The firmware (:func:`get_target`).
+
+    Returns
+    -------
+    str
+        The lines for every axis (one ``[input_shaper]`` section on Klipper and Kalico).
+
+    Raises
+    ------
+    FirmwareLimitError
+        An axis's shaper cannot be carried, or runs differently once the other axes' lines
+        are read too (the message names the axis and what it would run).
+    """
+    t = get_target(target)
+    texts = [
+        t.emit(s, axis, carriers=lambda x: carriers(x, exclude=t.name))
+        for axis, s in shapers.items()
+    ]
+    lines, seen = [], set()
+    for line in "".join(texts).splitlines(keepends=True):
+        if line.strip() == "[input_shaper]" and line in seen:
+            continue
+        seen.add(line)
+        lines.append(line)
+    text = "".join(lines)
+    for axis, shaper in shapers.items():
+        executed = t.read(text, axis)
+        wrong = mismatch(executed, shaper, AMPLITUDE_TOLERANCE, t.time_tolerance(shaper))
+        if wrong:
+            raise FirmwareLimitError(
+                t.name,
+                [
+                    f"axis {axis}: {wrong} once the lines for {', '.join(shapers)} are read "
+                    f"together ({t.name} runs {executed.name or 'a'} shaper there: one setting "
+                    "serves several axes)"
+                ],
+                [],
+            )
+    return text
 
 
 def parse(text: str, target: str | Target, axis: str | None = None) -> Shaper:

@@ -4,12 +4,15 @@ Read from ``src/Movement/AxisShaper.cpp`` of Duet3D/RepRapFirmware (3.5 and 3.6 
 ``M593`` documentation, restated in our words:
 
 - ``M593 [P"type"] [Fhz] [Sdamping] [H..] [T..]`` changes the one shaper RRF applies to all
-  axes; parameters not given keep their value (power-on: no shaping, F = 40 Hz, S = 0.1). A line
+  axes; parameters not given keep their value (power-on: no shaping, F = 40 Hz, S = 0.1 on
+  3.5.3 and 0.05 on 3.6). The type name is lower-cased and ``-``, ``_`` and spaces are removed
+  (``P"ei-3"`` is ``ei3``); ``H`` and ``T`` are applied only on a line that also has ``F``,
+  ``S`` or ``P``. A line
   with F or S but no P while the type is ``none`` selects ``zvd``. F must be in
   ``[StepClockRate / (2 * 65535), 1000]`` Hz and S in ``[0, 0.99]``.
 - ``H`` and ``T`` are ``:``-separated lists of at most four values ("array too long" beyond);
-  ``T`` given as a single value is padded to four, ``H`` never is, and both must have the same
-  count after that.
+  ``T`` given as a single value is repeated for every ``H`` on 3.5.3 and padded to all four
+  slots on 3.6 (``H`` never is), and both must have the same count after that.
 - The step clock of every Duet 3 board is 48 MHz / 64 = 750 kHz (``src/RepRapFirmware.h``:
   "All Duet 3 boards use a common step clock rate of 750kHz"); Duet 2 uses 937.5 kHz. The model
   follows Duet 3.
@@ -62,7 +65,9 @@ def float_array(text: str, letter: str, pad: bool) -> np.ndarray:
     return values
 
 
-def custom_t(state: dict, count: int, rejection: str, what: str) -> np.ndarray | None:
+def custom_t(
+    state: dict, count: int, rejection: str, what: str, repeat: bool = False
+) -> np.ndarray | None:
     """The ``T`` values of a custom line as RRF reads them (``None`` when the line has none).
 
     Parameters
@@ -75,6 +80,9 @@ def custom_t(state: dict, count: int, rejection: str, what: str) -> np.ndarray |
         The release's own message for a count mismatch.
     what : str
         What the values are in that release (``intervals``, ``delays``), for the messages.
+    repeat : bool
+        A single ``T`` value is repeated for every ``H`` (3.5.3) instead of padded to all
+        four slots (3.6).
 
     Returns
     -------
@@ -88,7 +96,9 @@ def custom_t(state: dict, count: int, rejection: str, what: str) -> np.ndarray |
     """
     if state["T"] is None:
         return None
-    values = float_array(state["T"], "T", pad=True)
+    values = float_array(state["T"], "T", pad=not repeat)
+    if repeat and values.size == 1:
+        values = np.full(count, values[0])
     if values.size != count:
         raise FirmwareConfigError(
             f"{rejection} (H has {count}, T has {values.size} after padding a single value)"
@@ -98,11 +108,17 @@ def custom_t(state: dict, count: int, rejection: str, what: str) -> np.ndarray |
     return values
 
 
-def m593_state(text: str) -> dict:
+def type_name(text: str) -> str:
+    """A ``P"..."`` type as RRF matches it: lower-cased, ``-``, ``_`` and spaces removed."""
+    return re.sub(r"[-_ ]", "", text).lower()
+
+
+def m593_state(text: str, default_damping: float = DEFAULT_DAMPING) -> dict:
     """The shaping state after the ``M593`` lines of ``text`` run from power-on.
 
     Returns ``{"type", "F", "S", "H", "T"}`` (``H``/``T`` the raw strings of the last custom
-    line, or ``None``).
+    line, or ``None``). ``default_damping`` is the power-on ``S`` (0.1 on 3.5.3, 0.05 on 3.6).
+    ``H`` and ``T`` are taken only from a line that also has ``F``, ``S`` or ``P``.
 
     Raises
     ------
@@ -112,7 +128,7 @@ def m593_state(text: str) -> dict:
     lines = [ln for ln in strip_comments(text, ";") if re.match(r"M593\b", ln, re.I)]
     if not lines:
         raise FirmwareConfigError("no M593 line found")
-    state = {"type": "none", "F": DEFAULT_FREQUENCY, "S": DEFAULT_DAMPING, "H": None, "T": None}
+    state = {"type": "none", "F": DEFAULT_FREQUENCY, "S": default_damping, "H": None, "T": None}
     for line in lines:
         ptype = re.search(r"\bP\s*\"([^\"]*)\"", line, re.I)
         rest = re.sub(r"\"[^\"]*\"", "", line[4:])  # words outside the quoted type name
@@ -132,13 +148,13 @@ def m593_state(text: str) -> dict:
                     )
                 state[letter], seen = value, True
         if ptype is not None:
-            kind = ptype.group(1).strip().lower()
+            kind = type_name(ptype.group(1))
             if kind not in (*NAMED, "none", "custom"):
                 raise FirmwareConfigError(f"Unknown input shaper type '{ptype.group(1)}'")
             state["type"] = kind
         elif seen and state["type"] == "none":
             state["type"] = "zvd"
-        if state["type"] == "custom" and (ptype is not None or "H" in words or "T" in words):
+        if state["type"] == "custom" and (ptype is not None or seen):
             if "H" not in words:
                 raise FirmwareConfigError('M593 P"custom" needs an H parameter')
             state["H"], state["T"] = words["H"], words.get("T")

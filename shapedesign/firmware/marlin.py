@@ -3,9 +3,11 @@
 Model of Marlin bugfix-2.1.x (2025, "FTM V2": ``Marlin/src/gcode/feature/ft_motion/M493.cpp``,
 ``Marlin/src/module/ft_motion/shaping.cpp``), restated in our words:
 
-- ``M493 [S1] [X] [Y] C<mode> A<Hz> I<zeta> Q<vtol>``: ``C`` the shaper of the flagged axes
-  (X and Y when neither is flagged): 0 none, 1 ZV, 2 ZVD, 3 ZVDD, 4 ZVDDD, 5 EI, 6 2HEI, 7 3HEI,
-  8 MZV; ``A`` the frequency (Hz, from ``FTM_MIN_SHAPE_FREQ`` = 20 to ``FTM_FS / 2``); ``I`` the
+- ``M493 [S1] [X] [Y] C<mode> A<Hz> I<zeta> Q<vtol>``: ``C`` the shaper type of **every**
+  shaped axis whatever the X/Y flags on the line (FTM V2: X and Y cannot run different types):
+  0 none, 1 ZV, 2 ZVD, 3 ZVDD, 4 ZVDDD, 5 EI, 6 2HEI, 7 3HEI, 8 MZV; ``A``, ``I`` and ``Q``
+  apply to the flagged axes (X and Y when neither is flagged); ``A`` the frequency (Hz, from
+  ``FTM_MIN_SHAPE_FREQ`` = 20 to ``FTM_FS / 2``); ``I`` the
   damping ratio (0.01 to 1); ``Q`` the vibration tolerance of the EI types (0 to 1). Power-on
   defaults: ``FTM_SHAPING_ZETA`` 0.1, ``FTM_SHAPING_V_TOL`` 0.05, ``FTM_SHAPING_DEFAULT_FREQ``
   37 Hz. There is no custom impulse list.
@@ -109,7 +111,7 @@ class MarlinFT(Target):
         self.clock = 1.0 / self.trajectory_rate
         self.named_types = _types(self.trajectory_rate)
         self.release = (
-            "Marlin bugfix-2.1.x 2025 FT_MOTION (M493.cpp, ft_motion/shaping.cpp), "
+            "Marlin FT_MOTION FTM V2 (bugfix-2.1.x 2025, M493.cpp, ft_motion/shaping.cpp), "
             f"FTM_FS = {self.trajectory_rate:g} Hz"
         )
 
@@ -118,7 +120,7 @@ class MarlinFT(Target):
         return (
             f"M493 S1 {axis.upper()} C{form.type.code} A{number(form.frequency)} "
             f"I{number(form.damping_ratio)}{q} ; {self.name}: Marlin's own "
-            f"{form.type.name.upper()} on {axis.upper()}\n"
+            f"{form.type.name.upper()} on {axis.upper()} (C sets the type of X and Y alike)\n"
         )
 
     def read(self, text: str, axis: str | None = None) -> Shaper:
@@ -128,8 +130,9 @@ class MarlinFT(Target):
         ----------
         text : str
             G-code; the ``M493`` lines run in order from the power-on state (no shaper,
-            ``A`` 37 Hz, ``I`` 0.1, ``Q`` 0.05), ``;`` starts a comment. A line flagging
-            axes (``X``, ``Y``) changes only those.
+            ``A`` 37 Hz, ``I`` 0.1, ``Q`` 0.05), ``;`` starts a comment. ``C`` sets the
+            type of every shaped axis; ``A``, ``I``, ``Q`` change only the flagged axes (``X``,
+            ``Y``; both when none is flagged).
         axis : str, optional
             ``x`` or ``y`` (default ``x``).
 
@@ -164,8 +167,7 @@ class MarlinFT(Target):
     def _apply(self, line: str, axis: str, state: dict) -> None:
         words = dict((k.upper(), v) for k, v in re.findall(r"([A-Za-z])\s*([-+0-9.eE]*)", line[4:]))
         flagged = {a for a in "XYZE" if a in words}
-        if flagged and axis.upper() not in flagged:
-            return
+        mine = not flagged or axis.upper() in flagged  # C applies to every shaped axis
         if "C" in words:
             code = _value(words, "C", line)
             if code not in (0, *MODES) or code != int(code):
@@ -174,7 +176,7 @@ class MarlinFT(Target):
         checks = (("A", FTM_MIN_SHAPE_FREQ, self.trajectory_rate / 2, "Base Frequency"),
                   ("I", 0.01, 1.0, "Zeta"), ("Q", 0.0, 1.0, "Vibration Tolerance"))  # fmt: skip
         for letter, lo, hi, what in checks:
-            if letter in words:
+            if letter in words and mine:
                 value = _value(words, letter, line)
                 if not lo <= value <= hi:
                     raise FirmwareConfigError(

@@ -1,12 +1,13 @@
-"""RepRapFirmware 3.5 (and 3.3-3.4): ``M593`` with running sums and intervals.
+"""RepRapFirmware 3.5.3: ``M593`` with running sums and intervals.
 
-Model of ``src/Movement/AxisShaper.cpp`` of RRF 3.5 (shared facts in :mod:`._m593`):
+Model of ``src/Movement/AxisShaper.cpp`` of RRF 3.5.3 (shared facts in :mod:`._m593`); power-on
+``S`` is 0.1:
 
 - ``P"custom"``: ``H`` = the running sums of the amplitudes for every impulse but the last
   (the last sum is 1), ``T`` = the intervals between consecutive impulses in seconds, kept as
   (unrounded) step-clock counts. Without ``T`` every interval is half the damped period of F. A
-  single ``T`` value is padded to four, so one ``H`` with one ``T`` is rejected ("Too few
-  durations given"); the writer adds a zero-amplitude impulse halfway instead.
+  single ``T`` value is repeated for every ``H`` (so ``H0.2:0.6 T0.01`` spaces three impulses
+  10 ms apart, and one ``H`` with one ``T`` is a two-impulse shaper).
 - RRF 3.5 plans each shaped acceleration as segments accelerating at ``H_i`` times the
   acceleration; its planner assumes ``0 <= H_i <= 1``, so running sums outside [0, 1] (shapers
   whose partial sums leave the actuator range) are not written.
@@ -41,7 +42,9 @@ class RRF35(RRF36):
     """RepRapFirmware 3.5 (Duet 3): named types and custom running-sum lists of ≤ 5 impulses."""
 
     name = "rrf-3.5"
-    release = "RepRapFirmware 3.5 (src/Movement/AxisShaper.cpp), Duet 3 step clock 750 kHz"
+    release = "RepRapFirmware 3.5.3, Duet 3 step clock 750 kHz"
+    default_damping = 0.1
+    repeat_single_t = True
     named_types = MappingProxyType(m.named_types(_build))
 
     def check_custom(self, shaper: Shaper) -> list[str]:
@@ -70,9 +73,6 @@ class RRF35(RRF36):
         if shaper.n_impulses == 1:
             return f'M593 P"none" ; {self.name}: a single impulse, no shaping\n'
         sums, times = shaper.partial_sums, shaper.times
-        if shaper.n_impulses == 2:  # one H and one T would be padded and rejected
-            sums = np.array([sums[0], sums[0], sums[1]])
-            times = np.array([0.0, 0.5 * times[1], times[1]])
         h = ":".join(number(x) for x in sums[:-1])
         t = ":".join(number(x) for x in np.diff(times))
         return (
@@ -105,7 +105,9 @@ class RRF35(RRF36):
         """
         f, z = state["F"], state["S"]
         sums = m.float_array(state["H"], "H", pad=False)
-        intervals = m.custom_t(state, sums.size, "Too few durations given", "intervals")
+        intervals = m.custom_t(
+            state, sums.size, "Too few durations given", "intervals", repeat=self.repeat_single_t
+        )
         if intervals is None:
             intervals = np.full(sums.size, 0.5 / (f * np.sqrt(1.0 - z * z)))
         amps = np.diff(np.concatenate([[0.0], sums, [1.0]]))

@@ -1,6 +1,7 @@
-"""RepRapFirmware 3.6: ``M593`` with individual amplitudes and delays from the first impulse.
+"""RepRapFirmware 3.6-dev 8875b7ec (2024-10-24): ``M593`` with amplitudes and delays.
 
-Model of ``src/Movement/AxisShaper.cpp`` of RRF 3.6 (shared facts in :mod:`._m593`):
+Model of ``src/Movement/AxisShaper.cpp`` of RRF 3.6-dev 8875b7ec (shared facts in
+:mod:`._m593`); power-on ``S`` is 0.05:
 
 - ``P"custom"``: ``H`` = the amplitudes of impulses 1..N-1 (the last is ``1 - sum(H)``), ``T`` =
   each impulse's delay from the first in seconds, converted with ``lrintf(T * StepClockRate)``.
@@ -53,7 +54,11 @@ class RRF36(Target):
     """RepRapFirmware 3.6 (Duet 3, 750 kHz step clock): named types and custom lists of ≤ 5."""
 
     name = "rrf-3.6"
-    release = "RepRapFirmware 3.6 (src/Movement/AxisShaper.cpp), Duet 3 step clock 750 kHz"
+    release = "RepRapFirmware 3.6-dev 8875b7ec (2024-10-24), Duet 3 step clock 750 kHz"
+    #: Power-on ``S`` of this release.
+    default_damping = 0.05
+    #: Whether a single ``T`` value is repeated for every ``H`` (3.5.3) rather than padded.
+    repeat_single_t = False
     suffix = ".g"
     axes = ("x", "y", "z", "all")
     named_types = MappingProxyType(m.named_types(_build))
@@ -88,7 +93,7 @@ class RRF36(Target):
         ----------
         text : str
             G-code; the ``M593`` lines run in order from power-on (no shaping, F = 40 Hz,
-            S = 0.1), ``;`` starts a comment.
+            S = :attr:`default_damping`), ``;`` starts a comment.
         axis : str, optional
             Not used: RepRapFirmware applies one shaper to every axis.
 
@@ -103,7 +108,7 @@ class RRF36(Target):
         FirmwareConfigError
             What ``M593`` rejects (:func:`._m593.m593_state`, :meth:`read_custom`).
         """
-        state = m.m593_state(text)
+        state = m.m593_state(text, self.default_damping)
         kind, f, z = state["type"], state["F"], state["S"]
         if kind == "none":
             return Shaper([1.0], [0.0], name="none")
