@@ -283,3 +283,47 @@ def test_another_host_is_warned_about_before_serving(monkeypatch):
     web_server.run(app, host="0.0.0.0", port=8123, say=said.append)
     assert said[0] == web_server.exposure_warning("0.0.0.0", 8123) and "ran" in said
     assert not app.state.uploads.root.exists()
+
+
+def test_the_tradeoff_is_the_tune_at_each_bound(page, tmp_path, monkeypatch):
+    url, _ = page
+    source = {"source": "shipped:ender3_y.csv", "firmware": "marlin-ft", "axis": "y"}
+    _, body = call(url + "api/tune", source)
+    base = poll(url, body["job"])
+    assert base["state"] == "done", base["error"]
+    status, body = call(url + "api/tradeoff", {"base": base["id"], "factors": [1.0, 0.6]})
+    assert status == 400 and "increasing multiples" in body["detail"]
+    factors = [0.6, 1.0]  # two bounds (the page's default has six), the tune's own reused
+    _, body = call(url + "api/tradeoff", {"base": base["id"], "factors": factors})
+    curve = poll(url, body["job"])
+    assert curve["state"] == "done", curve["error"]
+    points = curve["result"]["points"]
+    centre = base["result"]["result"]["max_smoothing"]
+    assert [p["bound"] for p in points] == [centre * f for f in factors]
+    assert points[1]["payload"] == base["result"]
+    for p in points:
+        doc = p["payload"]["result"]
+        assert (doc["firmware"], doc["axis"], doc["max_smoothing"]) == (
+            "marlin-ft",
+            "y",
+            p["bound"],
+        )
+        assert p["vibrations"] == doc["vibrations"] and p["success"] == doc["success"]
+        if doc["success"]:
+            assert doc["smoothing"] <= p["bound"] * (1 + 1e-9)
+    # One point against the command line at the same bound, to the last digit.
+    low = points[0]
+    monkeypatch.chdir(DATA)
+    out = tmp_path / "low.json"
+    args = ["tune", "ender3_y.csv", "--firmware", "marlin-ft", "--axis", "y"]
+    result = runner.invoke(
+        cli_app, [*args, "--max-smoothing", repr(low["bound"]), "--json", str(out)]
+    )
+    assert result.exit_code in (0, 1), result.output
+    cli = json.loads(out.read_text())
+    page_doc = low["payload"]["result"]
+    assert {k: v for k, v in cli.items() if k != "solve_time"} == {
+        k: v for k, v in page_doc.items() if k != "solve_time"
+    }
+    _, downloaded = call(f"{url}api/jobs/{curve['id']}/json?point=0")
+    assert downloaded == page_doc

@@ -25,8 +25,10 @@ from starlette.concurrency import run_in_threadpool
 from .jobs import MAX_UPLOAD_BYTES, JobStore, Uploads
 from .work import (
     TRADEOFF_FACTORS,
+    PageInputError,
     firmware_choices,
     measurement_choices,
+    tradeoff_bounds,
     tradeoff_payload,
     tune_payload,
 )
@@ -82,9 +84,13 @@ class TradeoffRequest(BaseModel):
     ----------
     base : str
         The tune job's id; the curve uses its measurement, release, axis and scv.
+    factors : list of float
+        The bounds as multiples of the tune's (default
+        :data:`~shapedesign.web.work.TRADEOFF_FACTORS`).
     """
 
     base: str
+    factors: list[float] = list(TRADEOFF_FACTORS)
 
 
 def _json_download(payload: dict, name: str) -> Response:
@@ -181,13 +187,19 @@ def create_app(
         if base is None or base.kind != "tune" or base.state != "done":
             raise HTTPException(409, "error: tune first; the trade-off starts from that tune")
 
+        centre = float(base.result["result"]["max_smoothing"])
+        try:
+            tradeoff_bounds(centre, req.factors)
+        except PageInputError as exc:
+            raise HTTPException(400, str(exc)) from None
+
         def work(job):
             def say(text, done, total):
                 job.progress, job.done, job.total = text, done, total
 
-            return tradeoff_payload(base.result, base.inputs, say)
+            return tradeoff_payload(base.result, base.inputs, say, req.factors)
 
-        total = len(TRADEOFF_FACTORS)
+        total = len(req.factors)
         return {"job": jobs.submit("tradeoff", work, total=total, inputs=base.inputs).id}
 
     _routes_jobs(app, jobs)

@@ -146,20 +146,35 @@ def tune_payload(
     }
 
 
-def tradeoff_bounds(bound: float) -> list[float]:
+def tradeoff_bounds(bound: float, factors=TRADEOFF_FACTORS) -> list[float]:
     """The smoothing bounds of the trade-off curve around ``bound``, mm, ascending.
 
     Parameters
     ----------
     bound : float
         The tune's bound (the calibration pick's smoothing by default), mm (> 0).
+    factors : sequence of float
+        Multiples of ``bound``: increasing, > 0, 1 among them, at most 12.
     """
     if not (np.isfinite(bound) and bound > 0):
         raise PageInputError(f"error: max_smoothing: expected a smoothing > 0 mm, got {bound!r}")
-    return [float(bound) * f for f in TRADEOFF_FACTORS]
+    f = np.asarray(factors, dtype=float)
+    if not (
+        f.ndim == 1
+        and 1 <= f.size <= 12
+        and np.all(np.isfinite(f))
+        and np.all(f > 0)
+        and np.all(np.diff(f) > 0)
+        and 1.0 in f
+    ):
+        raise PageInputError(
+            f"error: factors: expected 1 to 12 increasing multiples > 0 of the bound, 1 among "
+            f"them, got {list(factors)!r}"
+        )
+    return [float(bound) * float(x) for x in f]
 
 
-def tradeoff_payload(base: dict, inputs: dict, progress=None) -> dict:
+def tradeoff_payload(base: dict, inputs: dict, progress=None, factors=TRADEOFF_FACTORS) -> dict:
     """The best loadable shaper's vibrations against its smoothing bound, tuned at each bound.
 
     Parameters
@@ -172,19 +187,21 @@ def tradeoff_payload(base: dict, inputs: dict, progress=None) -> dict:
         (``path``, ``firmware``, ``axis``, ``scv``, ``display_name``).
     progress : callable, optional
         Called as ``progress(text, done, total)`` before each bound and at each stage.
+    factors : sequence of float
+        The bounds as multiples of the base tune's (:func:`tradeoff_bounds`).
 
     Returns
     -------
     dict
-        ``{"points": [...]}``, one per bound in ascending order: ``factor`` (of
-        :data:`TRADEOFF_FACTORS`), ``bound`` (mm), the best
+        ``{"points": [...]}``, one per bound in ascending order: ``factor`` (of ``factors``),
+        ``bound`` (mm), the best
         shaper's ``vibrations``, ``smoothing`` and ``success``, and the bound's whole
         :func:`tune_payload` under ``payload``.
     """
     centre = float(base["result"]["max_smoothing"])
-    bounds = tradeoff_bounds(centre)
+    bounds = tradeoff_bounds(centre, factors)
     points = []
-    for i, (factor, bound) in enumerate(zip(TRADEOFF_FACTORS, bounds, strict=True)):
+    for i, (factor, bound) in enumerate(zip(factors, bounds, strict=True)):
         head = f"bound {i + 1}/{len(bounds)}: smoothing <= {bound:.4f} mm"
         say = None
         if progress is not None:
