@@ -39,11 +39,14 @@ def _spectrum(name):
 
 
 SPECTRA = {name: _spectrum(name) for name in FILES}
+# Kalico main's numbers equal Klipper v0.13.0's on every file and run (the conformance data's
+# cross_release_identical); its default runs are checked, the -s 0.1 runs once for v0.13.0.
 CASES = [
     (release, name, run)
     for release in TARGET
     for name in FILES
     for run in RELEASES[release]["files"][f"{name}.csv"]
+    if release != "kalico-main" or run == "default"
 ]
 
 

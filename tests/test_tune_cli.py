@@ -21,6 +21,7 @@ def test_tune_writes_table_config_json_and_plot(tmp_path):
     result = runner.invoke(app, [*args, "--json", str(out), "--plot", str(png)])
     assert result.exit_code == 0, result.output
     assert "M593" in result.output and "designed" in result.output
+    assert max(len(line) for line in result.output.splitlines()[:14]) <= 80  # the table
     data = json.loads(out.read_text())
     for key in ("shaper", "vibrations", "smoothing", "max_accel", "firmware", "config"):
         assert key in data
@@ -40,6 +41,27 @@ def test_unreachable_smoothing_is_exit_1_with_the_reason(tmp_path):
     assert result.exit_code == 1
     data = json.loads(out.read_text())
     assert data["success"] is False and "smoothing" in data["message"]
+    # The printed line agrees with the exit code.
+    assert "error:" in result.output and data["message"] in result.output
+
+
+def test_max_vibrations_returns_the_least_smoothing_within_it(tmp_path):
+    out = tmp_path / "t.json"
+    args = ["tune", str(DATA / "switchwire_y.csv"), "--firmware", "klipper"]
+    result = runner.invoke(app, [*args, "--max-vibrations", "0.03", "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "error:" not in result.output and "the best built-in at the same vibrations" in (
+        result.output
+    )
+    data = json.loads(out.read_text())
+    assert data["success"] is True and data["max_vibrations"] == 0.03
+    assert data["vibrations"] <= 0.03 * (1 + 1e-9)
+    # No built-in at damping 0.1 keeps 3 % with less smoothing: the gain is at least 1.
+    assert data["max_accel_gain"] >= 1.0 - 1e-9
+    assert data["max_accel"] == pytest.approx(data["max_accel_gain"] * data["reference_max_accel"])
+    # Every built-in that keeps 3 % smooths at least as much as the answer.
+    kept = [c for c in data["candidates"] if c["vibrations"] <= 0.03]
+    assert all(c["smoothing"] >= data["smoothing"] - 1e-12 for c in kept)
 
 
 @pytest.mark.parametrize(
@@ -49,6 +71,12 @@ def test_unreachable_smoothing_is_exit_1_with_the_reason(tmp_path):
         (["--firmware", "grbl"], "unknown firmware"),
         (["--firmware", "kalico", "--axis", "w"], "axis"),
         (["--firmware", "kalico", "--scv", "-1"], "scv"),
+        (["--firmware", "klipper", "--max-vibrations", "1.5"], "--max-vibrations 1.5"),
+        (["--firmware", "klipper", "--max-vibrations", "0"], "--max-vibrations 0"),
+        (
+            ["--firmware", "klipper", "--max-vibrations", "0.05", "--max-smoothing", "0.1"],
+            "not both",
+        ),
     ],
 )
 def test_bad_options_are_exit_2(extra, words):

@@ -28,8 +28,9 @@ def test_solve_reports_the_table_and_the_config(solved):
     result, data, png, _ = solved
     assert result.exit_code == 0, result.output
     text = result.stdout
-    assert "tune for kalico" in text and "designed" in text and "ei *" in text
-    assert "shaper_type_x: custom" in text  # the config text to paste
+    # Kalico main loads named types only: the best is a named form, tuned in every parameter.
+    assert "tune for kalico" in text and "tuned " in text and "ei *" in text
+    assert "shaper_type_x: " in text and "custom" not in text  # the config text to paste
     assert png.stat().st_size > 10_000
 
 

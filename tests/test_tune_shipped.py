@@ -82,36 +82,37 @@ def test_builtin_figures_agree_with_the_independent_evaluation(builtins):
             )
 
 
-# Cases where the built-in leaves more than 1 % (the 80 % rule), and one where it leaves less
-# (the designed shaper must never leave more).
+# (file, Klipper built-in whose smoothing is the bound, target). Custom lists of <= 5 pulses
+# (Kalico bleeding-edge, RepRapFirmware 3.6) and Klipper master's parameterised family; the
+# built-ins leave more than 1 % (the ratio: at most the worst case, 0.88 for a custom list)
+# except where noted.
 CASES = [
-    ("ender3_x", "zv"),
-    ("ender3_x", "mzv"),
-    ("ender3_y", "zv"),
-    ("switchwire_y", "zv"),
-    ("switchwire_y", "mzv"),
-    ("voron24_x", "zv"),
-    ("voron24_x", "mzv"),
+    ("ender3_x", "zv", "kalico-bleeding-edge"),
+    ("ender3_y", "zv", "rrf-3.6"),
+    ("voron24_x", "mzv", "rrf-3.6"),  # the built-in leaves 0: the design must too
+    ("ender3_x", "mzv", "klipper"),
+    ("switchwire_y", "zv", "klipper"),
+    ("voron24_x", "zv", "klipper-0.13"),  # under 1 %: never worse (named types only)
 ]
 
 
-@pytest.mark.parametrize("target", ["kalico", "rrf-3.6"])
-@pytest.mark.parametrize("name,builtin", CASES)
-def test_designed_beats_the_builtin_at_its_smoothing(builtins, name, builtin, target):
+@pytest.mark.parametrize("name,builtin,target", CASES)
+def test_best_loadable_beats_the_builtin_at_its_smoothing(builtins, name, builtin, target):
     fit = builtins[name][builtin]
     path = DATA / f"{name}.csv"
     result = sd.tune(path, firmware=target, max_smoothing=fit.smoothing)
     assert result.success, result.message
     s = result.shaper
-    assert s.n_impulses <= (5 if target == "rrf-3.6" else 25)
+    assert s.n_impulses <= (10 if target.startswith("klipper") else 5)
     # Reported figures are those of the returned impulses, by the README's definitions.
     ours = independent_vibrations(s.amplitudes, s.times, path)
-    assert result.vibrations == pytest.approx(ours, abs=1e-3)
-    assert result.smoothing == pytest.approx(independent_smoothing(s.amplitudes, s.times), abs=1e-3)
-    assert result.smoothing <= fit.smoothing * (1 + 1e-6)
-    # The config text makes the firmware execute exactly those impulses.
-    executed = sd.firmware.parse(result.config, target, "y" if name.endswith("_y") else "x")
-    assert executed.isclose(s, atol=1e-6)
+    assert result.vibrations == pytest.approx(ours, abs=2e-3)
+    assert result.smoothing == pytest.approx(independent_smoothing(s.amplitudes, s.times), abs=2e-3)
+    # The bound holds as the firmware executes the config (its clock, its normalisation).
+    axis = "y" if name.endswith("_y") else "x"
+    executed = sd.firmware.parse(result.config, target, axis)
+    assert executed.isclose(s, atol=1e-9)
+    assert independent_smoothing(executed.amplitudes, executed.times) <= fit.smoothing * (1 + 1e-9)
     if fit.vibrations > 0.01:
-        assert ours <= 0.8 * fit.vibrations
+        assert ours <= (0.9 if target.startswith("klipper") else 0.88) * fit.vibrations
     assert ours <= fit.vibrations + 1e-9

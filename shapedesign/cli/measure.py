@@ -19,11 +19,23 @@ __all__ = ["tune", "identify"]
 def tune(
     data: Annotated[Path, typer.Argument(help="Measurement: Klipper PSD CSV, raw dump, spectrum.")],
     firmware: Annotated[
-        str, typer.Option("--firmware", help="klipper, kalico, rrf-3.5, rrf-3.6 or marlin-ft.")
+        str,
+        typer.Option(
+            "--firmware",
+            help="klipper, klipper-0.13, kalico, kalico-bleeding-edge, rrf-3.5, rrf-3.6 or "
+            "marlin-ft.",
+        ),
     ],
     max_smoothing: Annotated[
         float | None,
         typer.Option(help="Smoothing bound, mm (default: that of the calibration's pick)."),
+    ] = None,
+    max_vibrations: Annotated[
+        float | None,
+        typer.Option(
+            help="Vibrations bound, a fraction (0.05 = 5 %): the least smoothing within it "
+            "(the highest max_accel). Not with --max-smoothing."
+        ),
     ] = None,
     scv: Annotated[float, typer.Option(help="Square-corner velocity, mm/s.")] = 5.0,
     axis: Annotated[str, typer.Option(help="Spectrum series: xyz (the sum), x, y or z.")] = "xyz",
@@ -36,10 +48,37 @@ def tune(
     The same work as ``shapedesign solve`` on a ``kind: tune`` problem file.
     """
     with guard(debug):
-        from ..tuning.report import run_tune
-
-        ok = run_tune(data, firmware, max_smoothing, scv, axis, json_out, plot, out, err)
+        ok = _run_tune(data, firmware, max_smoothing, max_vibrations, scv, axis, json_out, plot)
         raise typer.Exit(EXIT_OK if ok else EXIT_FAILED)
+
+
+def _run_tune(data, firmware, max_smoothing, max_vibrations, scv, axis, json_out, plot) -> bool:
+    """Thin glue over the ``kind: tune`` handler, so the command and ``shapedesign solve`` on a
+    tune problem file give the same report, JSON and figure; outputs are checked before any
+    work and written together or not at all. True when the firmware loads a shaper within the
+    bound (exit 0)."""
+    from pydantic import ValidationError
+
+    from ..spec.reader import problem_error
+    from ..tuning.display import print_tune
+    from .kinds import KINDS
+    from .output import plot_formats, write_result
+
+    kind = KINDS["tune"]
+    plan, to = output_plan([data], json=("--json", json_out), plot=("--plot", plot, plot_formats()))
+    spec = kind.from_options(data, firmware, max_smoothing, scv, axis)
+    if max_vibrations is not None:
+        try:
+            values = {**spec.model_dump(), "max_vibrations": max_vibrations}
+            spec = type(spec).model_validate(values)
+        except ValidationError as exc:
+            message = problem_error(exc).message
+            raise InputError(f"--max-vibrations {max_vibrations}: {message}") from None
+    with err.status("tuning") as status:
+        result = kind.solve(spec, progress=status.update)
+    print_tune(result, out, err)
+    write_result(kind, result, spec, None, plan, to)
+    return kind.succeeded(result)
 
 
 @app.command()

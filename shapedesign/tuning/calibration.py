@@ -43,6 +43,8 @@ __all__ = [
     "rules_for",
     "scan_frequencies",
     "scaled_figures",
+    "scaled_smoothing",
+    "scaled_vibrations",
     "select",
     "klipper_score",
 ]
@@ -138,12 +140,26 @@ def rules_for(target) -> Rules:
 
 
 def scan_frequencies(lowest: float) -> np.ndarray:
-    """The calibration's scan, highest first: ``arange(lowest, 150, 0.2)[::-1]`` (Hz)."""
+    """The calibration's scan, highest first: ``arange(lowest, 150, 0.2)[::-1]`` (Hz).
+
+    Parameters
+    ----------
+    lowest : float
+        The type's lowest frequency, Hz (21, 23, 29, 29, 39, 48 for Klipper's types).
+    """
     return np.arange(lowest, HIGHEST_FREQUENCY, STEP)[::-1]
 
 
 def klipper_score(vibrations, smoothing):
-    """Klipper's ranking score ``smoothing * (v^1.5 + 0.2 v + 0.01)`` (mm)."""
+    """Klipper's ranking score ``smoothing * (v^1.5 + 0.2 v + 0.01)`` (mm).
+
+    Parameters
+    ----------
+    vibrations : array_like
+        Fractions of the vibration left.
+    smoothing : array_like
+        mm.
+    """
     v = np.asarray(vibrations, dtype=float)
     return np.asarray(smoothing, dtype=float) * (v**1.5 + 0.2 * v + 0.01)
 
@@ -172,6 +188,43 @@ def scaled_figures(shaper, scales, spectrum: PrinterSpectrum, scv=5.0):
     vibrations, smoothing : ndarray, shape (m,)
         Exactly :func:`.score.vibrations` and :func:`.score.smoothing` of each scaled shaper.
     """
+    return scaled_vibrations(shaper, scales, spectrum), scaled_smoothing(shaper, scales, scv)
+
+
+def scaled_smoothing(shaper, scales, scv=5.0) -> np.ndarray:
+    """:func:`.score.smoothing` of ``shaper`` with its times scaled by each of ``scales`` (mm).
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The shape (normalised to unit sum here).
+    scales : array_like, shape (m,)
+        Time scale factors (> 0).
+    scv : float
+        Square-corner velocity, mm/s.
+    """
+    unit = shaper.normalized()
+    a, t = unit.amplitudes, unit.times
+    s = np.asarray(scales, dtype=float)
+    d = t - float(a @ t)
+    ahead = d >= 0
+    half = 0.5 * SMOOTHING_ACCEL
+    lead, spread = a[ahead] @ d[ahead], a[ahead] @ d[ahead] ** 2
+    r90 = np.sqrt(2.0) * (scv * s * lead + half * s * s * spread)
+    return np.maximum(r90, half * s * s * (a @ d**2))
+
+
+def scaled_vibrations(shaper, scales, spectrum: PrinterSpectrum) -> np.ndarray:
+    """:func:`.score.vibrations` of ``shaper`` with its times scaled by each of ``scales``.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The shape (normalised to unit sum here).
+    scales : array_like, shape (m,)
+        Time scale factors (> 0).
+    spectrum : PrinterSpectrum
+    """
     unit = shaper.normalized()
     a, t = unit.amplitudes, unit.times
     s = np.asarray(scales, dtype=float)
@@ -185,13 +238,7 @@ def scaled_figures(shaper, scales, spectrum: PrinterSpectrum, scv=5.0):
         v2 = squared_vibration(a, t, rate, omega_d, t[-1], NUMPY)
         left = np.maximum(np.sqrt(np.maximum(v2, 0.0)) * p[pos] - thr, 0.0).sum(axis=1)
         worst = np.maximum(worst, left + rest)
-    d = t - float(a @ t)
-    ahead = d >= 0
-    half = 0.5 * SMOOTHING_ACCEL
-    lead, spread = a[ahead] @ d[ahead], a[ahead] @ d[ahead] ** 2
-    r90 = np.sqrt(2.0) * (scv * s * lead + half * s * s * spread)
-    r180 = half * s * s * (a @ d**2)
-    return worst / spectrum.excess.sum(), np.maximum(r90, r180)
+    return worst / spectrum.excess.sum()
 
 
 def select(vibrations, smoothing, rules: Rules, max_smoothing=None, max_vibrations=None) -> int:

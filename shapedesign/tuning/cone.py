@@ -68,15 +68,19 @@ def build(
     scv=5.0,
     last_amplitude=LAST_AMPLITUDE,
     objective="vibrations",
+    max_score=0.0,
 ):
     """The :class:`ConeProgram` over grid ``times`` with the centroid at ``times[centroid_index]``.
 
     Variables ``x = [A (n), u (Z * K), w]``; bins below the threshold leave nothing whatever
     the shaper, so only the K bins above it get cones (a 0 Hz bin above it adds a constant).
     ``objective="vibrations"``: ``w`` is the score, minimised at smoothing <= ``max_smoothing``.
-    ``objective="smoothing"``: every ``u`` is 0 (a score of zero) and ``w`` is the smoothing,
-    minimised — the sparse answer when zero is reachable, where the first has many optima.
+    ``objective="smoothing"``: ``w`` is the smoothing, minimised at a score <= ``max_score``;
+    with ``max_score`` 0 every ``u`` is 0 and every bin keeps :data:`ZERO_MARGIN` (the sparse
+    answer when zero is reachable, where the first has many optima). ``max_smoothing`` is then
+    unused.
     """
+    zero = objective == "smoothing" and max_score <= 0
     t = np.asarray(times, dtype=float)
     n = t.size
     body_w, keep = _kernel_rows(spectrum, t)
@@ -90,7 +94,7 @@ def build(
     head[np.arange(n_u), n + np.arange(n_u)] = 1.0
     body = np.zeros((n_u, 2, n_x))
     body[:, :, :n] = body_w.reshape(n_u, 2, n)
-    offset = np.full(n_u, spectrum.threshold * (ZERO_MARGIN if objective == "smoothing" else 1.0))
+    offset = np.full(n_u, spectrum.threshold * (ZERO_MARGIN if zero else 1.0))
     # sum_k u_kz / total <= w for every damping ratio z.
     a_ub = np.zeros((n_z + 2, n_x))
     b_ub = np.zeros(n_z + 2)
@@ -100,10 +104,15 @@ def build(
         b_ub[i] = -constant / total
     r90, r180 = smoothing_rows(t, t[centroid_index], SMOOTHING_ACCEL, scv)
     a_ub[n_z, :n], a_ub[n_z + 1, :n] = r90, r180
-    b_ub[n_z:] = max_smoothing
     if objective == "smoothing":
-        a_ub, b_ub = a_ub[n_z:], np.zeros(2)
-        a_ub[:, -1] = -1.0
+        # sum_k u_kz / total <= max_score, and both corner offsets <= w.
+        a_ub[:n_z, -1] = 0.0
+        b_ub[:n_z] += max_score
+        a_ub[n_z:, -1] = -1.0
+        if zero:
+            a_ub, b_ub = a_ub[n_z:], b_ub[n_z:]
+    else:
+        b_ub[n_z:] = max_smoothing
     a_eq = np.zeros((2, n_x))
     a_eq[0, :n] = 1.0
     a_eq[1, :n] = t - t[centroid_index]
@@ -112,9 +121,9 @@ def build(
     lower[n - 1] = last_amplitude
     q = np.zeros(n_x)
     q[-1] = 1.0
-    if objective == "smoothing":
+    if zero:
         upper[n : n + n_u] = 0.0
-    else:
+    elif objective == "vibrations":
         # A faint pull towards less smoothing: a unique, sparser optimum when shapers tie,
         # without moving the score measurably.
         q[:n] = _TIE_BREAK * r180 / max_smoothing
@@ -143,8 +152,9 @@ def solve_grid(
     last_amplitude=LAST_AMPLITUDE,
     backend="clarabel",
     objective="vibrations",
+    max_score=0.0,
 ):
-    """Solve :func:`build`'s program; ``None`` when infeasible (smoothing too tight).
+    """Solve :func:`build`'s program; ``None`` when infeasible (a bound too tight).
 
     Parameters
     ----------
@@ -164,12 +174,16 @@ def solve_grid(
         Cone backend name (:mod:`shapedesign.solvers`).
     objective : {"vibrations", "smoothing"}
         See :func:`build`; ``level`` is then the score or the smoothing (mm).
+    max_score : float
+        The score bound of ``objective="smoothing"`` (0: every bin under the threshold).
 
     Returns
     -------
     GridDesign or None
     """
-    program = build(spectrum, times, centroid_index, max_smoothing, scv, last_amplitude, objective)
+    program = build(
+        spectrum, times, centroid_index, max_smoothing, scv, last_amplitude, objective, max_score
+    )
     sol = solvers.get(backend)(program)
     if not sol.ok:
         return None

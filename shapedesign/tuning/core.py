@@ -10,76 +10,18 @@ from pathlib import Path
 import numpy as np
 
 from ..core.blas import blas_threads
-from ..firmware import emit, get_target, parse
-from ..firmware.base import FirmwareLimitError
+from ..firmware import get_target
 from ..measure.read import PowerSpectrum, TimeResponse, read_measurement
-from ..shaper import Shaper
-from .builtins import Fit, best_named, calibrate, recommend
-from .optimize import Limits, design_shaper
-from .score import PrinterSpectrum, max_accel, smoothing, vibrations
+from .builtins import calibrate, recommend
+from .calibration import rules_for
+from .choose import Candidate, Question, against_builtins, candidate, loaded_best, max_accel_gain
+from .score import PrinterSpectrum
 
 __all__ = ["Candidate", "TuneResult", "TuneError", "tune", "printer_spectrum"]
 
 
-# Designs redone when the firmware's clock rounding pushes the smoothing over the bound.
-_CLOCK_RETRIES = 3
-
-
 class TuneError(ValueError):
     """Bad input to :func:`tune` (the data, the firmware name, the axis or a bound)."""
-
-
-@dataclass(frozen=True)
-class Candidate:
-    """One shaper of the comparison, with the printer figures of what the firmware executes.
-
-    Attributes
-    ----------
-    name : str
-        The named type (``"mzv"``) or ``"designed"``.
-    shaper : Shaper
-        What the firmware executes for ``config``.
-    vibrations : float
-        Fraction of the spectrum's vibration left (0.05 = 5 %), worst over damping.
-    smoothing : float
-        mm, Klipper's definition at 5000 mm/s².
-    max_accel : float
-        mm/s² at which the smoothing reaches 0.12 mm.
-    config : str
-        Config text for the target (empty when it cannot carry the shaper).
-    frequency, damping_ratio : float or None
-        Parameters of a named type.
-    kind : {"built-in", "designed"}
-    """
-
-    name: str
-    shaper: Shaper
-    vibrations: float
-    smoothing: float
-    max_accel: float
-    config: str
-    frequency: float | None = None
-    damping_ratio: float | None = None
-    kind: str = "built-in"
-
-    def to_dict(self) -> dict:
-        out = {
-            "name": self.name,
-            "kind": self.kind,
-            "shaper": {
-                "amplitudes": self.shaper.amplitudes.tolist(),
-                "times": self.shaper.times.tolist(),
-            },
-            "impulses": int(self.shaper.n_impulses),
-            "vibrations": float(self.vibrations),
-            "smoothing": float(self.smoothing),
-            "max_accel": float(self.max_accel),
-            "config": self.config,
-        }
-        if self.frequency is not None:
-            out["frequency"] = float(self.frequency)
-            out["damping_ratio"] = float(self.damping_ratio)
-        return out
 
 
 def _of_best(name: str, empty=None) -> property:
@@ -97,21 +39,31 @@ class TuneResult:
     Attributes
     ----------
     success : bool
-        A shaper the firmware loads meets the smoothing bound.
+        A shaper the firmware loads keeps the bound (smoothing, or vibrations).
     message : str
+        Why there is no answer, or why a built-in was returned instead of the design.
     best : Candidate or None
-        The designed optimum (or the best named shaper for a named-only firmware).
-    candidates : list of Candidate
-        The firmware's built-ins as its calibration fits them, then ``best``.
+        The designed optimum (or the best named form for a named-only firmware), or the
+        built-in that answers better or loads where the design does not.
     recommended : str
         Name of the built-in the firmware's calibration would recommend.
     firmware : str
     max_smoothing : float
-        The bound used, mm.
+        The smoothing bound used, mm (for a vibrations bound: the answer's own smoothing).
     spectrum : PrinterSpectrum
     scv : float
     solve_time : float
         Seconds.
+    axis : str
+        The spectrum series tuned against.
+    source : str
+        The measurement file, or ``""``.
+    max_vibrations : float or None
+        The vibrations bound of a ``max_vibrations`` tune.
+    extra : dict
+        ``calibration`` (whose rules fitted the built-ins), ``note`` (when those are not the
+        firmware's own) and, for a vibrations bound, ``reference``, ``reference_max_accel`` and
+        ``max_accel_gain`` (the answer's max_accel over the best built-in's at that bound).
     """
 
     success: bool
@@ -126,6 +78,7 @@ class TuneResult:
     solve_time: float = 0.0
     axis: str = "xyz"
     source: str = ""
+    max_vibrations: float | None = None
     extra: dict = field(default_factory=dict)
 
     # The public contract (design.md §3) reads the best candidate's figures off the result.
@@ -154,6 +107,8 @@ class TuneResult:
             "axis": self.axis,
             "source": self.source,
             "recommended": self.recommended,
+            "max_vibrations": self.max_vibrations,
+            **{k: v for k, v in self.extra.items() if v != ""},
             "solve_time": self.solve_time,
             "candidates": [c.to_dict() for c in self.candidates],
         }
@@ -211,25 +166,6 @@ def _config_axis(source: str, axis: str) -> str:
     return match.group(1) if match else "x"
 
 
-def _candidate(shaper, spectrum, scv, target, axis, name, kind, fit=None) -> Candidate:
-    try:
-        config = emit(shaper, target, axis)
-        executed = parse(config, target, axis)
-    except FirmwareLimitError:
-        config, executed = "", shaper
-    return Candidate(
-        name=name,
-        shaper=Shaper(executed.amplitudes, executed.times, name=name),
-        vibrations=vibrations(executed, spectrum),
-        smoothing=smoothing(executed, scv=scv),
-        max_accel=max_accel(executed, scv=scv),
-        config=config,
-        frequency=None if fit is None else fit.frequency,
-        damping_ratio=None if fit is None else fit.damping_ratio,
-        kind=kind,
-    )
-
-
 def tune(
     data,
     firmware: str = "kalico",
@@ -237,22 +173,29 @@ def tune(
     scv: float = 5.0,
     axis: str = "xyz",
     progress=None,
+    max_vibrations: float | None = None,
 ) -> TuneResult:
     """The shaper of least vibrations that ``firmware`` can load, at a smoothing bound.
 
-    The firmware's named shapers are first fitted to the spectrum the way its calibration
-    does (:mod:`.builtins`); the bound defaults to the smoothing of the one it would
-    recommend. For a firmware with a custom impulse list the designed optimum
-    (:mod:`.optimize`) within its limits follows; for a named-only firmware, the best named
-    shaper over type, frequency and damping_ratio. Every figure is that of the shaper the
-    firmware executes for the config text (read back through :mod:`shapedesign.firmware`).
+    The firmware's named shapers are first fitted to the spectrum the way its release's
+    calibration does (:mod:`.calibration`, :mod:`.builtins`); the bound defaults to the
+    smoothing of the one it would recommend. For a firmware with a custom impulse list the
+    designed optimum (:mod:`.optimize`) within its limits follows; for a named-only firmware,
+    the best named shaper over type, every parameter the release takes, frequency and
+    damping_ratio (:mod:`.family`: Klipper master's ``mzv(n, t)`` and ``ei(v_tol)``). With
+    ``max_vibrations`` the question turns round: the least smoothing (highest max_accel) whose
+    vibrations stay at or under it. Every figure is that of the shaper the firmware executes
+    for the config text (read back through :mod:`shapedesign.firmware`), and a built-in that
+    does better at the bound, or that loads where the design cannot, is returned instead, with
+    the reason in ``message``.
 
     Parameters
     ----------
     data : str, os.PathLike, PowerSpectrum or (frequencies, psd)
         A measurement file (see :func:`shapedesign.measure.read_measurement`) or a spectrum.
     firmware : str
-        ``klipper``, ``kalico``, ``rrf-3.5``, ``rrf-3.6`` or ``marlin-ft``.
+        A target of :data:`shapedesign.firmware.TARGETS` (``klipper``, ``klipper-0.13``,
+        ``kalico``, ``kalico-bleeding-edge``, ``rrf-3.5``, ``rrf-3.6``, ``marlin-ft``).
     max_smoothing : float, optional
         Smoothing bound, mm (Klipper's definition at 5000 mm/s² and ``scv``).
     scv : float
@@ -261,6 +204,9 @@ def tune(
         Spectrum series; ``xyz``, the sum of the three, is what the calibration uses.
     progress : callable, optional
         Called with a short text at each stage.
+    max_vibrations : float, optional
+        Vibrations bound (a fraction in (0, 1)): return the least smoothing within it instead.
+        Not with ``max_smoothing``.
 
     Returns
     -------
@@ -275,18 +221,16 @@ def tune(
     Examples
     --------
     >>> import shapedesign as sd
-    >>> r = sd.tune("problems/data/ender3_x.csv", firmware="kalico")  # doctest: +SKIP
+    >>> r = sd.tune("problems/data/ender3_x.csv", firmware="klipper")  # doctest: +SKIP
     >>> r.vibrations, r.smoothing, r.config  # doctest: +SKIP
     """
     # One BLAS thread: these programs are small and dense, and worker threads only fight
     # the solvers on a busy machine (measured 10x slower SVDs and solves with the default).
     with blas_threads(1):
-        return _tune(data, firmware, max_smoothing, scv, axis, progress)
+        return _tune(data, firmware, max_smoothing, scv, axis, progress, max_vibrations)
 
 
-def _tune(data, firmware, max_smoothing, scv, axis, progress) -> TuneResult:
-    start = time.perf_counter()
-    say = progress or (lambda text: None)
+def _checked(firmware, axis, scv, max_smoothing, max_vibrations):
     try:
         target = get_target(firmware)
     except ValueError as exc:
@@ -297,76 +241,52 @@ def _tune(data, firmware, max_smoothing, scv, axis, progress) -> TuneResult:
         raise TuneError(f"scv: expected a square-corner velocity > 0 mm/s, got {scv!r}")
     if max_smoothing is not None and not (np.isfinite(max_smoothing) and max_smoothing > 0):
         raise TuneError(f"max_smoothing: expected a smoothing > 0 mm, got {max_smoothing!r}")
+    if max_vibrations is not None:
+        if not (np.isfinite(max_vibrations) and 0 < max_vibrations < 1):
+            raise TuneError(
+                f"max_vibrations: expected a fraction in (0, 1) (0.05 = 5 %), got "
+                f"{max_vibrations!r}"
+            )
+        if max_smoothing is not None:
+            raise TuneError("max_vibrations: give max_smoothing or max_vibrations, not both")
+    return target
+
+
+def _tune(data, firmware, max_smoothing, scv, axis, progress, max_vibrations) -> TuneResult:
+    start = time.perf_counter()
+    say = progress or (lambda text: None)
+    target = _checked(firmware, axis, scv, max_smoothing, max_vibrations)
     spectrum, source = printer_spectrum(data, axis)
     if spectrum.excess.sum() <= 0:
         raise TuneError(f"{source or 'data'}: the spectrum is flat; nothing to tune against")
     config_axis = _config_axis(source, axis)
-    say(f"fitting {target.name}'s named shapers as its calibration does")
-    fits = calibrate(target, spectrum, scv)
-    pick = recommend(fits, target)
-    bound = float(max_smoothing) if max_smoothing is not None else pick.smoothing
+    rules = rules_for(target)
+    say(f"fitting {target.name}'s named shapers as {rules.release} calibrates")
+    fits = calibrate(target, spectrum, scv, max_vibrations=max_vibrations)
+    pick = recommend(fits, target, max_vibrations)
+    question = Question.of(max_smoothing, max_vibrations, pick)
     candidates = [
-        _candidate(f.shaper, spectrum, scv, target, config_axis, f.name, "built-in", f)
-        for f in fits
+        candidate(f.shaper, spectrum, scv, target, config_axis, f.name, "built-in", f) for f in fits
     ]
-    best, message = _loaded_best(target, spectrum, bound, scv, fits, config_axis, say)
-    if best is not None:
+    best, message = loaded_best(target, spectrum, question, scv, fits, config_axis, say)
+    best, message = against_builtins(best, message, candidates, question)
+    if best is not None and best.kind == "designed":
         candidates.append(best)
-    winner = best
+    extra = {"calibration": rules.release, "note": rules.note}
+    extra.update(max_accel_gain(best, spectrum, scv, target, question))
     return TuneResult(
-        success=bool(winner is not None and winner.config and not message),
+        success=bool(best is not None and best.config and question.met(best)),
         message=message,
-        best=winner,
+        best=best,
         candidates=candidates,
         recommended=pick.name,
         firmware=target.name,
-        max_smoothing=bound,
+        max_smoothing=question.smoothing_bound(best),
         spectrum=spectrum,
         scv=float(scv),
         solve_time=time.perf_counter() - start,
         axis=axis,
         source=source,
+        max_vibrations=max_vibrations,
+        extra=extra,
     )
-
-
-def _loaded_best(target, spectrum, bound, scv, fits, axis, say):
-    """``(candidate, message)``: the best shaper as the firmware executes it, within the bound.
-
-    A firmware that rounds times to its clock executes a shaper a little off the design; when
-    that pushes the smoothing over the bound, the design is redone with the bound lowered by
-    twice the excess (at most :data:`_CLOCK_RETRIES` times).
-    """
-    design_bound = bound
-    for _ in range(_CLOCK_RETRIES):
-        best = _best(target, spectrum, design_bound, scv, fits, say)
-        if best is None:
-            return None, f"no shaper {target.name} can load has smoothing <= {bound:.4g} mm"
-        name = "designed" if target.accepts_custom else f"{best[0]} (tuned)"
-        cand = _candidate(best[1], spectrum, scv, target, axis, name, "designed", best[2])
-        if not cand.config:
-            return cand, f"{target.name} cannot load the designed shaper"
-        excess = cand.smoothing - bound
-        if excess <= 1e-9 * bound:
-            return cand, ""
-        say(f"the firmware's clock moves the smoothing {excess:.2g} mm over: designing again")
-        design_bound -= 2.0 * excess
-    return cand, (
-        f"{target.name} executes the design with smoothing {cand.smoothing:.6g} mm, over the "
-        f"bound {bound:.6g} mm"
-    )
-
-
-def _best(target, spectrum, bound, scv, fits: list[Fit], say):
-    """``(name, shaper, fit or None)`` of the best loadable shaper at the bound, or None."""
-    if not target.accepts_custom:
-        say(f"searching {target.name}'s named types over frequency and damping_ratio")
-        fit = best_named(target, spectrum, bound, scv)
-        return None if fit is None else (fit.name, fit.shaper, fit)
-    limits = Limits(
-        max_impulses=int(target.max_impulses or 25),
-        max_duration=float(target.max_duration or 0.2),
-        min_amplitude=float(getattr(target, "min_amplitude", None) or 1e-3),
-    )
-    starts = [f.shaper for f in fits if f.smoothing <= bound and limits.admits(f.shaper)]
-    shaper = design_shaper(spectrum, bound, limits, scv, starts=starts, progress=say)
-    return None if shaper is None else ("designed", shaper, None)

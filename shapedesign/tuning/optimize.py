@@ -34,7 +34,7 @@ __all__ = ["Limits", "design_shaper", "reduce_impulses"]
 _GRID_STEP = 4e-4
 # Right extents of the grid beyond the centroid, in units of sqrt(2 S / accel) — the distance
 # at which a full impulse alone would reach the smoothing bound.
-_EXTENTS = (0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.5)
+_EXTENTS = (0.75, 1.0, 1.5, 2.0, 2.5)
 _LEFT = 3.0
 # Grid optima polished (best first).
 _POLISH_GRIDS = 2
@@ -76,32 +76,40 @@ def reduce_impulses(shaper: Shaper, count: int) -> Shaper:
     return Shaper(a, times, name=shaper.name)
 
 
-def _grid_starts(spectrum, max_smoothing, scv, backend):
+def _grid_starts(spectrum, size, scv, backend, goal=("vibrations", 0.0)):
     """Merged grid optima over the extent scan, best first.
 
-    When a score of zero is reachable the least-score program has a whole face of optima (the
-    interior-point answer spreads over every slot); the least-smoothing program at zero score
-    then gives the sparse starts.
+    ``size`` (mm) sets the grid's extent; ``goal`` is ``("vibrations", _)`` (least score at
+    smoothing <= ``size``) or ``("smoothing", max_score)``. When a score of zero is reachable
+    the least-score program has a whole face of optima (the interior-point answer spreads over
+    every slot); the least-smoothing program at zero score then gives the sparse starts.
     """
-    h = np.sqrt(2.0 * max_smoothing / SMOOTHING_ACCEL)
+    h = np.sqrt(2.0 * size / SMOOTHING_ACCEL)
     left = int(round(_LEFT * h / _GRID_STEP))
     grids = [
         np.arange(left + max(1, int(round(e * h / _GRID_STEP))) + 1) * _GRID_STEP for e in _EXTENTS
     ]
 
-    def scan(objective):
+    def scan(objective, max_score):
         found = []
         for times in grids:
             g = cone.solve_grid(
-                spectrum, times, left, max_smoothing, scv, backend=backend, objective=objective
+                spectrum,
+                times,
+                left,
+                size,
+                scv,
+                backend=backend,
+                objective=objective,
+                max_score=max_score,
             )
             if g is not None:
                 found.append((g.level, merge_runs(g.amplitudes, g.times, zero=_MERGE_ZERO)))
         return sorted(found, key=lambda item: item[0])
 
-    found = scan("vibrations")
-    if found and found[0][0] <= _ZERO_GRID:
-        found = scan("smoothing") or found
+    found = scan(*goal)
+    if goal[0] == "vibrations" and found and found[0][0] <= _ZERO_GRID:
+        found = scan("smoothing", 0.0) or found
     return [shaper for _, shaper in found[:_POLISH_GRIDS]]
 
 
@@ -127,80 +135,108 @@ def _family_seeds(max_smoothing, scv, limits):
     return seeds
 
 
-def _evaluate(shaper, spectrum, max_smoothing, scv, limits):
-    """``(vibrations, smoothing)`` of a shaper that fits, else ``None``."""
+def _evaluate(shaper, spectrum, max_smoothing, scv, limits, max_vibrations=None):
+    """Sort key of a shaper that fits and keeps the bound, else ``None``.
+
+    ``(vibrations, smoothing)`` at a smoothing bound; ``(smoothing, vibrations)`` at a
+    vibrations bound.
+    """
     if shaper is None or not limits.admits(shaper):
         return None
     s = smoothing(shaper, scv=scv)
-    if s > max_smoothing * (1.0 + _SLACK):
-        return None
-    return vibrations(shaper, spectrum), s
+    if max_vibrations is None:
+        if s > max_smoothing * (1.0 + _SLACK):
+            return None
+        return vibrations(shaper, spectrum), s
+    v = vibrations(shaper, spectrum)
+    return None if v > max_vibrations * (1.0 + _SLACK) else (s, v)
 
 
 def design_shaper(
     spectrum: PrinterSpectrum,
-    max_smoothing: float,
+    max_smoothing: float | None,
     limits: Limits = DEFAULT_LIMITS,
     scv: float = 5.0,
     starts=(),
     backend: str = "clarabel",
     progress=None,
+    max_vibrations: float | None = None,
 ) -> Shaper | None:
     """The loadable shaper with the least printer vibrations at smoothing <= ``max_smoothing``.
+
+    Or, with ``max_vibrations``, the least smoothing at vibrations <= ``max_vibrations``: the
+    same steps with the cone program's and the polish's ``objective="smoothing"`` at that
+    score bound, the grid sized by the least smoothing of the ``starts`` that keep it.
 
     Parameters
     ----------
     spectrum : PrinterSpectrum
-    max_smoothing : float
-        Smoothing bound, mm (Klipper's definition, :func:`.score.smoothing`).
+    max_smoothing : float or None
+        Smoothing bound, mm (Klipper's definition, :func:`.score.smoothing`); ``None`` with
+        ``max_vibrations``.
     limits : Limits
         The target firmware's limits on a custom shaper.
     scv : float
         Square-corner velocity, mm/s.
     starts : sequence of Shaper
-        Extra starting shapers (e.g. the firmware's built-ins at or below the bound); any that
+        Extra starting shapers (e.g. the firmware's built-ins within the bound); any that
         fits is also a candidate, so the result is never worse than the best of them.
     backend : str
         Cone backend for the grid program.
     progress : callable, optional
         Called with a short text before each stage.
+    max_vibrations : float, optional
+        Vibrations bound (a fraction): least smoothing within it instead.
 
     Returns
     -------
     Shaper or None
-        ``None`` when nothing that fits meets the smoothing bound.
+        ``None`` when nothing that fits keeps the bound.
     """
     say = progress or (lambda text: None)
-    say(f"grid programs at smoothing <= {max_smoothing:.4f} mm")
-    grids = _grid_starts(spectrum, max_smoothing, scv, backend)
+    if max_vibrations is None:
+        say(f"grid programs at smoothing <= {max_smoothing:.4f} mm")
+        size, goal = max_smoothing, ("vibrations", 0.0)
+    else:
+        kept = [smoothing(s, scv=scv) for s in starts if vibrations(s, spectrum) <= max_vibrations]
+        size, goal = (min(kept) if kept else 0.15), ("smoothing", float(max_vibrations))
+        say(f"grid programs at vibrations <= {100 * max_vibrations:.3g} %")
     seeds = []
-    for grid in grids:
+    for grid in _grid_starts(spectrum, size, scv, backend, goal):
         count = min(grid.n_impulses, limits.max_impulses)
         seeds += [reduce_impulses(grid, c) for c in sorted({count, max(count - 1, 2)})]
-    seeds += _family_seeds(max_smoothing * (1.0 - 1e-9), scv, limits)
+    seeds += _family_seeds(size * (1.0 - 1e-9), scv, limits)
     seeds += [s.normalized() for s in starts if s.n_impulses <= limits.max_impulses]
     best = None
     for i, seed in enumerate(seeds):
         say(f"polish {i + 1}/{len(seeds)} ({seed.n_impulses} impulses)")
-        for shaper in (seed, _polish(spectrum, seed, max_smoothing, scv, limits, "vibrations")):
-            score = _evaluate(shaper, spectrum, max_smoothing, scv, limits)
-            if score is not None and (best is None or score < best[0]):
-                best = (score, shaper)
+        for shaper in (seed, _polish(spectrum, seed, max_smoothing, scv, limits, *goal)):
+            key = _evaluate(shaper, spectrum, max_smoothing, scv, limits, max_vibrations)
+            if key is not None and (best is None or key < best[0]):
+                best = (key, shaper)
     if best is None:
         return None
-    (score, _), shaper = best
-    if score <= _ZERO:
+    key, shaper = best
+    if max_vibrations is None and key[0] <= _ZERO:
         # Least smoothing at zero score, every bin a margin under the threshold (so the
         # firmware's clock cannot undo the zero): preferred whenever it keeps the zero.
         say("zero vibrations reached: least smoothing at zero")
-        tighter = _polish(spectrum, shaper, max_smoothing, scv, limits, "smoothing")
+        tighter = _polish(spectrum, shaper, max_smoothing, scv, limits, "smoothing", 0.0)
         again = _evaluate(tighter, spectrum, max_smoothing, scv, limits)
         if again is not None and again[0] <= _ZERO:
             shaper = tighter
     return Shaper(shaper.amplitudes, shaper.times, name="designed")
 
 
-def _polish(spectrum, seed, max_smoothing, scv, limits, objective):
+def _polish(spectrum, seed, max_smoothing, scv, limits, objective, max_score=0.0):
     if seed.n_impulses < 2:
         return None
-    return polish(spectrum, seed, max_smoothing, scv=scv, limits=limits, objective=objective)
+    return polish(
+        spectrum,
+        seed,
+        max_smoothing,
+        scv=scv,
+        limits=limits,
+        objective=objective,
+        max_score=max_score,
+    )

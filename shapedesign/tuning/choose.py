@@ -1,0 +1,377 @@
+"""Which candidate a tune returns: the loadable shaper that best answers the question asked.
+
+Two questions (:class:`Question`): the least vibrations at a smoothing bound, or the least
+smoothing (the highest max_accel) at a vibrations bound. :func:`candidate` scores a shaper as
+the firmware executes it — its amplitudes renormalised exactly first, the config text written
+and read back through :mod:`shapedesign.firmware` — and :func:`loaded_best` finds the best
+shaper the firmware loads (the design for a custom list, :mod:`.family` for named types),
+redesigning when the firmware's clock pushes it over the bound. :func:`against_builtins` then
+keeps a built-in that answers the question better, or that loads when the design cannot, and
+says why.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..firmware import emit, parse
+from ..firmware.base import FirmwareLimitError
+from ..shaper import Shaper
+from .builtins import LOWEST_FREQUENCY, named_scan
+from .calibration import scan_frequencies
+from .family import best_form
+from .optimize import Limits, design_shaper
+from .score import max_accel, smoothing, vibrations
+
+__all__ = [
+    "Candidate",
+    "Question",
+    "candidate",
+    "exact_unit",
+    "loaded_best",
+    "against_builtins",
+    "max_accel_gain",
+]
+
+# Designs redone when the firmware's clock rounding pushes a figure over the bound.
+_CLOCK_RETRIES = 3
+# Relative slack of a bound (the figures are computed in doubles).
+_SLACK = 1e-9
+_VIBRATION_MARGIN = 2e-4
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One shaper of the comparison, with the printer figures of what the firmware executes.
+
+    Attributes
+    ----------
+    name : str
+        The named type (``"mzv"``) or ``"designed"``.
+    shaper : Shaper
+        What the firmware executes for ``config``.
+    vibrations : float
+        Fraction of the spectrum's vibration left (0.05 = 5 %), worst over damping.
+    smoothing : float
+        mm, Klipper's definition at 5000 mm/s².
+    max_accel : float
+        mm/s² at which the smoothing reaches 0.12 mm.
+    config : str
+        Config text for the target (empty when it cannot carry the shaper).
+    frequency, damping_ratio : float or None
+        Parameters of a named type.
+    kind : {"built-in", "designed"}
+    reason : str
+        Why the firmware refused the shaper (empty when ``config`` holds it).
+    """
+
+    name: str
+    shaper: Shaper
+    vibrations: float
+    smoothing: float
+    max_accel: float
+    config: str
+    frequency: float | None = None
+    damping_ratio: float | None = None
+    kind: str = "built-in"
+    reason: str = ""
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the name, kind, impulses, the figures, the config (and refusal reason)."""
+        out = {
+            "name": self.name,
+            "kind": self.kind,
+            "shaper": {
+                "amplitudes": self.shaper.amplitudes.tolist(),
+                "times": self.shaper.times.tolist(),
+            },
+            "impulses": int(self.shaper.n_impulses),
+            "vibrations": float(self.vibrations),
+            "smoothing": float(self.smoothing),
+            "max_accel": float(self.max_accel),
+            "config": self.config,
+        }
+        if self.reason:
+            out["reason"] = self.reason
+        if self.frequency is not None:
+            out["frequency"] = float(self.frequency)
+            out["damping_ratio"] = float(self.damping_ratio)
+        return out
+
+
+def exact_unit(shaper: Shaper) -> Shaper:
+    """``shaper`` with amplitudes summing to exactly 1 in floating point (what firmware checks).
+
+    Divides by the sum, then moves the largest amplitude by the correctly rounded residual
+    ``1 - sum`` (:func:`math.fsum`) until the exact sum is 1 to the last bit, so a design a
+    polish left at ``sum = 0.999716`` is not refused by a firmware's sum check.
+
+    Parameters
+    ----------
+    shaper : Shaper
+
+    Returns
+    -------
+    Shaper
+    """
+    a = np.asarray(shaper.amplitudes, dtype=float)
+    a = a / math.fsum(a)
+    k = int(np.argmax(np.abs(a)))
+    for _ in range(3):  # each pass takes the correctly rounded residual off the largest
+        a[k] += 1.0 - math.fsum(a)
+    return Shaper(a, shaper.times, name=shaper.name)
+
+
+def candidate(shaper, spectrum, scv, target, axis, name, kind, fit=None) -> Candidate:
+    """``shaper`` as ``target`` executes it: renormalised exactly, written, read back, scored.
+
+    Parameters
+    ----------
+    shaper : Shaper
+    spectrum : PrinterSpectrum
+    scv : float
+        Square-corner velocity, mm/s.
+    target : shapedesign.firmware.Target
+    axis : str
+        Config axis, ``"x"`` or ``"y"``.
+    name : str
+        The candidate's name (a named type, ``"designed"``).
+    kind : {"built-in", "designed"}
+    fit : Fit or NamedPoint, optional
+        The named form's parameters (frequency, damping; a tuned form's label).
+
+    Returns
+    -------
+    Candidate
+        With empty ``config`` and the firmware's ``reason`` when it refuses the shaper (the
+        figures are then those of ``shaper`` itself).
+    """
+    reason = ""
+    try:
+        config = emit(exact_unit(shaper), target, axis)
+        executed = parse(config, target, axis)
+    except (FirmwareLimitError, ValueError) as exc:
+        config, executed, reason = "", shaper, str(exc)
+    label = getattr(fit, "label", None) or name
+    return Candidate(
+        name=f"tuned {label}" if kind == "designed" and fit is not None else name,
+        shaper=Shaper(executed.amplitudes, executed.times, name=name),
+        vibrations=vibrations(executed, spectrum),
+        smoothing=smoothing(executed, scv=scv),
+        max_accel=max_accel(executed, scv=scv),
+        config=config,
+        frequency=None if fit is None else fit.frequency,
+        damping_ratio=None if fit is None else fit.damping_ratio,
+        kind=kind,
+        reason=reason,
+    )
+
+
+@dataclass(frozen=True)
+class Question:
+    """What the tune answers: least vibrations at ``max_smoothing``, or least smoothing at
+    ``max_vibrations`` (exactly one is set)."""
+
+    max_smoothing: float | None = None
+    max_vibrations: float | None = None
+
+    @classmethod
+    def of(cls, max_smoothing, max_vibrations, pick) -> Question:
+        """The question of the arguments: by default the smoothing of the calibration's pick."""
+        if max_vibrations is not None:
+            return cls(max_vibrations=float(max_vibrations))
+        bound = pick.smoothing if max_smoothing is None else max_smoothing
+        return cls(max_smoothing=float(bound))
+
+    @property
+    def objective(self) -> str:
+        """What is least: ``"vibrations"`` or ``"smoothing"``."""
+        return "vibrations" if self.max_vibrations is None else "smoothing"
+
+    @property
+    def bound(self) -> float:
+        """The bound: mm of smoothing or the vibrations fraction."""
+        return self.max_smoothing if self.max_vibrations is None else self.max_vibrations
+
+    def figure(self, c) -> float:
+        """The bounded figure of a candidate.
+
+        Parameters
+        ----------
+        c : Candidate
+        """
+        return c.smoothing if self.max_vibrations is None else c.vibrations
+
+    def met(self, c) -> bool:
+        """Whether a candidate keeps the bound (as the firmware executes it).
+
+        Parameters
+        ----------
+        c : Candidate
+        """
+        return self.figure(c) <= self.bound * (1.0 + _SLACK)
+
+    def key(self, c):
+        """Sort key: least objective, then least bounded figure.
+
+        Parameters
+        ----------
+        c : Candidate
+        """
+        if self.max_vibrations is None:
+            return (c.vibrations, c.smoothing)
+        return (c.smoothing, c.vibrations)
+
+    def smoothing_bound(self, best) -> float:
+        """The smoothing bound in force (the answer's own smoothing for a vibrations bound).
+
+        Parameters
+        ----------
+        best : Candidate or None
+        """
+        if self.max_vibrations is None:
+            return self.max_smoothing
+        return float("nan") if best is None else best.smoothing
+
+    def describe(self) -> str:
+        """``smoothing <= 0.1200 mm`` or ``vibrations <= 5 %``."""
+        if self.max_vibrations is None:
+            return f"smoothing <= {self.max_smoothing:.4g} mm"
+        return f"vibrations <= {100 * self.max_vibrations:.4g} %"
+
+
+def loaded_best(target, spectrum, question, scv, fits, axis, say):
+    """``(candidate, message)``: the best shaper as the firmware executes it, for ``question``.
+
+    A firmware that rounds times to its clock executes a shaper a little off the design; when
+    that pushes it over the bound, the design is redone with the bound tightened by twice the
+    excess (at most :data:`_CLOCK_RETRIES` times).
+
+    Parameters
+    ----------
+    target : shapedesign.firmware.Target
+    spectrum : PrinterSpectrum
+    question : Question
+    scv : float
+        Square-corner velocity, mm/s.
+    fits : list of Fit
+        The calibration's fits (starts of the design and of the family search).
+    axis : str
+        Config axis, ``"x"`` or ``"y"``.
+    say : callable
+        Called with a short text at each stage.
+    """
+    # A vibrations bound is designed for with a margin: a clock's rounding of the times (RRF
+    # 3.6's 750 kHz) moves V by about 1e-4 of itself, where the design sits on the bound.
+    bound = question.bound * (1.0 - (_VIBRATION_MARGIN if question.max_vibrations else 0.0))
+    cand = None
+    for _ in range(_CLOCK_RETRIES):
+        found = _best(target, spectrum, bound, question.objective, scv, fits, say)
+        if found is None:
+            return cand, f"no shaper {target.name} can load has {question.describe()}"
+        name, shaper, point = found
+        cand = candidate(shaper, spectrum, scv, target, axis, name, "designed", point)
+        if not cand.config:
+            return cand, f"{target.name} cannot load the designed shaper: {cand.reason}"
+        excess = question.figure(cand) - question.bound
+        if excess <= _SLACK * question.bound:
+            return cand, ""
+        say(f"the firmware's clock moves the design {excess:.2g} over the bound: again")
+        bound -= 2.0 * excess
+    return cand, (
+        f"{target.name} executes the design with {question.figure(cand):.6g}, over the bound "
+        f"{question.bound:.6g}"
+    )
+
+
+def _best(target, spectrum, bound, objective, scv, fits, say):
+    """``(name, shaper, point or None)`` of the best loadable shaper at the bound, or None."""
+    if not target.accepts_custom:
+        say(f"searching {target.name}'s named types over every parameter it takes")
+        point = best_form(target, spectrum, bound, scv, objective, starts=fits)
+        return None if point is None else (point.name, point.shaper, point)
+    limits = Limits(
+        max_impulses=int(target.max_impulses or 25),
+        max_duration=float(target.max_duration or 0.2),
+        min_amplitude=float(getattr(target, "min_amplitude", None) or 1e-3),
+    )
+    if objective == "vibrations":
+        starts = [f.shaper for f in fits if f.smoothing <= bound and limits.admits(f.shaper)]
+        shaper = design_shaper(spectrum, bound, limits, scv, starts=starts, progress=say)
+    else:
+        starts = [f.shaper for f in fits if f.vibrations <= bound and limits.admits(f.shaper)]
+        shaper = design_shaper(
+            spectrum, None, limits, scv, starts=starts, progress=say, max_vibrations=bound
+        )
+    return None if shaper is None else ("designed", shaper, None)
+
+
+def against_builtins(best, message, builtins, question):
+    """``(winner, message)``: the design, or a built-in that answers ``question`` better.
+
+    A built-in that loads and keeps the bound wins when the design did not load or does not
+    keep it (the message says why the design was set aside), or when it is better outright.
+
+    Parameters
+    ----------
+    best : Candidate or None
+        The design (or the best named form).
+    message : str
+        Why ``best`` is no answer (empty when it is one).
+    builtins : list of Candidate
+        The calibration's fits, as the firmware executes them.
+    question : Question
+    """
+    fine = [c for c in builtins if c.config and question.met(c)]
+    if not fine:
+        return best, message
+    top = min(fine, key=question.key)
+    if best is None or not best.config or not question.met(best):
+        why = message or f"the design does not keep {question.describe()}"
+        return top, f"fell back to the built-in {top.name}: {why}"
+    if question.key(top) < question.key(best):
+        return top, ""
+    return best, message
+
+
+def max_accel_gain(best, spectrum, scv, target, question) -> dict:
+    """For a vibrations bound: the max_accel gain over the built-ins at equal vibrations.
+
+    The reference is the calibration's types at damping_ratio 0.1, each at the highest
+    frequency of the calibration's scan whose vibrations keep the bound (the least smoothing
+    a built-in reaches at that quality).
+
+    Parameters
+    ----------
+    best : Candidate or None
+    spectrum : PrinterSpectrum
+    scv : float
+        Square-corner velocity, mm/s.
+    target : shapedesign.firmware.Target
+    question : Question
+
+    Returns
+    -------
+    dict
+        ``{"reference": name, "reference_max_accel": mm/s², "max_accel_gain": ratio}`` or ``{}``.
+    """
+    if question.max_vibrations is None or best is None:
+        return {}
+    ref = None
+    for name in target.named_types:
+        freqs = scan_frequencies(LOWEST_FREQUENCY.get(name, 20.0))
+        v, s = named_scan(target, name, spectrum, freqs, 0.1, scv)
+        ok = np.flatnonzero(v <= question.max_vibrations)
+        if ok.size:
+            i = ok[np.argmin(s[ok])]
+            shaper = target.named(name, freqs[i], 0.1)
+            accel = max_accel(shaper, scv=scv)
+            if ref is None or accel > ref[1]:
+                ref = (f"{name} @ {freqs[i]:.1f} Hz", accel)
+    if ref is None:
+        return {}
+    gain = best.max_accel / ref[1] if ref[1] > 0 else float("inf")
+    return {"reference": ref[0], "reference_max_accel": ref[1], "max_accel_gain": gain}
