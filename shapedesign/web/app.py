@@ -167,6 +167,14 @@ def create_app(
     async def upload(request: Request, name: str = "measurement.csv", axis: str = "xyz"):
         return await _receive(request, uploads, name, axis)
 
+    _routes_tune(app, jobs, resolve)
+    _routes_jobs(app, jobs)
+    return app
+
+
+def _routes_tune(app: FastAPI, jobs: JobStore, resolve) -> None:
+    """Starting a tune (``resolve`` turns its ``source`` into a file) and a trade-off curve."""
+
     @app.post("/api/tune")
     def start_tune(req: TuneRequest):
         path, shown = resolve(req.source)
@@ -201,9 +209,6 @@ def create_app(
 
         total = len(req.factors)
         return {"job": jobs.submit("tradeoff", work, total=total, inputs=base.inputs).id}
-
-    _routes_jobs(app, jobs)
-    return app
 
 
 @functools.lru_cache(maxsize=1)
