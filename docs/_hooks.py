@@ -1,8 +1,9 @@
 """MkDocs hooks: the pages generated from the code at build time, so none can go stale.
 
 - ``reference/yaml.md``: the problem-file reference, from the JSON Schema that
-  ``shapedesign schema`` prints (shaper problems and ``kind: command`` problems);
+  ``shapedesign schema`` prints (shaper problems, ``kind: command`` and ``kind: tune``);
 - ``reference/cli.md``: every command's ``--help``;
+- the guides' figures (:data:`FIGURES`), drawn by ``shapedesign solve ... --plot``;
 - ``reference/api/<module>.md``: one mkdocstrings page per public module, found by walking the
   package (a module another engineer adds appears without editing this site);
 - ``notebooks/*.ipynb``: the repository's notebooks, rendered (not executed) by mkdocs-jupyter.
@@ -18,6 +19,7 @@ import pkgutil
 import re
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 from mkdocs.plugins import event_priority
@@ -44,6 +46,20 @@ def _run(*args: str) -> str:
     if done.returncode != 0:
         raise RuntimeError(f"shapedesign {' '.join(args)} failed: {done.stderr.strip()}")
     return done.stdout
+
+
+#: Figures the guides show, drawn at build time by the command line: page uri -> its arguments.
+FIGURES = {
+    "guides/flexible-arm-model.png": ("solve", "flexible_arm_model"),
+}
+
+
+def figure(uri: str) -> bytes:
+    """The PNG of :data:`FIGURES` ``[uri]``: ``shapedesign ARGS --plot`` into a temporary file."""
+    with tempfile.TemporaryDirectory() as folder:
+        target = Path(folder) / Path(uri).name
+        _run(*FIGURES[uri], "--plot", str(target))
+        return target.read_bytes()
 
 
 def public_modules() -> list[str]:
@@ -98,18 +114,27 @@ def _model_table(title: str, model: dict, defs: dict) -> list[str]:
     return [*lines, ""]
 
 
+#: The problem kinds the reference documents, in its order, with their section titles.
+KIND_TITLES = {
+    "shaper": "Shaper problems",
+    "command": "Command problems",
+    "tune": "Printer tunes (kind: tune)",
+}
+
+
 def yaml_reference() -> str:
     """The problem-file reference page, from ``shapedesign schema`` (both kinds)."""
     out = [
         "# Problem files (YAML reference)",
         "",
         "Generated at build time from the JSON Schema that `shapedesign schema` prints",
-        "(`shapedesign schema --kind command` for time-optimal command problems). Unknown keys",
-        "are errors; frequencies are in Hz, times in seconds. Save the schema for editor",
-        "completion with `shapedesign schema -o problem.schema.json`.",
+        "(`--kind command` for time-optimal command problems, `--kind tune` for printer tunes",
+        "from a measurement). A file's `kind` picks which; unknown keys are errors; frequencies",
+        "are in Hz, times in seconds, lengths in mm. Save the schema for editor completion with",
+        "`shapedesign schema -o problem.schema.json`.",
         "",
     ]
-    for kind, title in (("shaper", "Shaper problems"), ("command", "Command problems")):
+    for kind, title in KIND_TITLES.items():
         schema = json.loads(_run("schema", "--kind", kind))
         defs = schema.get("$defs", {})
         out += [f"## {title}", ""]
@@ -193,6 +218,7 @@ def on_files(files, config):
         "reference/cli.md": cli_reference(),
         **{_page_uri(m): api_page(m) for m in public_modules()},
     }
+    generated.update({uri: figure(uri) for uri in FIGURES})
     for uri, content in generated.items():
         files.append(File.generated(config, uri, content=content))
     for name in notebooks():

@@ -21,7 +21,11 @@ __all__ = ["sweep"]
 @app.command()
 def sweep(
     problem: Annotated[
-        Path, typer.Argument(help="YAML problem file: a sweep: section, or one flag below.")
+        Path,
+        typer.Argument(
+            help="YAML problem file: a sweep: section, or one flag below. Or the name of a "
+            "shipped one (crane_schedule: see shapedesign list)."
+        ),
     ],
     insensitivity: Annotated[
         str | None, typer.Option(help="START:STOP:COUNT of the band width I = (f_hi - f_lo)/f0.")
@@ -59,11 +63,7 @@ def sweep(
     plot: PlotOut = None,
     debug: Debug = False,
 ):
-    """Many designs: a sweep: section of the problem file, or one parameter of it.
-
-    PROBLEM is a file, or the name of a shipped one (crane_schedule, crane: see shapedesign
-    list).
-    """
+    """Many designs: a sweep: section of the problem file, or one parameter of it."""
     with guard(debug):
         problem = problem_path(problem)
         given = {
