@@ -201,22 +201,27 @@ def time_optimal(
         else:
             message = f"{message}; kept the grid command ({note})"
     result = done(Status.OPTIMAL, message, **kw)
-    if verify:
-        check = verify_command(
-            plant,
-            result,
-            setup.distance,
-            setup.deflection_bound,
-            setup.fuel_bound,
-            verify_tolerance,
-            nonlinear=verify_nonlinear,
-        )
-        # The status says what success says: a command the simulation rejects is not optimal.
-        status = Status.OPTIMAL if check.passed else Status.VERIFICATION_FAILED
-        if not check.passed:
-            message = f"{message}; the simulation check failed: {'; '.join(check.messages)}"
-        result = done(status, message, verification=check, **kw)
-    return result
+    if not verify:
+        return result
+    check = verify_command(
+        plant,
+        result,
+        setup.distance,
+        setup.deflection_bound,
+        setup.fuel_bound,
+        verify_tolerance,
+        nonlinear=verify_nonlinear,
+    )
+    return done(*_verdict(check, message), verification=check, **kw)
+
+
+def _verdict(check, message):
+    """``(status, message)`` of a checked command: a command the simulation rejects is not
+    optimal, so the status says what ``success`` says."""
+    if check.passed:
+        return Status.OPTIMAL, message
+    failed = "; ".join(check.messages)
+    return Status.VERIFICATION_FAILED, f"{message}; the simulation check failed: {failed}"
 
 
 def _grid_message(n, dt, n_min, grid, u_max) -> str:
