@@ -38,7 +38,9 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
         CasADi + IPOPT when no ``sample_time`` is set. ``constraints``, ``objective``
         (backend ``"cvxpy"`` only): callables of the cvxpy amplitude variable adding
         constraints or objective terms on the design grid (then nothing is polished).
-        ``solver``: the cvxpy solver name. Anything else goes to the backend.
+        ``solver``: the cvxpy solver name. ``progress``: a callable given a line of text at
+        each stage of a search within ``max_impulses`` or a firmware's limits (the command
+        line shows it). Anything else goes to the backend.
 
     Returns
     -------
@@ -65,7 +67,15 @@ def design(spec, backend: str | None = None, **options) -> DesignResult:
     (True, 0.5)
     """
     spec = _as_spec(spec)
+    if options.get("constraints") or options.get("objective"):
+        from ..verify.optimality import uncertified, uncertified_reason
+
+        if not uncertified_reason():  # the problem's optimality bound knows nothing of them
+            with uncertified("the design adds cvxpy terms the problem does not state"):
+                return design(spec, backend, **options)
     resources.check(spec)  # before any work: the numbers and what to change, or nothing
+    progress = options.pop("progress", None)
     if spec.firmware is not None or spec.max_impulses is not None:
-        return design_within_limits(spec, backend, **options)  # the firmware's limits (issue 13)
+        # The firmware's limits (issue 13); a search that may take a while says how it goes.
+        return design_within_limits(spec, backend, progress, **options)
     return design_unlimited(spec, backend, **options)

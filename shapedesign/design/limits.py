@@ -21,15 +21,16 @@ the best shaper that fits:
   the design points, evaluated on the shaper the firmware *executes* (its formulas, its clock).
 
 Every candidate is verified by :func:`shapedesign.verify` and must load on the target. The best
-verified one is returned; when none passes, status ``infeasible`` with the best loadable shaper
-and what it achieves. The search is local (polished starts and a parameter search), so the
-result is the best found with the limit, not a certificate that no better ``N``-impulse
-shaper exists.
+verified one is returned. When none passes (:mod:`.limit_outcome`), the status is
+``infeasible`` only where that is proven (an impulse count below what zero vibration needs, a
+problem infeasible without the limits); otherwise ``not-found``: the search is local (dropped
+impulses, polished starts, a parameter search), so finding nothing proves nothing. Either
+failure carries the best loadable shaper found and what it achieves, and ``above_limit``, the
+shortest verified shaper found with more impulses than the limit.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import replace
 
@@ -39,6 +40,8 @@ from scipy.optimize import minimize
 from .. import library
 from ..sensitivity import residual_vibration
 from ..shaper import Shaper
+from . import firmware_forms
+from .limit_outcome import limited_result, proof
 from .result import DesignResult, DesignStatus
 from .unlimited import design_unlimited
 
@@ -103,31 +106,6 @@ def _fits(shaper: Shaper | None, target, limit: int | None) -> bool:
     if shaper is None or (limit is not None and shaper.n_impulses > limit):
         return False
     return target is None or target.can_load(shaper)
-
-
-def _score(report, spec) -> tuple:
-    """Sort key of a verified candidate: passing first, then the objective, then duration."""
-    value = _objective_value(report, spec)
-    return (
-        not report.passed,
-        value if report.passed else _worst_ratio(report),
-        report.shaper.duration,
-    )
-
-
-def _worst_ratio(report) -> float:
-    ratios = [
-        c.value / c.limit for c in report.checks if c.limit and c.limit > 0 and "mode" in c.name
-    ]
-    return max(ratios, default=math.inf)
-
-
-def _objective_value(report, spec) -> float:
-    if spec.objective == "min-duration":
-        return report.shaper.duration
-    if spec.objective == "min-weighted-vibration":
-        return next((c.value for c in report.checks if c.name == "weighted_vibration"), math.inf)
-    return _worst_ratio(report)
 
 
 def _mode_starts(spec, limit: int, positive: bool):
@@ -218,9 +196,11 @@ def _feasible_start(req, start: Shaper, shortest: float, longest: float) -> Shap
     return found
 
 
-def _fewer_impulses(spec, base, limit: int, backend, options) -> list:
-    """Candidates with at most ``limit`` impulses: ``(shaper, report or None)`` pairs, the
-    starts themselves and their polished forms, or the reduction's verified shapers.
+def _fewer_impulses(spec, base, limit: int, backend, options, progress=None) -> tuple:
+    """Candidates with at most ``limit`` impulses, ``(shaper, report or None)`` pairs (the
+    starts themselves and their polished forms, or the reduction's verified shapers), and the
+    shortest verified shaper the reduction found at the fewest impulses above ``limit`` (or
+    ``None``).
 
     The reduction (:mod:`.reduction`) first. Up to :data:`_FEW_IMPULSES` the polished starts
     are tried too and the shortest verified candidate wins: their merged start found a
@@ -236,15 +216,20 @@ def _fewer_impulses(spec, base, limit: int, backend, options) -> list:
     req = requirements(spec)
     solve = solvers.get(backend or spec.solver.backend)
     # A context per search: each has the polish budget of a design.
-    reduced = _reduced(Context(spec, solve, dict(options), True), req, base, limit, options)
+    ctx = Context(spec, solve, dict(options), True)
+    reduced, above = _reduced(ctx, req, base, limit, options, progress)
     if reduced and limit > _FEW_IMPULSES:
-        return reduced
-    return reduced + _polished_starts(Context(spec, solve, dict(options), True), req, base, limit)
+        return reduced, above
+    if progress is not None:
+        progress(f"max_impulses {limit}: polishing starts of at most {limit} impulses")
+    ctx = Context(spec, solve, dict(options), True)
+    return reduced + _polished_starts(ctx, req, base, limit), above
 
 
-def _reduced(ctx, req, base, limit: int, options) -> list:
+def _reduced(ctx, req, base, limit: int, options, progress=None) -> tuple:
     """The shortest verified shaper the reduction (:mod:`.reduction`) finds within ``limit``
-    impulses, as a one-pair list (empty when it does not apply or finds none)."""
+    impulses, as a one-pair list (empty when it does not apply or finds none), and the
+    shortest it found at the fewest impulses above ``limit`` (else ``None``)."""
     from .formulation import base_time_step
     from .reduction import reduce_impulses
     from .search import GridSolver
@@ -257,13 +242,16 @@ def _reduced(ctx, req, base, limit: int, options) -> list:
     polishes = bool(options.get("polish", spec.solver.polish)) and not custom
     polishes = polishes and spec.sample_time is None and spec.inputs == 1
     if not (time_optimal and req.positive and polishes and base.success):
-        return []
+        return [], None
     if not base.shaper.n_impulses > limit >= 2:
-        return []
+        return [], None
     solver = GridSolver(req, ctx.backend, ctx.backend_options)
-    found = reduce_impulses(ctx, solver, base.shaper, limit, base_time_step(spec))
+    dt = base_time_step(spec)
+    found = reduce_impulses(ctx, solver, base.shaper, limit, dt, progress)
     within = [found[n] for n in found if n <= limit]
-    return [min(within, key=lambda r: r[0].duration)] if within else []
+    above = [n for n in found if n > limit]
+    nearest = found[min(above)][0] if above else None
+    return ([min(within, key=lambda r: r[0].duration)] if within else []), nearest
 
 
 def _polished_starts(ctx, req, base, limit: int) -> list:
@@ -364,10 +352,12 @@ def _named_candidates(spec, target) -> list:
         if best is not None and best[0] < 1e6:
             f, z = (float(v) for v in best[1])
             out.append(target.named(nt.name, f, z))
-    return out
+    return out + firmware_forms.family_candidates(spec, target, value, f_ref)
 
 
-def design_within_limits(spec, backend: str | None = None, **options) -> DesignResult:
+def design_within_limits(
+    spec, backend: str | None = None, progress=None, **options
+) -> DesignResult:
     """:func:`shapedesign.design` for a spec with ``firmware`` and/or ``max_impulses``.
 
     See the module docstring for the search; returns a :class:`DesignResult` whose shaper
@@ -380,6 +370,8 @@ def design_within_limits(spec, backend: str | None = None, **options) -> DesignR
         The problem, with ``firmware`` and/or ``max_impulses`` set.
     backend : str, optional
         Cone-program backend; default ``spec.solver.backend``.
+    progress : callable, optional
+        Called with a line of text at each stage of the search (the command line shows it).
     **options
         As for :func:`shapedesign.design` (the unlimited design and the polish use them).
     """
@@ -391,48 +383,35 @@ def design_within_limits(spec, backend: str | None = None, **options) -> DesignR
     free = spec.model_copy(update={"firmware": None, "max_impulses": None})
     limit = _limit(spec, target)
     where = f" on {target.name}" if target is not None else ""
+    say = progress or (lambda text: None)
+    say("the design without the limits")
     base = design_unlimited(free, backend, **dict(options))
-    if base.success and _fits(base.shaper, target, limit):
+    if base.shaper is not None:
+        say(f"without the limits: {base.shaper.n_impulses} impulses, {base.shaper.duration:.6g} s")
+    on_clock = firmware_forms.passes_as_executed(base.shaper, free, target)
+    if base.success and _fits(base.shaper, target, limit) and on_clock:
         note = f"; it loads{where}" if target else f"; within {limit} impulses"
         return replace(base, message=base.message + note, solve_time=time.perf_counter() - start)
-    candidates = []
+    candidates, above = [], None
     if limit is not None and limit >= 2 and (target is None or target.accepts_custom):
-        candidates += [s for s, _ in _fewer_impulses(free, base, limit, backend, options)]
+        found, above = _fewer_impulses(free, base, limit, backend, options, progress)
+        candidates += [s for s, _ in found]
     if target is not None:
         candidates += _named_candidates(free, target)
+        candidates += firmware_forms.on_clock_candidates(free, base, target, backend, options, say)
     if base.shaper is not None and base.status is not DesignStatus.OPTIMAL:
         candidates.append(base.shaper)
-    reports = [verify(s, free) for s in candidates if _fits(s, target, limit)]
+    reports = firmware_forms.verified_as_executed(
+        candidates, free, target, lambda s: _fits(s, target, limit)
+    )
     stats = dict(base.statistics, limited_candidates=len(reports), unlimited_impulses=None)
     if base.shaper is not None:
         stats["unlimited_impulses"] = base.shaper.n_impulses
+    if above is None and base.success and limit is not None and base.shaper.n_impulses > limit:
+        above = base.shaper  # the verified unlimited optimum, when nothing nearer was found
     parts = (f"with at most {limit} impulses" if limit else "", f"that loads{where}" * bool(where))
     limits = " ".join(x for x in parts if x)
-    elapsed = time.perf_counter() - start
-    if not reports:
-        return DesignResult(
-            DesignStatus.INFEASIBLE, None, None, elapsed, base.backend,
-            f"no shaper {limits} was found (the unlimited design: {base.message})",
-            statistics=stats,
-        )  # fmt: skip
-    best = min(reports, key=lambda r: _score(r, free))
-    shaper = best.shaper
-    value = _objective_value(best, free)
-    if best.passed:
-        message = (
-            f"best shaper found {limits}: {shaper.n_impulses} impulses, duration "
-            f"{shaper.duration:.6g} s, verified (a local search, not a certificate)"
-        )
-        return DesignResult(
-            DesignStatus.OPTIMAL, shaper, best, elapsed, base.backend, message, value, stats
-        )
-    failing = "; ".join(
-        f"{c.name} {c.value:.4g} (limit {c.limit:.4g})" for c in best.checks if not c.passed
-    )
-    message = (
-        f"no shaper {limits} meets the problem; the best one found ({shaper.n_impulses} "
-        f"impulses, {shaper.duration:.6g} s) fails {failing}"
-    )
-    return DesignResult(
-        DesignStatus.INFEASIBLE, shaper, best, elapsed, base.backend, message, value, stats
-    )
+    searched = ["impulses dropped from the verified optimum, polished starts"] * bool(limit)
+    searched += ["the firmware's named types"] * bool(target is not None and target.named_types)
+    outcome = (limits, proof(free, base, limit), above, ", ".join(searched))
+    return limited_result(reports, free, base, outcome, time.perf_counter() - start, stats)

@@ -38,15 +38,24 @@ __all__ = ["reduce_impulses", "window_mask", "window_start"]
 # lightest pair, or the sixth to eighth lightest impulse, seldom the lightest.
 CANDIDATES = 8
 PAIRS = 4
-# Forecasts (one polish on the design points) of each step that get the verified polish.
+# Forecasts (one polish on the design points) of each step tried with the verified polish, and
+# the relative cost of a drop's forecast that ends the step's forecasts.
 POLISHED = 3
+ACCEPT = 1e-3
+# Forecasts that end a step's forecasts whatever they cost (three modes, 13 to 12 impulses:
+# the best of eight forecasts was the second of the first three).
+FORECASTS = 3
 # IPOPT settings tried per polish (of three): a start the first two do not settle seldom
 # wins, and failing costs 360 iterations where two attempts cost 160.
 ATTEMPTS = 2
+# ... and per forecast: a forecast that fails costs its full iteration budget per attempt.
+FORECAST_ATTEMPTS = 1
 # First relative growth of the trial length while the windowed program is infeasible (it
-# doubles each time), and how often.
+# doubles each time), and how often: six steps reach +19 %, past which a drop is of no use
+# beside the others (five modes: the drops that needed more took 10-34 s of grid solves each
+# and none of them forecast).
 _GROWTH = 3e-3
-_GROWTH_STEPS = 10
+_GROWTH_STEPS = 6
 # Half-width of a window: this fraction of the gap to the nearer neighbour, at least a few slots.
 _WINDOW_FRACTION = 0.3
 _WINDOW_SLOTS = 3
@@ -140,7 +149,7 @@ def _windowed_solve(solver, times, dt, n_start):
         if sol.feasible:
             return sol, stretched
         # Doubling steps: a drop that costs 0.01 % is found at the first length or so, one
-        # that costs half the duration within ten solves; the polish then shortens it.
+        # that costs a tenth of the duration within six solves; the polish then shortens it.
         n = int(np.ceil(n * (1.0 + growth))) + 1
         growth *= 2.0
     return None, None
@@ -164,7 +173,7 @@ def _forecast(req, start: Shaper, max_duration) -> Shaper | None:
     the verified polish to about 0.02 % (three modes), at a third of its cost."""
     try:
         polisher = Polisher(req, start.n_impulses, "min-duration", max_duration,
-                            reference_time=start.duration, attempts=ATTEMPTS)  # fmt: skip
+                            reference_time=start.duration, attempts=FORECAST_ATTEMPTS)  # fmt: skip
         got = polisher.solve(start)
     except (ValueError, RuntimeError):  # a model IPOPT cannot evaluate: no forecast
         return None
@@ -182,11 +191,25 @@ def _polish(ctx, req, start: Shaper):
     return got  # polish_exchange returns only a verified shaper
 
 
-def _step(ctx, solver, shaper: Shaper, dt: float) -> list:
-    """Verified ``(shaper, report)`` pairs of fewer impulses than ``shaper``: every drop
-    forecast, the :data:`POLISHED` shortest forecasts polished and verified."""
+def _order(shaper: Shaper, limit: int) -> list:
+    """:func:`_drops` in the order tried: mirror pairs first while two or more impulses are to
+    go (they keep a symmetric shaper symmetric and go down two at once), else singles first."""
+    drops = _drops(shaper)
+    if shaper.n_impulses - limit >= 2:
+        return [d for d in drops if len(d) > 1] + [d for d in drops if len(d) == 1]
+    return drops
+
+
+def _step(ctx, solver, shaper: Shaper, dt: float, limit: int) -> list:
+    """Verified ``(shaper, report)`` pairs of fewer impulses than ``shaper``.
+
+    The drops are forecast in turn (:func:`_order`) until one costs at most :data:`ACCEPT` of
+    the duration (three modes' cheap drops cost 0.002-0.01 %, and the first found was as good
+    as the best of all) or :data:`FORECASTS` have succeeded; then the forecasts are polished,
+    shortest first, until one verifies (at most :data:`POLISHED`).
+    """
     forecasts = []
-    for drop in _drops(shaper):
+    for drop in _order(shaper, limit):
         start = _start(solver, shaper, drop, dt)
         points = polish_points(solver)
         # Minimising the duration, max_duration is inactive at the optimum or makes it
@@ -194,23 +217,26 @@ def _step(ctx, solver, shaper: Shaper, dt: float) -> list:
         # search or in IPOPT only made starts fail (two modes, a cap 0.1 % above the 6-impulse
         # optimum). The verification checks it.
         guess = None if start is None else _forecast(points, start, None)
-        if guess is not None and 2 <= guess.n_impulses < shaper.n_impulses:
-            forecasts.append(guess)
+        if guess is None or not 2 <= guess.n_impulses < shaper.n_impulses:
+            continue
+        forecasts.append(guess)
+        if guess.duration <= shaper.duration * (1.0 + ACCEPT) or len(forecasts) >= FORECASTS:
+            break
     forecasts.sort(key=lambda s: s.duration)
-    out = []
     for guess in forecasts[:POLISHED]:
         got = _polish(ctx, polish_points(solver), guess)
         if got is not None and got[0].n_impulses < shaper.n_impulses:
-            out.append(got)
-    return out
+            return [got]
+    return []
 
 
-def reduce_impulses(ctx, solver, shaper: Shaper, limit: int, dt: float) -> dict:
+def reduce_impulses(ctx, solver, shaper: Shaper, limit: int, dt: float, progress=None) -> dict:
     """The shortest verified shaper found for each impulse count below ``shaper``'s.
 
     From the largest count down, the best shaper found with that count has its drops
-    (:func:`_drops`) re-solved and polished; each result competes for its own count (a polish
-    may merge impulses, a pair drop removes two). The counts at or below ``limit`` end it.
+    (:func:`_order`) forecast and polished (:func:`_step`); each result competes for its own
+    count (a polish may merge impulses, a pair drop removes two). The counts at or below
+    ``limit`` end it, and so does a step that verifies nothing.
 
     Returns ``{n_impulses: (shaper, report)}`` (empty when no drop verified).
 
@@ -226,6 +252,8 @@ def reduce_impulses(ctx, solver, shaper: Shaper, limit: int, dt: float) -> dict:
         Most impulses wanted (at least 2).
     dt : float
         Step of the design grid, s.
+    progress : callable, optional
+        Called with a line of text after each step (the count reached and its duration).
     """
     limit = max(2, int(limit))
     best: dict = {}
@@ -234,10 +262,19 @@ def reduce_impulses(ctx, solver, shaper: Shaper, limit: int, dt: float) -> dict:
         # A fresh solver per step, with the points the last step generated.
         active = None if step is None or step.active is None else step.active.copy()
         step = GridSolver(solver.req, solver.backend, solver.options, active=active)
-        for got in _step(ctx, step, current, dt):
+        for got in _step(ctx, step, current, dt, limit):
             n = got[0].n_impulses
             if n not in best or got[0].duration < best[n][0].duration:
                 best[n] = got
         below = [n for n in best if n < current.n_impulses]
-        current = best[max(below)][0] if below else None
+        reached = best[max(below)][0] if below else None
+        if progress is not None and reached is None:
+            progress(f"max_impulses {limit}: no shaper below {current.n_impulses} impulses")
+        elif progress is not None:
+            cost = 100.0 * (reached.duration / shaper.duration - 1.0)
+            progress(
+                f"max_impulses {limit}: {reached.n_impulses} impulses, "
+                f"{reached.duration:.6g} s (+{cost:.3g} %)"
+            )
+        current = reached
     return best

@@ -36,6 +36,10 @@ class DesignResult:
         Duration (s) for ``min-duration``; worst vibration (or its ratio to the tolerance)
         for ``min-vibration``; the weighted mean square vibration for
         ``min-weighted-vibration``.
+    above_limit : Shaper or None
+        For a ``not-found`` impulse-count search: the shortest verified shaper it found with
+        more impulses than ``max_impulses`` (the count just above the limit first), else
+        ``None``.
     shapers : tuple of Shaper
         One shaper per input: for a multi-input spec (``inputs > 1``, Pao 1999) all of them,
         designed together, ``shaper`` being the first; for a single input ``(shaper,)``
@@ -58,6 +62,7 @@ class DesignResult:
     objective_value: float = float("nan")
     statistics: dict = field(default_factory=dict)
     shapers: tuple = ()
+    above_limit: Shaper | None = None
 
     def __post_init__(self):
         if not self.shapers and self.shaper is not None:
@@ -83,13 +88,13 @@ class DesignResult:
         ``None``), ``shapers`` (one per input; ``[shaper]`` for a single input), ``duration``
         (s, the longest input's, or ``None``), ``objective_value``, ``verification`` ({passed,
         worst_vibration, checks, ...} without the shapers, or ``None``), ``solve_time`` (s),
-        ``backend`` and ``statistics``.
+        ``backend`` and ``statistics``; ``above_limit`` ({amplitudes, times}) when there is one.
         """
         ver = None if self.verification is None else self.verification.to_dict()
         if ver is not None:
             ver.pop("shaper", None)  # the result's own "shaper" entry holds it
             ver.pop("shapers", None)  # ... and its "shapers" entry (multi-input)
-        return {
+        out = {
             "status": self.status.value,
             "success": self.success,
             "message": self.message,
@@ -102,3 +107,6 @@ class DesignResult:
             "backend": self.backend,
             "statistics": dict(self.statistics),
         }
+        if self.above_limit is not None:
+            out["above_limit"] = self.above_limit.to_dict()
+        return out

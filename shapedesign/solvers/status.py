@@ -33,8 +33,14 @@ class Status(str, enum.Enum):
 
     #: Solved, and the result passed its independent check (verification or simulation).
     OPTIMAL = "optimal"
-    #: Nothing meets the problem within its limits (the message says what was achievable).
+    #: Nothing meets the problem within its limits, and that is proven (a solver's certificate,
+    #: an impulse count below what the constraints need); the message says what was achievable.
     INFEASIBLE = "infeasible"
+    #: A search within the problem's limits (e.g. ``max_impulses``) found nothing that passes.
+    #: Nothing is proven: a longer search or other starts may find one. The result carries the
+    #: best shaper found within the limits (it fails verification) and, where the search has
+    #: one, the shortest verified shaper just beyond them (``DesignResult.above_limit``).
+    NOT_FOUND = "not-found"
     #: The solver failed (its message is kept).
     SOLVER_ERROR = "solver-error"
     #: A result was found but did not pass the dense independent check.
