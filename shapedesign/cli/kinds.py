@@ -48,7 +48,7 @@ class ShaperKind(ProblemKind):
         from ..design import design
 
         try:
-            return design(spec)
+            return design(spec, progress=progress)  # a max_impulses search reports its steps
         except (KeyError, ValueError) as exc:
             # The designer raises for a spec it cannot use (e.g. an unknown backend name).
             raise InputError(str(exc)) from exc
