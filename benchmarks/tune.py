@@ -1,60 +1,95 @@
-"""Benchmark: `sd.tune` on the shipped real measurements, side by side with the built-ins.
+"""Benchmark: `sd.tune` for every release on real measurements, beside the built-ins.
 
-For each file and each firmware target, the table of the firmware's built-in shapers as its
-calibration fits them, and the designed shaper at the smoothing of Klipper's fitted zv, mzv and
-ei (vibrations % and the ratio to the built-in), with the wall time of each `tune` call (the
-target: under 30 s on a 2-core machine). Run by hand: ``python benchmarks/tune.py``. Timings on
-a shared machine are noisy; the calibration alone (the baseline every tune pays) is printed
-from the same run.
+For each measurement and each built-in type as Klipper master's calibration fits it (zv, mzv,
+ei, 2hump_ei, 3hump_ei), the best loadable shaper at that built-in's smoothing for the custom
+lists (``kalico-bleeding-edge``, ``rrf-3.6``: at most 5 pulses) and for Klipper master's
+parameterised family (``klipper``): vibrations % and the ratio to the built-in's, with the wall
+and CPU time of each ``tune`` call (fits and design together). Baseline, timed in the same run:
+the project's reimplementation of each release's calibration (all five types fitted and the
+recommendation made), Klipper master and v0.13.0. The measurements: the four shipped CSVs
+(``problems/data``) and one not tuned against (``tests/data/ender3_y_20210130.csv``, another
+CC0 resonance test of the same Ender 3 from bassco/klipper-configs). Ratios are skipped where
+the built-in leaves under 0.1 % (nothing left to halve). Run by hand:
+``python benchmarks/tune.py [--quick]``; timings on a shared machine are noisy, so read times as
+ratios to the baseline of the same run.
 """
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 import shapedesign as sd
 from shapedesign.measure import read_measurement
-from shapedesign.tuning.builtins import calibrate
+from shapedesign.tuning.builtins import calibrate, recommend
 from shapedesign.tuning.score import PrinterSpectrum
 
-DATA = Path(__file__).resolve().parents[1] / "problems" / "data"
-FILES = ("ender3_x", "ender3_y", "voron24_x", "switchwire_y")
-TARGETS = ("kalico", "rrf-3.6")
+ROOT = Path(__file__).resolve().parents[1]
+FILES = {
+    "ender3_x": ROOT / "problems" / "data" / "ender3_x.csv",
+    "ender3_y": ROOT / "problems" / "data" / "ender3_y.csv",
+    "voron24_x": ROOT / "problems" / "data" / "voron24_x.csv",
+    "switchwire_y": ROOT / "problems" / "data" / "switchwire_y.csv",
+    "ender3_y_0130*": ROOT / "tests" / "data" / "ender3_y_20210130.csv",
+}
+BUILTINS = ("zv", "mzv", "ei", "2hump_ei", "3hump_ei")
+TARGETS = ("kalico-bleeding-edge", "rrf-3.6", "klipper")
 
 
-def main() -> None:
+def timed(call, *args, **kwargs):
+    wall, cpu = time.perf_counter(), time.process_time()
+    out = call(*args, **kwargs)
+    return out, time.perf_counter() - wall, time.process_time() - cpu
+
+
+def main(quick: bool = False) -> None:
+    rows, baseline = [], []
     print(
-        f"{'file':13} {'built-in':9} {'target':8} {'smoothing':>9} {'built-in %':>10} "
-        f"{'designed %':>10} {'ratio':>6} {'n':>2} {'tune s':>7}"
+        f"{'file':14} {'built-in':8} {'target':20} {'smooth':>7} {'built %':>8} {'best %':>8} "
+        f"{'ratio':>6} {'n':>2} {'wall s':>6} {'cpu s':>6}"
     )
-    for name in FILES:
-        path = DATA / f"{name}.csv"
+    for label, path in FILES.items():
         m = read_measurement(path)
-        spectrum = PrinterSpectrum.from_psd(m.frequencies, m.series("xyz"))
-        start = time.perf_counter()
+        spectrum = PrinterSpectrum.from_psd(m.frequencies, m.series("xyz"), m.divided)
+        for release in ("klipper", "klipper-0.13"):
+            _, wall, cpu = timed(lambda r, s: recommend(calibrate(r, s), r), release, spectrum)
+            baseline.append((wall, cpu))
         fits = {f.name: f for f in calibrate("klipper", spectrum)}
-        baseline = time.perf_counter() - start
-        print(f"{name}: Klipper calibration (baseline) {baseline:.1f} s")
-        for builtin in ("zv", "mzv", "ei"):
+        for builtin in BUILTINS[:3] if quick else BUILTINS:
             fit = fits[builtin]
             for target in TARGETS:
-                start = time.perf_counter()
-                r = sd.tune(path, firmware=target, max_smoothing=fit.smoothing)
-                wall = time.perf_counter() - start
-                ratio = r.vibrations / fit.vibrations if fit.vibrations > 0 else float("nan")
+                r, wall, cpu = timed(sd.tune, path, firmware=target, max_smoothing=fit.smoothing)
+                ratio = r.vibrations / fit.vibrations if fit.vibrations > 1e-3 else float("nan")
+                rows.append((label, builtin, target, ratio, wall, cpu, r.success))
                 print(
-                    f"{name:13} {builtin:9} {target:8} {fit.smoothing:9.4f} "
-                    f"{100 * fit.vibrations:10.3f} {100 * r.vibrations:10.3f} {ratio:6.3f} "
-                    f"{r.shaper.n_impulses:2d} {wall:7.1f}"
+                    f"{label:14} {builtin:8} {target:20} {fit.smoothing:7.4f} "
+                    f"{100 * fit.vibrations:8.3f} {100 * r.vibrations:8.3f} {ratio:6.3f} "
+                    f"{r.shaper.n_impulses:2d} {wall:6.2f} {cpu:6.2f}"
                 )
-        start = time.perf_counter()
-        r = sd.tune(path, firmware="kalico")
+    print()
+    base = np.array(baseline)
+    print(
+        f"baseline: a release's calibration (5 types + recommendation), median "
+        f"{np.median(base[:, 0]):.2f} s wall, {np.median(base[:, 1]):.2f} s cpu"
+    )
+    for target in TARGETS:
+        mine = [row for row in rows if row[2] == target]
+        ratios = np.array([row[3] for row in mine])
+        ratios = ratios[np.isfinite(ratios)]
+        held = [row[3] for row in mine if row[0].endswith("*") and np.isfinite(row[3])]
+        walls = np.array([row[4] for row in mine])
+        cpus = np.array([row[5] for row in mine])
         print(
-            f"{name}: default tune (kalico, bound = calibration's pick "
-            f"{r.recommended}) {time.perf_counter() - start:.1f} s"
+            f"{target:20}: ratio median {np.median(ratios):.3f} worst {ratios.max():.3f} "
+            f"(held-out file: {', '.join(f'{x:.3f}' for x in held) or '-'}); failures "
+            f"{sum(not row[6] for row in mine)}/{len(mine)}; time median {np.median(walls):.2f} "
+            f"s wall ({np.median(walls) / np.median(base[:, 0]):.1f}x the baseline), "
+            f"{np.median(cpus):.2f} s cpu"
         )
 
 
 if __name__ == "__main__":
-    main()
+    main(quick="--quick" in sys.argv)

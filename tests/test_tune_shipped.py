@@ -116,3 +116,20 @@ def test_best_loadable_beats_the_builtin_at_its_smoothing(builtins, name, builti
     if fit.vibrations > 0.01:
         assert ours <= (0.9 if target.startswith("klipper") else 0.88) * fit.vibrations
     assert ours <= fit.vibrations + 1e-9
+
+
+def test_a_measurement_not_tuned_against_keeps_the_rules():
+    # Another CC0 resonance test of the same Ender 3 (bassco/klipper-configs,
+    # ender3/resonances_y_20210130_221343.csv), never used while tuning the search.
+    path = Path(__file__).resolve().parent / "data" / "ender3_y_20210130.csv"
+    m = read_measurement(path)
+    spectrum = PrinterSpectrum.from_psd(m.frequencies, m.series("xyz"))
+    fits = {f.name: f for f in calibrate("klipper", spectrum)}
+    for builtin, target in (("mzv", "klipper"), ("zv", "rrf-3.6")):
+        fit = fits[builtin]
+        result = sd.tune(path, firmware=target, max_smoothing=fit.smoothing)
+        assert result.success, result.message
+        s = result.shaper
+        ours = independent_vibrations(s.amplitudes, s.times, path)
+        assert independent_smoothing(s.amplitudes, s.times) <= fit.smoothing * (1 + 1e-9)
+        assert ours <= (0.9 if target == "klipper" else 0.88) * fit.vibrations, (builtin, target)

@@ -435,10 +435,11 @@ def nearest_mode(bands, frequencies) -> np.ndarray:
 def plot_tune(result, frequencies, curves):
     """A printer tune: the spectrum the calibration scores against, each candidate over it.
 
-    Left axis: the calibration PSD (divided by ``f + 0.1``, rolled off below 10 Hz) and its
-    threshold; right axis: each shaper's residual vibration, worst over the test damping
-    ratios, the designed shaper drawn bold — the layout of Klipper's ``calibrate_shaper.py``
-    graph.
+    Left axis: the calibration PSD (the measured PSD divided by ``f + 0.1``, f in Hz, and
+    rolled off below 10 Hz), its threshold, and what the answer leaves of it; right axis: each
+    shaper's residual vibration, worst over the test damping ratios, the answer (the shaper the
+    tune returns, designed or a built-in) drawn bold — the layout of Klipper's
+    ``calibrate_shaper.py`` graph.
 
     Parameters
     ----------
@@ -460,25 +461,33 @@ def plot_tune(result, frequencies, curves):
     ax.plot(sp.frequencies, sp.weights, color="black", lw=2, label=f"PSD ({result.axis})")
     ax.axhline(sp.threshold, color="grey", ls=":", lw=1, label="threshold (max / 20)")
     ax.set_xlabel("frequency (Hz)")
-    ax.set_ylabel("power spectral density / (f + 0.1)")
+    ax.set_ylabel("PSD / (f + 0.1 Hz), (mm/s²)²/Hz²  (rolled off below 10 Hz)")
     ax.set_xlim(0, float(sp.frequencies.max()))
     right = ax.twinx()
     for c, v in zip(result.candidates, curves, strict=True):
-        designed = c.kind == "designed"
+        chosen = c is result.best
         right.plot(
             frequencies,
             v,
-            lw=2.2 if designed else 1.0,
-            ls="-" if designed else "--",
-            label=f"{c.name}: vibr {100 * c.vibrations:.2f} %, sm {c.smoothing:.3f}, "
-            f"accel<={c.max_accel:.0f}",
+            lw=2.4 if chosen else 1.0,
+            ls="-" if chosen else "--",
+            zorder=3 if chosen else 2,
+            label=f"{'> ' if chosen else ''}{c.name}: vibr {100 * c.vibrations:.2f} %, "
+            f"sm {c.smoothing:.3f}, accel<={c.max_accel:.0f}",
         )
+        if chosen:
+            left = np.interp(sp.frequencies, frequencies, v) * sp.weights
+            ax.fill_between(sp.frequencies, 0, left, color="C3", alpha=0.25, label="left by >")
     right.set_ylabel("shaper vibration (worst over damping)")
     right.set_ylim(0, 1.05)
     lines = ax.get_legend_handles_labels()
     more = right.get_legend_handles_labels()
     ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=8, loc="upper right")
     name = result.source.rsplit("/", 1)[-1] or "spectrum"
-    ax.set_title(f"{name}: {result.firmware} shapers at smoothing <= {result.max_smoothing:.3f} mm")
+    if result.max_vibrations is not None:
+        bound = f"vibrations <= {100 * result.max_vibrations:.3g} %"
+    else:
+        bound = f"smoothing <= {result.max_smoothing:.3f} mm"
+    ax.set_title(f"{name}: {result.firmware} shapers at {bound}")
     fig.tight_layout()
     return fig
