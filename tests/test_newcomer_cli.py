@@ -67,10 +67,16 @@ def test_printing_into_a_closed_pipe_is_quiet(tmp_path):
 
 
 # -- item 5: tables to a pipe keep every character ---------------------------------------------
-def test_tables_to_a_pipe_are_not_cut_at_80_columns():
-    listed = shapedesign("list")
-    assert listed.returncode == 0, listed.stderr
-    text = listed.stdout
+@pytest.fixture(scope="module")
+def listed(tmp_path_factory) -> str:
+    """``shapedesign list`` into a pipe at ``COLUMNS=80``, from a folder with no problems/."""
+    done = shapedesign("list", cwd=tmp_path_factory.mktemp("anywhere"))
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def test_tables_to_a_pipe_are_not_cut_at_80_columns(listed):
+    text = listed
     assert "…" not in text
     rows = [ln for ln in text.splitlines() if ln.startswith("│")]
     files = {ln.split("│")[1].strip() for ln in rows}
@@ -160,12 +166,11 @@ def test_installed_typer_is_in_the_tested_range():
 
 
 # -- item 6: sweep files are found and pointed at --------------------------------------------------
-def test_sweep_files_are_listed_named_and_pointed_at(tmp_path):
+def test_sweep_files_are_listed_named_and_pointed_at(tmp_path, listed):
     done = shapedesign("solve", "sweeps/crane_schedule", cwd=tmp_path)
     assert done.returncode == 2 and done.stdout == ""
     assert "crane_schedule.yaml:26: sweep:" in done.stderr
     assert "run it with shapedesign sweep sweeps/crane_schedule" in done.stderr
-    listed = shapedesign("list", cwd=tmp_path).stdout
     (row,) = [ln for ln in listed.splitlines() if "sweeps/crane_schedule.yaml" in ln]
     assert "crane-schedule" in row and "sweep of 17 designs" in row
 
@@ -219,5 +224,7 @@ def test_c_header_without_a_grid_says_it_has_no_taps(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "no --sample-time: the header holds the impulse times in seconds only" in done.stderr
     assert "TAP_INDICES" not in done.stdout
-    bad = shapedesign("export", shaper, "--format", "c", "--method", "cubic")
-    assert bad.returncode == 2 and "--method cubic: expected linear or round" in bad.stderr
+    from cli_helpers import assert_bad_input, run
+
+    bad = run("export", shaper, "--format", "c", "--method", "cubic")
+    assert_bad_input(bad, "--method cubic: expected linear or round")
