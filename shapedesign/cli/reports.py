@@ -123,6 +123,8 @@ def print_verification(spec, report) -> None:
     for c in report.checks:
         if c.name == "weighted_vibration":
             out.print(f"weighted RMS vibration over the spectrum: {c.value:.4g}", markup=False)
+        if c.name == "optimality":
+            out.print(f"optimality: {c.detail}", markup=False)
     verdict = "PASSED" if report.passed else "FAILED"
     worst = ""
     if spec.modes:

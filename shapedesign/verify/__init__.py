@@ -2,8 +2,11 @@
 
 :mod:`.single` checks one shaper (:func:`verify`), :mod:`.multi` one shaper per input (joint
 vibration and a simulation of the modal model), :mod:`.checks` holds the check records, the
-dense grid and the checks themselves, :mod:`.report` the :class:`VerificationReport`. Nothing
-here imports a solver or the designer.
+dense grid and the checks themselves, :mod:`.report` the :class:`VerificationReport`,
+:mod:`.optimum` the lower bound that certifies the objective of a ``min-vibration`` or
+``min-weighted-vibration`` problem and :mod:`.optimality` its check. Nothing here imports the
+designer; the bound builds its own convex relaxation of the problem and loads the solver
+layer only when it solves one.
 """
 
 from __future__ import annotations

@@ -457,7 +457,8 @@ def is_objective_mode(mode: Mode, spec: ShaperSpec) -> bool:
 
 
 def weighted_check(shaper: Shaper, spec: ShaperSpec) -> Check:
-    """The weighted RMS vibration over the spectrum, reported for information (the objective).
+    """The weighted RMS vibration over the spectrum: against ``max_weighted_vibration`` when the
+    problem gives one, else for information (the objective, which ``optimality`` certifies).
 
     Parameters
     ----------
@@ -469,11 +470,11 @@ def weighted_check(shaper: Shaper, spec: ShaperSpec) -> Check:
     freqs = np.asarray(spec.spectrum.frequencies, dtype=float)
     weights = np.asarray(spec.spectrum.weights, dtype=float)
     rms = float(np.sqrt(weighted_vibration(shaper, freqs, weights) / weights.sum()))
+    what = f"weighted RMS sqrt(sum w V^2 / sum w) over {freqs.size} spectrum frequencies, undamped"
+    limit = spec.max_weighted_vibration
+    if limit is None:
+        return Check("weighted_vibration", rms, None, True, f"information (the objective): {what}")
+    passed = rms <= float(limit) * (1.0 + RELATIVE_SLACK)
     return Check(
-        "weighted_vibration",
-        rms,
-        None,
-        True,
-        f"information (the objective): weighted RMS sqrt(sum w V^2 / sum w) over "
-        f"{freqs.size} spectrum frequencies, undamped",
+        "weighted_vibration", rms, float(limit), passed, f"{what} (max_weighted_vibration)"
     )

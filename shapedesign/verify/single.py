@@ -1,13 +1,16 @@
 """Independent verification of a shaper against a problem spec.
 
-The verifier knows nothing about how a shaper was made: it imports no solver, only numpy, the
-one residual-vibration implementation (:mod:`shapedesign.sensitivity`) and the spec. It
-evaluates the residual vibration (seed chapter Eq. 9.1-9.3, design.md §1) on a grid
-``spec.resolution.verify_factor`` times denser in each direction than the design grid
-(:meth:`~shapedesign.spec.Mode.grid_counts`) over the whole frequency x damping box of every
-mode, and checks every other requirement of the spec: zero vibration and its derivatives at the
-nominal mode, unity DC gain, amplitude and partial-sum bounds, alignment with the sample grid,
-the duration limit and the shape of the time vector.
+The verifier knows nothing about how a shaper was made: it imports no solver or designer, only
+numpy, the one residual-vibration implementation (:mod:`shapedesign.sensitivity`) and the spec
+(an objective-only problem's bound, :mod:`.optimum`, loads the solver layer for a convex
+relaxation of its own when it needs one). It evaluates the residual vibration (seed chapter
+Eq. 9.1-9.3, design.md §1) on a grid ``spec.resolution.verify_factor`` times denser in each
+direction than the design grid (:meth:`~shapedesign.spec.Mode.grid_counts`) over the whole
+frequency x damping box of every mode, and checks every other requirement of the spec: zero
+vibration and its derivatives at the nominal mode, unity DC gain, amplitude and partial-sum
+bounds, alignment with the sample grid, the duration limit, the shape of the time vector and,
+for ``min-vibration`` and ``min-weighted-vibration``, the objective against a lower bound
+(:mod:`.optimality`).
 
 Comparisons use one small relative slack, :data:`RELATIVE_SLACK` = 1e-6: time-optimal shapers
 touch their tolerance exactly (EI has ``V = Vtol`` at the design frequency, design.md §1), so a
@@ -32,6 +35,7 @@ from .checks import (
     weighted_check,
     zero_vibration_checks,
 )
+from .optimality import optimality_check
 from .report import VerificationReport
 
 __all__ = [
@@ -70,8 +74,12 @@ def verify(shaper, spec) -> VerificationReport:
         the dense grid; for each zero-vibration mode ``mode[i].zero_vibration`` and
         ``mode[i].derivative_k``, the scaled moments of :func:`sensitivity.mode_moments` (limit
         :data:`MOMENT_LIMIT` x ``sum |A|``). Modes whose vibration is the objective
-        (``min-vibration``, no tolerance) and the weighted spectrum report their values as
-        information (``passed=True``, ``limit=None``).
+        (``min-vibration``, no tolerance) report their values as information; the weighted
+        spectrum's ``weighted_vibration`` is limited by ``max_weighted_vibration`` when the
+        problem gives one. For ``min-vibration`` and ``min-weighted-vibration``,
+        ``optimality`` certifies the objective against a lower bound from a convex
+        relaxation of the problem (:mod:`shapedesign.verify.optimum`): it fails a shaper more
+        than ``optimality_margin`` (default 5 %) above the bound.
 
     Raises
     ------
@@ -97,6 +105,7 @@ def verify(shaper, spec) -> VerificationReport:
     worst_points: list[WorstPoint] = []
     grids: dict[int, tuple[int, int]] = {}
     worst = 0.0
+    ratios = []  # worst V / scale of each minimised mode: the min-vibration objective
     for i, mode in enumerate(spec.modes):
         objective = is_objective_mode(mode, spec)
         if mode.has_band or objective:
@@ -105,6 +114,7 @@ def verify(shaper, spec) -> VerificationReport:
             points = box_points(shaper, i, mode, freqs, zetas)
             peak = points[0]
             worst = max(worst, peak.vibration)
+            ratios.append(peak.vibration / (float(mode.tolerance) if mode.has_band else 1.0))
             worst_points.extend(points)
             where = (
                 f"mode {i}: {describe_box(mode, *grids[i])}; worst at "
@@ -135,8 +145,12 @@ def verify(shaper, spec) -> VerificationReport:
             zv_checks, v_nominal = zero_vibration_checks(shaper, i, mode)
             checks.extend(zv_checks)
             worst = max(worst, v_nominal)
-    if Objective(spec.objective).weighted and spec.spectrum is not None:
+    objective = Objective(spec.objective)
+    if objective.weighted and spec.spectrum is not None:
         checks.append(weighted_check(shaper, spec))
+        checks.append(optimality_check(spec, checks[-1].value))
+    elif objective.minimax and ratios:
+        checks.append(optimality_check(spec, max(ratios)))
     return VerificationReport(
         passed=all(c.passed for c in checks),
         checks=tuple(checks),
