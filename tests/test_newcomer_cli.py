@@ -185,7 +185,13 @@ def test_sweep_finds_a_shipped_sweep_by_name(tmp_path):
     assert len(table) == 17 and table["success"].all()
 
 
-# -- item 9: exports of a sampled design -----------------------------------------------------------
+# -- item 9: shipped names in Python, exports of a sampled design ---------------------------------
+def test_python_loads_a_shipped_problem_by_the_name_the_command_line_takes():
+    import shapedesign as sd
+
+    assert sd.load_problem("crane").name == "gantry-crane-hoist"
+
+
 def test_csv_of_a_sampled_design_has_no_float_noise_and_its_grid(servo):
     done = shapedesign("export", servo, "--format", "csv")
     assert done.returncode == 0, done.stderr
