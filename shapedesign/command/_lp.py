@@ -306,6 +306,13 @@ def reach_program(problem: GridProblem, n_samples: int) -> ConeProgram:
     switching function: the structure the switch-time refinement starts from. Its ``s`` is
     at least 1 when the grid is feasible.
 
+    Parameters
+    ----------
+    problem : GridProblem
+        The grid, its model and limits (no deflection bound).
+    n_samples : int
+        Samples of ``problem.sample_time``.
+
     Returns
     -------
     ConeProgram
@@ -336,7 +343,15 @@ def reach_program(problem: GridProblem, n_samples: int) -> ConeProgram:
 
 def solve_reach(problem: GridProblem, n_samples: int) -> LPSolution:
     """Solve :func:`reach_program` with ``problem.backend``; ``x`` holds the input samples
-    only, shape (N,), and ``objective`` is ``-s``."""
+    only, shape (N,), and ``objective`` is ``-s``.
+
+    Parameters
+    ----------
+    problem : GridProblem
+        The grid, its model and limits (no deflection bound).
+    n_samples : int
+        Samples of ``problem.sample_time``.
+    """
     program = reach_program(problem, n_samples)
     sol = solve_program(program, problem.backend, **problem.backend_options)
     if sol.x is not None:
