@@ -3,7 +3,8 @@
 Two browser contexts (two users, nothing shared) tune at once: one uploads a shipped
 measurement and must show exactly what ``shapedesign tune ... --json`` prints and writes; the
 other's tab is closed mid-run, and its tune still ends with its own result while the server
-keeps serving. Then a bad file shows the command line's message. The screenshot the docs use
+keeps serving. The trade-off curve is computed and its points picked (by the list and by a
+click). Then a bad file shows the command line's message. The screenshot the docs use
 is taken on the way (written to ``$SHAPEDESIGN_SCREENSHOT`` when set, e.g.
 ``docs/guides/tune-in-the-browser.png``).
 
@@ -15,7 +16,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import time
 from pathlib import Path
 
@@ -28,7 +28,7 @@ from shapedesign.web.browser import CHROMIUM_FLAGS, chromium_path
 
 DATA = Path(__file__).resolve().parent.parent / "problems" / "data"
 LAUNCH_FLAGS = list(CHROMIUM_FLAGS)
-FIRMWARE = "kalico-bleeding-edge"  # a release that loads the designed impulse list
+FIRMWARE = "marlin-ft"  # a release of named types (its tunes are quick: the trade-off runs too)
 runner = CliRunner()
 SETTLED = "[data-testid=status].done, [data-testid=status].failed, [data-testid=status].error"
 
@@ -99,11 +99,12 @@ def test_the_page_tunes_as_the_cli_in_chromium(tmp_path):
             page.wait_for_selector(SETTLED, timeout=180_000)
             check_shown(page, result, cli_doc, tmp_path)
             assert not errors
+            check_tradeoff(page, app)
             shot = tmp_path / "page.png"
             page.screenshot(path=str(shot), full_page=True)
             assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
             if os.environ.get("SHAPEDESIGN_SCREENSHOT"):
-                shutil.copyfile(shot, os.environ["SHAPEDESIGN_SCREENSHOT"])
+                save_for_docs(shot, Path(os.environ["SHAPEDESIGN_SCREENSHOT"]))
 
             check_closed_tab(app, other_job, other.new_page(), url)
             check_bad_file(page, tmp_path)
@@ -132,6 +133,45 @@ def check_shown(page, result, cli_doc, tmp_path):
     download.value.save_as(str(saved))
     assert without_time(json.loads(saved.read_text())) == without_time(cli_doc)
     page.wait_for_selector("#psd .main-svg")  # the figure follows once Plotly has run
+
+
+def save_for_docs(shot: Path, target: Path) -> None:
+    """The screenshot in 256 colours (about 80 kB instead of 230 kB) for the docs."""
+    from PIL import Image  # matplotlib's own dependency
+
+    with Image.open(shot) as im:
+        im.convert("RGB").quantize(256, method=Image.Quantize.FASTOCTREE).save(
+            target, optimize=True
+        )
+
+
+def check_tradeoff(page, app):
+    """The curve's points are tunes at their bounds; picking one shows its config and JSON."""
+    page.get_by_test_id("tradeoff-start").click()
+    page.wait_for_function(
+        "document.getElementById('tradeoff-point').options.length > 0", timeout=300_000
+    )
+    page.wait_for_selector("#tradeoff .main-svg")
+    assert page.get_by_test_id("tradeoff-progress").evaluate("el => el.value == el.max")
+    href = page.get_by_test_id("download").get_attribute("href")
+    job = app.state.jobs.get(href.split("/")[3])
+    points = app.state.jobs.get(page.evaluate("state.tradeoff.id")).result["points"]
+    assert [p["factor"] for p in points] == [0.5, 0.625, 0.75, 0.875, 1.0, 1.25]
+    assert points[4]["payload"] is job.result  # the page's own tune is the point at factor 1
+    page.get_by_test_id("tradeoff-point").select_option("0")
+    low = points[0]["payload"]["result"]
+    page.wait_for_function(
+        "text => document.querySelector('[data-testid=config]').textContent === text",
+        arg=low["config"].rstrip(),
+    )
+    assert page.get_by_test_id("download").get_attribute("href").endswith("?point=0")
+    assert low["max_smoothing"] == points[0]["bound"] and low["smoothing"] <= low["max_smoothing"]
+    page.locator("#tradeoff .scatterlayer .point").nth(4).click(force=True)
+    page.wait_for_function(
+        "text => document.querySelector('[data-testid=config]').textContent === text",
+        arg=job.result["result"]["config"].rstrip(),
+    )
+    assert page.get_by_test_id("tradeoff-point").input_value() == "4"
 
 
 def check_closed_tab(app, job_id, fresh, url):

@@ -242,10 +242,11 @@ async function showTradeoff(job) {
   sel.disabled = false;
   sel.value = String(Math.max(0, pts.findIndex((p) => p.factor === 1)));
   const ok = pts.filter((p) => p.vibrations !== null);
+  state.tradeoffShown = ok.map((p) => pts.indexOf(p));
   const Plotly = await plotlyReady;
   await Plotly.react($("tradeoff"), [{
     x: ok.map((p) => p.bound), y: ok.map((p) => 100 * p.vibrations), mode: "lines+markers",
-    marker: { size: 10 }, name: "best loadable shaper",
+    marker: { size: 10, color: markerColors(Number(sel.value)) }, name: "best loadable shaper",
     customdata: ok.map((p) => pts.indexOf(p)),
     hovertemplate: "bound %{x:.4f} mm<br>vibrations %{y:.3f} %<extra></extra>",
   }], {
@@ -257,12 +258,17 @@ async function showTradeoff(job) {
   $("tradeoff").on("plotly_click", (ev) => pickPoint(ev.points[0].customdata));
 }
 
+function markerColors(picked) {
+  return (state.tradeoffShown || []).map((i) => (i === picked ? "#d62728" : "#1f77b4"));
+}
+
 async function pickPoint(index) {
   // The point's shaper, candidates, config and JSON: a tune of its own at that bound.
   const job = state.tradeoff;
   if (!job) return;
   const p = job.result.points[index];
   $("tradeoff-point").value = String(index);
+  plotlyReady.then((Plotly) => Plotly.restyle($("tradeoff"), { "marker.color": [markerColors(index)] }));
   const drawn = show(p.payload, `/api/jobs/${job.id}/json?point=${index}`);
   const r = p.payload.result;
   setStatus(`${state.sourceName}, ${r.firmware}: the point at smoothing <= ${p.bound.toFixed(4)} mm: ` +
