@@ -22,6 +22,7 @@ from fastapi.responses import FileResponse, JSONResponse, Response
 from pydantic import BaseModel
 from starlette.concurrency import run_in_threadpool
 
+from ..core.blas import limit_blas_threads
 from .jobs import MAX_UPLOAD_BYTES, JobStore, Uploads
 from .work import (
     TRADEOFF_FACTORS,
@@ -122,6 +123,9 @@ def create_app(
         ``app.state.uploads`` (:class:`~.jobs.Uploads`) and ``app.state.jobs``
         (:class:`~.jobs.JobStore`) are removed and stopped when the application shuts down.
     """
+    # One BLAS thread for the whole process, as the command line sets it: the tunes overlap on
+    # worker threads, and each tune's own one-thread block would restore another's count.
+    limit_blas_threads(1)
     uploads, jobs = Uploads(max_upload_bytes), JobStore(workers=workers)
     shipped = measurement_choices()
     opening = None
