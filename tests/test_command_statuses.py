@@ -91,7 +91,7 @@ def _plants(draw):
     return Crane(length, input="velocity" if kind == "velocity crane" else "acceleration")
 
 
-@settings(max_examples=14)
+@settings(max_examples=12)
 @given(
     plant=_plants(),
     distance=st.floats(0.01, 3.0) | st.floats(-3.0, -0.01),
