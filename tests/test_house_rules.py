@@ -114,3 +114,54 @@ def test_listed_exceptions_are_still_needed():
     # A module back under the limit leaves the list.
     long = dict(rules.long_modules())
     assert [name for name in LONG_MODULES if long.get(name, 0) <= rules.MAX_MODULE_LINES] == []
+
+
+def test_the_top_floor_holds_the_entry_points_and_the_value_type():
+    assert rules.top_floor() == []
+    assert sorted(p.stem for p in rules.PACKAGE.glob("*.py")) == sorted(rules.TOP_FLOOR)
+
+
+def test_every_room_has_a_rank_and_imports_none_above_it():
+    rooms = {p.name for p in rules.PACKAGE.iterdir() if (p / "__init__.py").exists()}
+    assert rooms - {"problems"} <= set(rules.RANKS), sorted(rooms - set(rules.RANKS))
+    assert rules.rank_violations() == []
+
+
+def test_rank_exceptions_are_still_needed():
+    graph = rules.import_graph()
+    used = {
+        (rules.room_of(a), rules.room_of(b))
+        for a, imported in graph.items()
+        for b in imported
+        if rules.room_of(a) != rules.room_of(b)
+    }
+    assert rules.RANK_EXCEPTIONS <= used
+
+
+def test_a_lower_room_importing_a_higher_one_is_found(tmp_path):
+    files = {"core/__init__.py": "", "core/a.py": "from ..cli import main\n", "cli/__init__.py": ""}
+    files |= {"cli/b.py": "from ..core import a\n", "shaper.py": "", "newroom/__init__.py": ""}
+    files["newroom/c.py"] = "from ..core import a\n"
+    pkg = _package(tmp_path, files)
+    assert rules.rank_violations(pkg) == [
+        ("pkg.core.a", "pkg.cli"),
+        ("pkg.newroom.c", "pkg.core.a"),
+    ]
+
+
+def test_no_vibration_kernel_is_written_outside_sensitivity():
+    assert rules.kernel_copies() == []
+
+
+def test_a_hand_written_kernel_is_found(tmp_path):
+    direct = "import numpy as np\ndef v(t, s, w):\n    return np.exp(-s * t) * np.cos(w * t)\n"
+    named = (
+        "import casadi as ca\n"
+        "def v(t, s, w, a):\n"
+        "    decay = ca.exp(s * t)\n"
+        "    return ca.mtimes(decay * ca.sin(w * t), a)\n"
+    )
+    fine = "import numpy as np\ndef k(z):\n    return np.exp(-z) * 2.0 + np.cos(z)\n"
+    files = {"a.py": direct, "b.py": named, "c.py": fine, "sensitivity/__init__.py": direct}
+    pkg = _package(tmp_path, files)
+    assert rules.kernel_copies(pkg) == [("pkg.a", 3), ("pkg.b", 4)]
