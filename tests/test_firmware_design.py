@@ -21,10 +21,48 @@ def spec_for(band, firmware=None, tolerance=0.05, **extra):
 
 def test_a_design_that_fits_is_returned_unchanged():
     free = sd.design(spec_for((30, 70)))
-    limited = sd.design(spec_for((30, 70), "rrf-3.6"))
+    limited = sd.design(spec_for((30, 70), "kalico-bleeding-edge"))
     assert limited.success and limited.shaper.isclose(free.shaper, atol=1e-12)
-    assert "loads on rrf-3.6" in limited.message
-    sd.firmware.emit(limited.shaper, "rrf-3.6")
+    assert "loads on kalico-bleeding-edge" in limited.message
+    sd.firmware.emit(limited.shaper, "kalico-bleeding-edge")
+
+
+def test_an_rrf36_design_at_its_tolerance_is_made_for_the_step_clock():
+    # The free optimum sits at its tolerance; RRF 3.6 rounds its delays to 750 kHz and it fails
+    # as executed (V = 0.050005 against 0.05). The design is re-solved inside a margin and
+    # returned as executed: it verifies after export -> read back, and costs a few 1e-5.
+    free = sd.design(spec_for((35, 45)))
+    executed_free = sd.firmware.parse(sd.firmware.emit(free.shaper, "rrf-3.6"), "rrf-3.6")
+    assert not sd.verify(executed_free, spec_for((35, 45))).passed
+    limited = sd.design(spec_for((35, 45), "rrf-3.6"))
+    assert limited.success and "re-solved" in limited.message, limited.message
+    executed = sd.firmware.parse(sd.firmware.emit(limited.shaper, "rrf-3.6"), "rrf-3.6")
+    assert executed.isclose(limited.shaper, atol=1e-9)
+    assert sd.verify(executed, spec_for((35, 45))).passed
+    assert free.shaper.duration <= limited.shaper.duration <= 1.001 * free.shaper.duration
+    assert np.allclose(limited.shaper.times * 750_000, np.rint(limited.shaper.times * 750_000))
+
+
+def test_the_klipper_family_search_gives_master_parameterised_members():
+    from shapedesign.design import firmware_forms
+    from shapedesign.design.limits import _fast_objective
+    from shapedesign.design.requirements import requirements
+    from shapedesign.firmware.klipper import Klipper
+
+    class Small(Klipper):  # master with a 4-pulse table: the search over n = 3, 4 and ei
+        pulse_capacity = 4
+
+    spec = spec_for((35, 45))
+    value = _fast_objective(spec, requirements(spec))
+    found = firmware_forms.family_candidates(spec, Small(), value, 40.0)
+    assert [(s.name, s.n_impulses) for s in found] == [("ei", 3), ("mzv", 3), ("mzv", 4)]
+    plain_ei = sd.firmware.named("klipper", "ei", 41.0, 0.1)
+    assert value(found[0]) <= value(plain_ei)  # v_tol searched from its default, 0.05
+    for shaper in found:
+        text = sd.firmware.emit(shaper, "klipper")
+        assert "mzv(n=" in text or "ei(v_tol=" in text or "shaper_type_x: mzv\n" in text
+        assert sd.firmware.parse(text, "klipper").isclose(shaper, atol=1e-6)
+    assert firmware_forms.family_candidates(spec, sd.firmware.get_target("kalico"), value, 40) == []
 
 
 def test_fewer_impulses_than_the_optimum_needs():

@@ -376,8 +376,6 @@ def design_within_limits(
         As for :func:`shapedesign.design` (the unlimited design and the polish use them).
     """
     from ..firmware import get_target
-    from ..verify.single import verify
-
     start = time.perf_counter()
     target = get_target(spec.firmware) if spec.firmware else None
     free = spec.model_copy(update={"firmware": None, "max_impulses": None})
@@ -388,8 +386,11 @@ def design_within_limits(
     base = design_unlimited(free, backend, **dict(options))
     if base.shaper is not None:
         say(f"without the limits: {base.shaper.n_impulses} impulses, {base.shaper.duration:.6g} s")
-    on_clock = firmware_forms.passes_as_executed(base.shaper, free, target)
-    if base.success and _fits(base.shaper, target, limit) and on_clock:
+    if base.success and _fits(base.shaper, target, limit):
+        on_clock = firmware_forms.on_clock_result(free, base, target, backend, options, say)
+        if on_clock is not base and on_clock is not None:
+            return replace(on_clock, solve_time=time.perf_counter() - start)
+    if base.success and _fits(base.shaper, target, limit) and on_clock is base:
         note = f"; it loads{where}" if target else f"; within {limit} impulses"
         return replace(base, message=base.message + note, solve_time=time.perf_counter() - start)
     candidates, above = [], None
@@ -398,7 +399,6 @@ def design_within_limits(
         candidates += [s for s, _ in found]
     if target is not None:
         candidates += _named_candidates(free, target)
-        candidates += firmware_forms.on_clock_candidates(free, base, target, backend, options, say)
     if base.shaper is not None and base.status is not DesignStatus.OPTIMAL:
         candidates.append(base.shaper)
     reports = firmware_forms.verified_as_executed(
