@@ -376,6 +376,7 @@ def design_within_limits(
         As for :func:`shapedesign.design` (the unlimited design and the polish use them).
     """
     from ..firmware import get_target
+
     start = time.perf_counter()
     target = get_target(spec.firmware) if spec.firmware else None
     free = spec.model_copy(update={"firmware": None, "max_impulses": None})
