@@ -62,3 +62,19 @@ def test_verify_firmware_bad_input(tmp_path):
     )
     assert_bad_input(run("verify", line, problem), "needs --format (or --firmware)")
     assert_bad_input(run("verify", "--firmware", "json", line, problem), "--firmware json")
+
+
+def test_verify_firmware_reads_every_release_and_names_only_firmware_on_error(tmp_path):
+    problem = write(tmp_path / "p.yaml", PROBLEM.format(f=40).replace("0.05", "0.2"))
+    for name, target in firmware.TARGETS.items():
+        kind = next(iter(target.named_types))
+        text = firmware.emit(firmware.named(name, kind, 40.0, 0.1), name)
+        config = write(tmp_path / f"{name}{target.suffix}", text)
+        result = run("verify", "--firmware", name, config, problem)
+        assert result.exit_code in (0, 1), (name, result.output)
+        assert "verification" in result.stdout
+    bad = run("verify", "--firmware", "klipperr", config, problem)
+    assert_bad_input(bad, "expected a firmware target", "kalico-bleeding-edge")
+    assert "json" not in bad.output and "csv" not in bad.output
+    help_text = run("export", "--help").stdout
+    assert "Klipper master 84104bbb (2026-08-07)" in " ".join(help_text.replace("│", " ").split())

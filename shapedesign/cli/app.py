@@ -64,6 +64,8 @@ def _listed(names) -> str:
 
 #: The shaper file formats and firmware targets, for the help (their registries' keys).
 SHAPER_FORMATS = _listed([*FORMATS, *TARGETS])
+#: Each firmware target with the release it models, for the help.
+FIRMWARE_RELEASES = "; ".join(f"{name}: {t.release}" for name, t in TARGETS.items())
 Debug = Annotated[bool, typer.Option("--debug", help="Show tracebacks of errors.")]
 JsonOut = Annotated[Path | None, typer.Option("--json", help="Write the result as JSON here.")]
 PlotOut = Annotated[
@@ -138,8 +140,8 @@ def verify(
         str | None,
         typer.Option(
             "--firmware",
-            help=f"Read SHAPER_FILE as this firmware's config ({_listed(TARGETS)}) and "
-            "verify the shaper it executes.",
+            help="Read SHAPER_FILE as this firmware release's config and verify the shaper it "
+            f"executes ({FIRMWARE_RELEASES}).",
         ),
     ] = None,
     axis: Annotated[str | None, typer.Option(help="Axis of the firmware config.")] = None,
@@ -153,9 +155,13 @@ def verify(
         if firmware is not None and fmt is not None:
             raise InputError("--firmware and --format: give one of them")
         if firmware is not None:
-            fmt = shaper_format(firmware, "--firmware")
+            fmt = str(firmware).strip().lower()
             if fmt not in TARGETS:
-                raise InputError(f"--firmware {firmware}: expected one of {', '.join(TARGETS)}")
+                hint = " (RepRapFirmware: rrf-3.5 or rrf-3.6, which read M593 differently)"
+                raise InputError(
+                    f"--firmware {firmware}: expected a firmware target"
+                    f"{hint if fmt == 'rrf' else ''}: {_listed(TARGETS)}"
+                )
         shaper, data = load_shaper_file(shaper_file, fmt, axis)
         if problem is not None:
             spec = load_shaper_problem(problem, plan)
@@ -303,7 +309,11 @@ def export(
     shaper_file: Annotated[Path, typer.Argument(help="Shaper: JSON, or an export format.")],
     fmt: Annotated[
         str,
-        typer.Option("--format", help=f"{SHAPER_FORMATS}."),
+        typer.Option(
+            "--format",
+            help=f"{_listed(FORMATS)}, or a firmware release's config text, read back and "
+            f"verified as that release executes it ({FIRMWARE_RELEASES}).",
+        ),
     ] = "json",
     sample_time: Annotated[
         float | None, typer.Option(help="Controller sample time, s (csv, c).")
