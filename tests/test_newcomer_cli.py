@@ -62,8 +62,10 @@ def test_output_file_is_written_when_the_report_pipe_closes(servo):
 
 
 def test_printing_into_a_closed_pipe_is_quiet(tmp_path):
-    line, code, stderr = first_line_then_close("schema", cwd=tmp_path)
-    assert line == "{\n" and code == 0 and stderr == ""
+    """``shapedesign list | head -1``: the library table, printed after the problems table has
+    been read and the pipe closed, goes nowhere, silently, and the exit code stays 0."""
+    line, code, stderr = first_line_then_close("list", cwd=tmp_path)
+    assert line.startswith("Problems in ") and code == 0 and stderr == ""
 
 
 # -- item 5: tables to a pipe keep every character ---------------------------------------------
