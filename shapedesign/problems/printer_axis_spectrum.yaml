@@ -9,7 +9,7 @@
 #
 # For the printer firmware's own score (vibrations over damping 0.075-0.15, smoothing with the
 # square-corner velocity, max_accel) and a shaper the firmware loads, use
-#   shapedesign tune problems/data/ender3_x.csv --firmware kalico
+#   shapedesign tune problems/data/ender3_x.csv --firmware kalico-bleeding-edge
 name: printer-x-axis
 description: Ender 3 X axis (measured), minimum PSD-weighted vibration within 25 ms
 spectrum:
@@ -21,6 +21,7 @@ objective: min-weighted-vibration
 max_duration: 0.025                    # s
 resolution:
   time_step: 0.0001                    # s: 250 grid slots
-# Kalico (a Klipper fork) loads custom shapers of up to 25 impulses and 0.2 s: the designer
-# keeps within them, and shapedesign export x.json --format kalico writes the config.
-firmware: kalico
+# Kalico bleeding-edge-v2 (a Klipper fork; its main branch has no custom type) loads custom
+# shapers of up to 5 pulses within 0.2 s: the designer keeps within them, and
+# shapedesign export x.json --format kalico-bleeding-edge writes the config.
+firmware: kalico-bleeding-edge
