@@ -8,7 +8,9 @@ click). Then a bad file shows the command line's message. The screenshot the doc
 is taken on the way (written to ``$SHAPEDESIGN_SCREENSHOT`` when set, e.g.
 ``docs/guides/tune-in-the-browser.png``).
 
-Needs Debian's ``chromium`` and ``chromium-driver`` (``apt-get install -y chromium
+Playwright starts the browser with a fresh profile of its own (a new ``--user-data-dir``) and
+the flags of :data:`shapedesign.web.browser.CHROMIUM_FLAGS`. Needs Debian's ``chromium`` and
+``chromium-driver`` (``apt-get install -y chromium
 chromium-driver``; ``.ci/run`` installs them): without them the test fails saying so.
 """
 
@@ -79,6 +81,7 @@ def test_the_page_tunes_as_the_cli_in_chromium(tmp_path):
         browser = pw.chromium.launch(executable_path=executable, args=LAUNCH_FLAGS)
         try:
             one = browser.new_context(viewport={"width": 1200, "height": 900})
+            one.grant_permissions(["clipboard-read", "clipboard-write"])
             other = browser.new_context()
             page, closing = one.new_page(), other.new_page()
             errors = []
@@ -133,6 +136,11 @@ def check_shown(page, result, cli_doc, tmp_path):
     download.value.save_as(str(saved))
     assert without_time(json.loads(saved.read_text())) == without_time(cli_doc)
     page.wait_for_selector("#psd .main-svg")  # the figure follows once Plotly has run
+    page.get_by_test_id("copy").click()
+    page.wait_for_selector("[data-testid=copy]:text('Copied')")
+    assert page.evaluate("navigator.clipboard.readText()") == printed_config(
+        result.stdout, FIRMWARE
+    )
 
 
 def save_for_docs(shot: Path, target: Path) -> None:
