@@ -236,3 +236,29 @@ def test_c_header_without_a_grid_says_it_has_no_taps(tmp_path):
 
     bad = run("export", shaper, "--format", "c", "--method", "cubic")
     assert_bad_input(bad, "--method cubic: expected linear or round")
+
+
+def test_status_of_a_limited_search_is_not_called_plainly_optimal(capsys):
+    """A max_impulses search below the optimum is verified but proves nothing: the status line
+    says so (its message says "a local search, not a certificate")."""
+    import shapedesign as sd
+    from shapedesign.cli.kinds import KINDS
+    from shapedesign.design import DesignResult, DesignStatus
+    from shapedesign.verify.single import verify
+
+    spec = sd.ShaperSpec(
+        modes=[{"frequency": {"min": 0.95, "max": 1.05}, "tolerance": 0.05}], max_impulses=3
+    )
+    shaper = sd.library.zvd(1.0)
+    report = verify(shaper, spec)
+    assert report.passed
+    message = "best shaper found with at most 3 impulses: ... (a local search, not a certificate)"
+    for stats, qualified in (({"limited_candidates": 2}, True), ({}, False)):
+        result = DesignResult(
+            DesignStatus.OPTIMAL, shaper, report, 0.1, "clarabel", message, statistics=stats
+        )
+        KINDS["shaper"].report(result, spec, Path("limited.yaml"))
+        status = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("status")]
+        expected = "status optimal within the limits searched (verified, not proven the shortest)"
+        assert status[0].startswith(expected) == qualified, status
+        assert status[0].startswith("status optimal")

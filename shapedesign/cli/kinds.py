@@ -61,6 +61,9 @@ class ShaperKind(ProblemKind):
         if spec.description:
             out.print(f"  {spec.description}", markup=False)
         line = f"status {status_text(result.status)}"
+        if result.success and "limited_candidates" in (result.statistics or {}):
+            # max_impulses or a firmware's limits below the optimum: the best a search found.
+            line += " within the limits searched (verified, not proven the shortest)"
         line += f", backend {result.backend}, solve time {result.solve_time:.3f} s"
         out.print(line, markup=False)
         if result.message:
