@@ -41,6 +41,8 @@ _CLOCK_RETRIES = 3
 # Relative slack of a bound (the figures are computed in doubles).
 _SLACK = 1e-9
 _VIBRATION_MARGIN = 2e-4
+# Built-ins within the bound that also start the design's polish.
+_BUILTIN_STARTS = 2
 
 
 @dataclass(frozen=True)
@@ -279,12 +281,36 @@ def loaded_best(target, spectrum, question, scv, fits, axis, say):
         excess = question.figure(cand) - question.bound
         if excess <= _SLACK * question.bound:
             return cand, ""
+        if question.max_vibrations is None:
+            tighter = _shrunk(shaper, cand, spectrum, scv, target, axis, name, point, question)
+            if tighter is not None:
+                return tighter, ""
         say(f"the firmware's clock moves the design {excess:.2g} over the bound: again")
         bound -= 2.0 * excess
     return cand, (
         f"{target.name} executes the design with {question.figure(cand):.6g}, over the bound "
         f"{question.bound:.6g}"
     )
+
+
+def _shrunk(shaper, cand, spectrum, scv, target, axis, name, point, question):
+    """The design with its times scaled down until the executed smoothing keeps the bound.
+
+    Smoothing grows about as the square of the times, so a clock's rounding that lifts it by
+    a relative ``e`` is undone by scaling the times by ``sqrt(bound / smoothing)``; the
+    vibrations move by as little. ``None`` when three such steps do not reach the bound (the
+    design is then redone) or the firmware refuses the result.
+    """
+    scale = 1.0
+    for _ in range(3):
+        scale *= np.sqrt(question.bound / cand.smoothing) * (1.0 - 1e-7)
+        trial = Shaper(shaper.amplitudes, shaper.times * scale, name=shaper.name)
+        cand = candidate(trial, spectrum, scv, target, axis, name, "designed", point)
+        if not cand.config:
+            return None
+        if question.met(cand):
+            return cand
+    return None
 
 
 def _best(target, spectrum, bound, objective, scv, fits, say):
@@ -298,11 +324,15 @@ def _best(target, spectrum, bound, objective, scv, fits, say):
         max_duration=float(target.max_duration or 0.2),
         min_amplitude=float(getattr(target, "min_amplitude", None) or 1e-3),
     )
+    # The best few built-ins within the bound start polishes too (never worse than them).
     if objective == "vibrations":
-        starts = [f.shaper for f in fits if f.smoothing <= bound and limits.admits(f.shaper)]
+        within = sorted((f for f in fits if f.smoothing <= bound), key=lambda f: f.vibrations)
+    else:
+        within = sorted((f for f in fits if f.vibrations <= bound), key=lambda f: f.smoothing)
+    starts = [f.shaper for f in within if limits.admits(f.shaper)][:_BUILTIN_STARTS]
+    if objective == "vibrations":
         shaper = design_shaper(spectrum, bound, limits, scv, starts=starts, progress=say)
     else:
-        starts = [f.shaper for f in fits if f.vibrations <= bound and limits.admits(f.shaper)]
         shaper = design_shaper(
             spectrum, None, limits, scv, starts=starts, progress=say, max_vibrations=bound
         )
