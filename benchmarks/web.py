@@ -106,14 +106,20 @@ def load_times(pw, url, repeats: int):
     return {k: statistics.median(v) for k, v in rows.items()}
 
 
-def browser_tune(pw, url, path: Path, firmware: str) -> float:
-    """Seconds from choosing the file in the page to the result shown."""
+def browser_tune(pw, url, path: Path, firmware: str, after_plotly: bool) -> float:
+    """Seconds from choosing the file in the page to the result shown.
+
+    The file is chosen as soon as the page is ready, or once Plotly has run (``after_plotly``;
+    on a first visit Plotly's few seconds of script hold the page's events back).
+    """
     browser = launch(pw)
     try:
         page = browser.new_page()
         page.goto(url)
         page.wait_for_selector("[data-testid=status].ready")
         page.get_by_test_id("firmware").select_option(firmware)
+        if after_plotly:
+            page.wait_for_selector("body[data-plotly=ready]")
         t = time.perf_counter()
         page.get_by_test_id("upload").set_input_files(str(path))
         page.wait_for_selector(
@@ -147,9 +153,10 @@ def main():
             )
         print(f"\ntune of {path.name} (s): page over HTTP vs `shapedesign tune --json` command")
         print("(page: upload to result; command: process start to exit, imports included;")
-        print(" its solve: the tune's own solve_time in the command's JSON)")
+        print(" its solve: the tune's own solve_time in the command's JSON;")
+        print(" page solve: the page's tune's own solve_time; the rest is upload, polls, figure)")
         head = f"{'target':22s} {'page':>7s} {'command':>8s} {'ratio':>6s} {'its solve':>9s}"
-        print(f"{head} {'ratio':>6s}  same JSON")
+        print(f"{head} {'ratio':>6s} {'page solve':>10s}  same JSON")
         with tempfile.TemporaryDirectory() as tmp:
             for target in args.targets:
                 tp, doc_page = page_tune(url, path, target)
@@ -157,12 +164,17 @@ def main():
                 diff = differences(doc_page, doc_cli)
                 flag = "yes" if not diff else "NO: " + ", ".join(diff)
                 solve = doc_cli.get("solve_time") or float("nan")
+                own = doc_page.get("solve_time") or float("nan")
                 print(
                     f"{target:22s} {tp:7.2f} {tc:8.2f} {tp / tc:6.2f} {solve:9.2f} "
-                    f"{tp / solve:6.2f}  {flag}"
+                    f"{tp / solve:6.2f} {own:10.2f}  {flag}"
                 )
-        tb = browser_tune(pw, url, path, args.targets[0])
-        print(f"\nin the browser ({args.targets[0]}): file chosen to result shown {tb:.2f} s")
+        first = args.targets[0]
+        print(f"\nin the browser ({first}, first visit): file chosen to result shown")
+        for after in (False, True):
+            tb = browser_tune(pw, url, path, first, after)
+            when = "once Plotly has run" if after else "as soon as the page is ready"
+            print(f"  chosen {when}: {tb:.2f} s")
 
 
 if __name__ == "__main__":
