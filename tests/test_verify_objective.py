@@ -17,6 +17,7 @@ import shapedesign as sd
 from shapedesign.problems import FOLDER
 from shapedesign.sensitivity import residual_vibration, weighted_vibration
 from shapedesign.spec import ProblemError, parse_problem
+from shapedesign.verify.multi import verify_inputs
 from shapedesign.verify.optimality import DEFAULT_MARGIN
 from shapedesign.verify.optimum import objective_bound
 
@@ -259,3 +260,45 @@ def test_cli_verify_shows_the_gap(tmp_path):
     )
     assert "gap +503." in done.stdout and "margin 5 %" in done.stdout
     assert "verification FAILED" in done.stdout
+
+
+MULTI = {
+    "inputs": 2,
+    "modes": [
+        {"frequency": {"min": 4.0, "max": 6.0}, "participation": [1.0, 0.3]},
+        {"frequency": {"min": 9.0, "max": 11.0}, "participation": [-0.5, 1.0]},
+    ],
+    "objective": "min-vibration",
+    "max_duration": 0.15,
+}
+
+
+def test_several_inputs_are_certified_jointly():
+    spec = parse_problem(MULTI)
+    result = sd.design(spec)
+    check = result.verification.check("optimality")
+    assert result.success and check.passed, check.detail
+    bound = objective_bound(spec).lower
+    assert bound <= check.value <= bound * 1.01
+    # ZV on both inputs fits in the duration and leaves 20 % or more somewhere: it fails.
+    report = sd.verify([sd.library.zv(5.0), sd.library.zv(10.0)], spec)
+    assert [c.name for c in report.failed] == ["optimality"]
+
+
+@settings(max_examples=20, deadline=None, derandomize=True)
+@given(
+    st.lists(
+        st.lists(st.tuples(st.floats(0.01, 1.0), st.integers(0, 150)), min_size=1, max_size=5),
+        min_size=2,
+        max_size=2,
+    )
+)
+def test_no_pair_of_positive_shapers_beats_the_joint_bound(inputs):
+    spec = parse_problem(MULTI)
+    shapers = []
+    for pairs in inputs:
+        slots = {0: 1.0, **{k: w for w, k in pairs}}
+        a = np.array([slots[k] for k in sorted(slots)])
+        shapers.append(sd.Shaper(a / a.sum(), np.array(sorted(slots)) * 1e-3))
+    value = verify_inputs(shapers, spec, simulate=False).check("optimality").value
+    assert value >= objective_bound(spec).lower

@@ -35,6 +35,7 @@ from ..plants.base import zoh_matrices
 from ..sensitivity import vibration_kernels
 from ..shaper import Shaper
 from ..spec import ShaperSpec
+from ..spec.objective import Objective
 from .checks import (
     RELATIVE_SLACK,
     Check,
@@ -48,6 +49,7 @@ from .checks import (
     structure_checks,
     zero_vibration_checks,
 )
+from .optimality import optimality_check
 from .report import VerificationReport
 
 __all__ = [
@@ -359,19 +361,26 @@ def verify_inputs(shapers, spec, simulate: bool = True) -> MultiVerificationRepo
         ``input[j].partial_sums.min/max``, ``input[j].sample_alignment``,
         ``input[j].duration`` (as the single-input verifier, per input); per mode
         ``mode[i].vibration`` (the joint ``V`` over the dense box), ``mode[i].zero_vibration``
-        and ``mode[i].derivative_k`` (the joint moments) and ``mode[i].simulation``.
+        and ``mode[i].derivative_k`` (the joint moments) and ``mode[i].simulation``; for
+        ``min-vibration``, ``optimality``: the worst joint ``V / tolerance`` against the
+        lower bound of :mod:`shapedesign.verify.optimum` (each input's shaper a probability
+        measure of its own).
     """
     spec = as_spec(spec)
     shapers = as_shapers(shapers, spec)
     checks = _input_checks(shapers, spec)
     worst_points, grids, worst = [], {}, 0.0
-    for i in range(len(spec.modes)):
+    ratios = []  # worst joint V / scale of each minimised mode: the min-vibration objective
+    for i, mode in enumerate(spec.modes):
         mode_checks, points, grid, peak = _mode_checks(shapers, spec, i, simulate)
         checks.extend(mode_checks)
         worst_points.extend(points)
         worst = max(worst, peak)
         if grid is not None:
             grids[i] = grid
+            ratios.append(points[0].vibration / (mode.tolerance or 1.0))
+    if Objective(spec.objective).minimax and ratios:
+        checks.append(optimality_check(spec, max(ratios)))
     return MultiVerificationReport(
         passed=all(c.passed for c in checks),
         checks=tuple(checks),

@@ -42,6 +42,10 @@ impulses: the grid's discretisation is accounted for, not assumed small, and the
 (its solver, its accuracy) only decides how tight the bound is. With a ``sample_time`` the
 impulses sit on the sample grid and the minimum is over its times.
 
+With several inputs (Pao 1999) each input's shaper is a probability measure of its own and
+a mode's joint ``V`` is linear in all of them: the minimum of the linear function is the sum
+of each input's least ``phi_j``, its terms weighted by the input's share of the mode.
+
 **Signed amplitudes** on a ``sample_time`` grid: the bound is the optimum of the grid program
 (amplitude bounds and partial sums per sample, ``sum A = 1``), exact up to the solver's 1e-10
 tolerance. **Signed amplitudes with continuous times** have no bound: per-impulse bounds do
@@ -156,7 +160,7 @@ def objective_points(spec: ShaperSpec):
     Parameters
     ----------
     spec : ShaperSpec
-        An objective-only problem (single input).
+        An objective-only problem.
 
     Returns
     -------
@@ -178,6 +182,16 @@ def objective_points(spec: ShaperSpec):
             parts.append((f, z, np.full(f.size, scale)))
     f, z, s = (np.concatenate(p) for p in zip(*parts, strict=True))
     return f, z, s, None
+
+
+def _input_weights(spec: ShaperSpec) -> np.ndarray:
+    """Each minimax point's input weights ``w_j`` (Pao 1999), shape ``(P, inputs)``."""
+    rows = [
+        np.tile(spec.input_weights(i), (_mode_points(mode, spec)[0].size, 1))
+        for i, mode in enumerate(spec.modes)
+        if mode.has_band or is_objective_mode(mode, spec)
+    ]
+    return np.vstack(rows)
 
 
 def _mode_points(mode, spec: ShaperSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -202,7 +216,7 @@ def objective_bound(spec: ShaperSpec) -> ObjectiveBound:
     Parameters
     ----------
     spec : ShaperSpec
-        A single-input ``min-vibration`` or ``min-weighted-vibration`` problem.
+        A ``min-vibration`` (one or several inputs) or ``min-weighted-vibration`` problem.
 
     Returns
     -------
@@ -246,6 +260,8 @@ def _compute_bound(spec: ShaperSpec) -> ObjectiveBound:
         )
     groups = [_Points(*objective_points(spec), times)]
     weights = groups[0].weights
+    if spec.inputs > 1:
+        groups[0].inputs = _input_weights(spec)
     if weights is not None:
         groups += [_Points(*hard, None, times) for hard in _hard_points(spec)]
     program = _program(groups, times, spec, relaxed=positive)
@@ -291,8 +307,11 @@ class _Points:
     scale: np.ndarray
     weights: np.ndarray | None
     times: np.ndarray
+    inputs: np.ndarray | None = None  # (P, n_inputs) input weights; None: one input
 
     def __post_init__(self):
+        if self.inputs is None:
+            self.inputs = np.ones((self.frequency.size, 1))
         c, s = vibration_kernels(self.times, self.frequency, self.damping_ratio, self.times[-1])
         self.c, self.s = c / self.scale[:, None], s / self.scale[:, None]
 
@@ -329,34 +348,39 @@ def _program(groups, times, spec: ShaperSpec, relaxed: bool):
 
     from ..solvers import ConeProgram
 
-    n, objective = times.size, groups[0]
+    objective, inputs = groups[0], groups[0].inputs.shape[1]
+    n_a = times.size * inputs  # input j's amplitudes at [j n, (j + 1) n)
     minimax = objective.weights is None
-    m = n + 1 if minimax else n
+    m = n_a + 1 if minimax else n_a
     lo, hi = (0.0, np.inf) if relaxed else (spec.amplitudes.min, spec.amplitudes.max)
     lower, upper, q = np.full(m, lo), np.full(m, hi), np.zeros(m)
-    a_eq = np.zeros((1, m))
-    a_eq[0, :n] = 1.0
+    a_eq = np.zeros((inputs, m))
+    a_eq[:, :n_a] = np.kron(np.eye(inputs), np.ones(times.size))
     cones = groups if minimax else groups[1:]
     k = sum(g.size for g in cones)
     head, offset, body = np.zeros((k, m)), np.zeros(k), np.zeros((k, 2, m))
-    body[:, 0, :n] = np.vstack([g.c for g in cones]) if cones else 0.0
-    body[:, 1, :n] = np.vstack([g.s for g in cones]) if cones else 0.0
+    if cones:
+        w = np.vstack([g.inputs for g in cones])  # (k, inputs)
+        for part, kernel in enumerate(("c", "s")):
+            block = np.vstack([getattr(g, kernel) for g in cones])
+            body[:, part, :n_a] = (w[:, :, None] * block[:, None, :]).reshape(k, n_a)
     matrix, index = None, {}
     if minimax:
-        lower[n], upper[n], q[n], index = 0.0, np.inf, 1.0, {"v": n}
-        head[:, n] = 1.0
+        lower[n_a], upper[n_a], q[n_a], index = 0.0, np.inf, 1.0, {"v": n_a}
+        head[:, n_a] = 1.0
     else:
         offset[:] = 1.0
         root = np.sqrt(objective.weights)[:, None]
         matrix = np.vstack([root * objective.c, root * objective.s])
     a_ub, b_ub = sparse.csr_matrix((0, m)), np.zeros(0)
     if not relaxed and spec.partial_sums is not None:
-        sums = sparse.hstack([sparse.tril(np.ones((n, n))), sparse.csr_matrix((n, m - n))])
+        tril = sparse.kron(sparse.identity(inputs), sparse.tril(np.ones((times.size,) * 2)))
+        sums = sparse.hstack([tril, sparse.csr_matrix((n_a, m - n_a))])
         a_ub = sparse.vstack([sums, -sums]).tocsr()
-        b_ub = np.r_[np.full(n, spec.partial_sums.max), np.full(n, -spec.partial_sums.min)]
+        b_ub = np.r_[np.full(n_a, spec.partial_sums.max), np.full(n_a, -spec.partial_sums.min)]
     return ConeProgram(
-        q=q, A_eq=a_eq, b_eq=np.ones(1), A_ub=a_ub, b_ub=b_ub, lower=lower, upper=upper,
-        head=head, offset=offset, body=body, times=times, L=matrix, index=index,
+        q=q, A_eq=a_eq, b_eq=np.ones(inputs), A_ub=a_ub, b_ub=b_ub, lower=lower, upper=upper,
+        head=head, offset=offset, body=body, times=np.tile(times, inputs), L=matrix, index=index,
         kind="minimax" if minimax else "weighted",
     )  # fmt: skip
 
@@ -395,7 +419,16 @@ def _dual_bound(a, dual, groups, on_samples, reference) -> float:
         block = z[offset : offset + group.size]
         offset += group.size
         terms.append((group, -block[:, 1], -block[:, 2]))
-    return constant + _least(terms, on_samples, reference)
+    # Each input's shaper is a probability measure of its own: one least value per input, of
+    # the terms weighted by that input's share of each point.
+    return constant + sum(
+        _least(
+            [(g, cr * g.inputs[:, j], ci * g.inputs[:, j]) for g, cr, ci in terms],
+            on_samples,
+            reference,
+        )
+        for j in range(objective.inputs.shape[1])
+    )
 
 
 def _least(terms, on_samples: bool, reference: float) -> float:
