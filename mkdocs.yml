@@ -71,6 +71,7 @@ nav:
       - Several actuators: guides/multi-input.md
       - Tune a printer: guides/tune-a-printer.md
       - Tune in the browser: guides/tune-in-the-browser.md
+      - Firmware releases: guides/firmware.md
       - Time-optimal commands: guides/time-optimal-commands.md
       - Feedforward: guides/feedforward.md
       - Real-time filters and C code: guides/realtime-and-c.md
