@@ -41,6 +41,8 @@ _CLOCK_RETRIES = 3
 # Relative slack of a bound (the figures are computed in doubles).
 _SLACK = 1e-9
 _VIBRATION_MARGIN = 2e-4
+# Vibrations at or under this count as zero (every bin under the threshold).
+_ZERO = 1e-9
 # Built-ins within the bound that also start the design's polish.
 _BUILTIN_STARTS = 2
 
@@ -318,6 +320,12 @@ def _best(target, spectrum, bound, objective, scv, fits, say):
     if not target.accepts_custom:
         say(f"searching {target.name}'s named types over every parameter it takes")
         point = best_form(target, spectrum, bound, scv, objective, starts=fits)
+        if point is not None and objective == "vibrations" and point.vibrations <= _ZERO:
+            # Zero vibrations within the bound: the least smoothing that keeps them zero.
+            say("zero vibrations reached: the least smoothing at zero")
+            zero = best_form(target, spectrum, 0.0, scv, "smoothing", starts=fits)
+            if zero is not None and zero.smoothing < point.smoothing:
+                point = zero
         return None if point is None else (point.name, point.shaper, point)
     limits = Limits(
         max_impulses=int(target.max_impulses or 25),
