@@ -113,20 +113,22 @@ def help_description(text: str) -> list[list[str]]:
 def helps() -> dict[str, str]:
     """Every command's ``--help`` as printed into a pipe at ``COLUMNS=80`` (one interpreter)."""
     code = (
-        "import sys\nfrom shapedesign.cli import main\n"
-        f"for name in {list(COMMANDS)!r}:\n"
+        "import typer.main\nfrom shapedesign.cli import app, main\n"
+        "for name in typer.main.get_command(app).commands:\n"
+        "    print(name, flush=True)\n"
         "    assert main([name, '--help']) == 0\n"
         "    print('\\f', flush=True)\n"
     )
     cmd = [sys.executable, "-c", code]
     done = subprocess.run(cmd, cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    return dict(zip(COMMANDS, done.stdout.split("\f\n"), strict=False))
+    pages = [page.split("\n", 1) for page in done.stdout.split("\f\n") if page.strip()]
+    return dict(pages)
 
 
 def test_every_help_at_80_columns_reads_as_text(helps):
-    for command in COMMANDS:
-        text = helps[command]
+    assert set(COMMANDS) <= set(helps)
+    for command, text in helps.items():
         assert f"Usage: shapedesign {command}" in text
         assert "<bool>" not in text and "<path>" not in text and "<str>" not in text, command
         assert not re.search(r"\{\w+\}", text), command  # arguments shown as {name}
