@@ -373,14 +373,17 @@ def export(
 def _as_designed(shaper, spec: dict | None, key: str, sample_time: float | None):
     """The shaper named after the problem it was designed for, and the sample time to export.
 
-    A ``solve --json`` result echoes its problem: its ``name`` names an unnamed shaper, and a
-    sampled format (csv, c) without ``--sample-time`` uses the design's ``sample_time``, saying
-    so on standard error, as it does when a C header gets no sample-index form at all.
+    A ``solve --json`` result echoes its problem: its ``name`` names an unnamed shaper in the
+    file formats (firmware text reads a shaper's name as a type name, so it is left alone), and
+    a sampled format (csv, c) without ``--sample-time`` uses the design's ``sample_time``,
+    saying so on standard error, as it does when a C header gets no sample-index form at all.
     """
     spec = spec or {}
+    if key not in FORMATS:
+        return shaper, sample_time
     if not shaper.name and isinstance(spec.get("name"), str) and spec["name"]:
         shaper = type(shaper)(shaper.amplitudes, shaper.times, name=spec["name"])
-    if key not in FORMATS or not FORMATS[key].sampled or sample_time is not None:
+    if not FORMATS[key].sampled or sample_time is not None:
         return shaper, sample_time
     designed = spec.get("sample_time")
     if isinstance(designed, (int, float)) and not isinstance(designed, bool) and designed > 0:
