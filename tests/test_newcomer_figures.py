@@ -19,7 +19,7 @@ import pytest
 import shapedesign as sd
 from shapedesign.cli.kinds import KINDS
 from shapedesign.design import DesignResult, DesignStatus
-from shapedesign.plotting.figures import nearest_mode, plot_inputs
+from shapedesign.plotting.figures import plot_inputs
 from shapedesign.plotting.responses import input_curves
 from shapedesign.problems import FOLDER
 from shapedesign.verify.single import verify
@@ -111,6 +111,8 @@ def test_multi_input_curve_of_a_mode_stays_out_of_the_other_bands():
 
 
 def test_nearest_mode_splits_at_the_log_midpoint():
+    from shapedesign.plotting.figures import nearest_mode
+
     bands = [(1.0, 2.0), (8.0, 8.0)]
     f = np.array([0.5, 1.5, 3.9, 4.1, 8.0, 20.0])
     assert nearest_mode(bands, f).tolist() == [0, 0, 0, 1, 1, 1]  # sqrt(2 * 8) = 4
