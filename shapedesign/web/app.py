@@ -285,7 +285,8 @@ async def _receive(request: Request, uploads: Uploads, name: str, axis: str):
     from ..tuning import TuneError, printer_spectrum
 
     safe = uploads.safe_name(name)
-    declared = int(request.headers.get("content-length") or 0)
+    length = request.headers.get("content-length") or "0"
+    declared = int(length) if length.isdigit() else 0  # a bad header: count while reading
     if declared > uploads.max_bytes:
         return JSONResponse({"error": uploads.too_large(safe, declared)}, status_code=413)
     body, size = [], 0
