@@ -15,6 +15,8 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 import shapedesign as sd
@@ -327,3 +329,16 @@ def test_the_tradeoff_is_the_tune_at_each_bound(page, tmp_path, monkeypatch):
     }
     _, downloaded = call(f"{url}api/jobs/{curve['id']}/json?point=0")
     assert downloaded == page_doc
+
+
+@given(st.text(max_size=300))
+def test_an_upload_name_is_always_a_plain_file_name(name):
+    safe = web_jobs.Uploads.safe_name(name)
+    assert 0 < len(safe) <= 120 and not safe.startswith(".")
+    assert "/" not in safe and "\\" not in safe and Path(safe).name == safe
+    assert set(safe) <= set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._-")
+
+
+@given(st.ip_addresses())
+def test_loopback_is_exactly_the_loopback_addresses(address):
+    assert web_server.is_loopback(str(address)) is address.is_loopback
