@@ -197,7 +197,7 @@ def test_debug_shows_the_exception(tmp_path):
 # -- export --------------------------------------------------------------------------------
 def test_export_command_formats_round_trip(tmp_path):
     src = tmp_path / "zv.json"
-    s = library.zv(37.0, 0.1)
+    s = library.zv(50.0 / np.sqrt(0.99), 0.1)  # half a damped period of 10 ms: Marlin's clock
     src.write_text(export.to_json(s))
     for fmt in ("json", "csv", "c"):
         result = run("export", src, "--format", fmt)
@@ -223,7 +223,7 @@ def test_export_refuses_what_the_firmware_cannot_load(tmp_path):
     out = tmp_path / "shaper.g"
     refused = run("export", six, "--format", "rrf-3.6", "-o", out)
     assert refused.exit_code == 1 and refused.stdout == ""
-    assert "6 impulses, at most 5" in refused.stderr and "kalico" in refused.stderr
+    assert "6 impulses, at most 5" in refused.stderr and "no firmware target" in refused.stderr
     assert not out.exists()
     ei = tmp_path / "ei.json"
     ei.write_text(export.to_json(library.ei(40.0, 0.1)))

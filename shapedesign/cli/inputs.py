@@ -56,7 +56,8 @@ def load_shaper_file(path: Path, fmt: str | None = None, axis: str | None = None
     a firmware config (the shaper that firmware executes, :func:`shapedesign.firmware.parse`).
 
     The format comes from ``fmt`` or the suffix (``.json``, ``.csv``, ``.h``; ``.cfg`` is read
-    as a Kalico/Klipper ``[input_shaper]`` section; G-code needs ``fmt``: ``rrf-3.5``,
+    as a Kalico bleeding-edge ``[input_shaper]`` section, the release that also reads custom
+    lists; G-code needs ``fmt``: ``rrf-3.5``,
     ``rrf-3.6`` or ``marlin-ft`` read it differently). ``axis`` selects the config's axis.
     Returns ``(shaper, data)`` with ``data`` the parsed JSON mapping (or ``None``).
 
@@ -70,7 +71,7 @@ def load_shaper_file(path: Path, fmt: str | None = None, axis: str | None = None
     from ..firmware import parse as firmware_parse
     from ..shaper import Shaper
 
-    by_suffix = {".json": "json", ".csv": "csv", ".h": "c", ".cfg": "kalico"}
+    by_suffix = {".json": "json", ".csv": "csv", ".h": "c", ".cfg": "kalico-bleeding-edge"}
     if fmt is None and path.suffix.lower() in (".g", ".gcode", ".nc"):
         raise InputError(
             f"{path}: G-code needs --format (or --firmware) rrf-3.5, rrf-3.6 or marlin-ft: "
