@@ -159,7 +159,7 @@ def alternating_starts(duration, req, counts=_COUNTS):
         yield Shaper(amps, np.linspace(0.0, duration, m))
 
 
-def polish_per_impulse(ctx, req, grid, objective, polish):
+def polish_per_impulse(ctx, req, grid, objective, polish, seeds=None):
     """The best verified per-impulse polish, or ``None``.
 
     ``polish(ctx, req, start, objective, max_duration, keep_signs)`` is the exchange-loop
@@ -182,6 +182,11 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
         ``min-duration``: the shortest result wins; otherwise the least vibration.
     polish : callable
         The exchange-loop polish, ``polish(ctx, req, start, objective, max_duration, keep_signs)``.
+    seeds : callable, optional
+        ``seeds() -> list of Shaper``: shapers the problem admits
+        (:func:`~.admissible.admissible_seeds`), each with its polish within the bounds
+        competing with the grid's own starts; the alternating starts run only when none of
+        them verifies.
     """
     best = None
     limit = ctx.spec.max_duration
@@ -192,7 +197,18 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
             # settle; from a settled one they cost up to 360 IPOPT iterations each, in vain.
             best = got
             break
-    if best is not None or req.positive:
+    if req.positive:
+        return best
+    for seed in seeds() if seeds is not None and objective.time_optimal else []:
+        # The seed itself qualifies (verified against this problem); its polish may be shorter.
+        sub = Context(ctx.spec, ctx.backend, ctx.backend_options, ctx.polish)
+        for got in (
+            (seed, verify_shaper(seed, ctx.spec)),
+            polish(sub, req, seed, objective, limit, True),
+        ):
+            if got is not None and got[1].passed and objective.better(got, best):
+                best = got
+    if best is not None:
         return best
     lengths = [grid.duration * f for f in _LONGER]
     if not objective.time_optimal:
@@ -200,18 +216,25 @@ def polish_per_impulse(ctx, req, grid, objective, polish):
     elif limit is not None:
         lengths = sorted({min(t, limit) for t in lengths})
     for count in _COUNTS:
+        # Each count with the polish budget of a design of its own: the grid's starts and the
+        # first count's exchange rounds spent the shared one, so a band of I = 0.6 within
+        # [-1, 1] never tried 5, 7 or 9 impulses and fell back to the positive 1.367 s.
+        sub = Context(ctx.spec, ctx.backend, ctx.backend_options, ctx.polish)
         found = None
         for length in lengths:
             for start in alternating_starts(length, req, (count,)):
-                spread = polish(ctx, req, start, Objective.MIN_VIBRATION, length, True)
+                spread = polish(sub, req, start, Objective.MIN_VIBRATION, length, True)
                 if spread is None and objective.time_optimal:
                     continue
                 if objective.time_optimal:
-                    found = polish(ctx, req, spread[0], objective, limit, True)
+                    found = polish(sub, req, spread[0], objective, limit, True)
                 else:
                     found = spread
             if found is not None and found[1].passed:
                 break
+        ctx.polish_rounds += sub.polish_rounds
+        ctx.polish_iterations += sub.polish_iterations
+        ctx.exchange_points += sub.exchange_points
         if found is None or not found[1].passed:
             continue
         if not objective.better(found, best):
@@ -337,7 +360,7 @@ def positive_bound(ctx, spec, out, min_duration):
     return shaper, report, text, shaper.duration, {**candidate.stats, "per_impulse": True}
 
 
-def per_impulse_outcome(ctx, solver, grid, objective):
+def per_impulse_outcome(ctx, solver, grid, objective, seeds=None):
     """The grid optimum's runs as single impulses within the amplitude bounds, polished.
 
     An :class:`Outcome` for ``min-duration``, else ``(shaper, report, stats, text)``;
@@ -354,8 +377,10 @@ def per_impulse_outcome(ctx, solver, grid, objective):
         The grid optimum whose runs start the per-impulse polish.
     objective : Objective
         ``min-duration`` gives an :class:`Outcome`, a minimax objective the tuple.
+    seeds : callable, optional
+        As for :func:`polish_per_impulse`.
     """
-    got = polish_per_impulse(ctx, polish_points(solver), grid, objective, polish_exchange)
+    got = polish_per_impulse(ctx, polish_points(solver), grid, objective, polish_exchange, seeds)
     if got is None:
         return None
     shaper, report = got

@@ -13,6 +13,7 @@ import math
 from ..shaper import Shaper
 from ..spec.objective import Objective, worst_ratio
 from . import resources
+from .admissible import admissible_seeds
 from .context import Context, verify_shaper
 from .extract import grid_shaper
 from .finish import finish, polish_grid, polish_points, sparsify
@@ -90,13 +91,14 @@ def min_duration(ctx, spec) -> Outcome:
     n_max = max(1, min(max_steps(dt, spec.max_duration, cap), resources.slot_limit(spec) - 1))
     coarse = first = None
     slotted = False  # the grid optimum saturates runs of slots (see .runs)
+    seeds = lambda: admissible_seeds(ctx, spec, min_duration)  # noqa: E731 - used lazily
     if k > 1 and n_max // k >= 2:
         # With the polish to follow, the coarse length need not be exact: a step or two of
         # slack saves solves, and a slightly longer start is strictly feasible for IPOPT.
         slack = _COARSE_SLACK if ctx.polish else 0
         coarse = shortest(solver, k * dt, n_max // k, duration_lower_bound(req), slack)
         if ctx.polish and coarse.best is not None and runs_break_bounds(coarse.best, req):
-            out = per_impulse_outcome(ctx, solver, coarse.best, Objective.MIN_DURATION)
+            out = per_impulse_outcome(ctx, solver, coarse.best, Objective.MIN_DURATION, seeds)
             if out is not None:
                 return out
             slotted = True
@@ -133,7 +135,7 @@ def min_duration(ctx, spec) -> Outcome:
     if found.best is None:
         return _infeasible(ctx, spec, solver, found, dt, cap)
     if ctx.polish and not slotted and runs_break_bounds(found.best, req):
-        out = per_impulse_outcome(ctx, solver, found.best, Objective.MIN_DURATION)
+        out = per_impulse_outcome(ctx, solver, found.best, Objective.MIN_DURATION, seeds)
         if out is not None:
             return out
         slotted = True
