@@ -14,8 +14,10 @@ check: :func:`shapedesign.verify.verify` of this checkout, run in the parent wit
 grid ``--verify-factor`` times denser than the design grid (the designer's own verification
 uses 20), plus, for signed bounds, every impulse within the amplitude bounds. ``ratio`` is this
 checkout's time over the baseline's; below each case, both durations and their ratio (issue 15:
-no longer than the baseline's). The goal column is issue 15's table. The ``max_impulses``
-cases compare with the baseline's *unlimited* design of the same bands (today's optimum).
+no longer than the baseline's). The goal column is issues 15 and 24's tables. The
+``max_impulses`` cases run with the limit on both checkouts, and once more without it on this
+checkout (the unlimited optimum, a lower bound of every shaper of the bands) in the same run:
+the line below them gives its time and what the limit costs in duration.
 """
 
 from __future__ import annotations
@@ -37,6 +39,22 @@ def _band(lo, hi, tol=0.05, damping=0.0):
 _DAMPED = {"min": 0.0, "max": 0.05}
 _THREE = [_band(0.9, 1.1), _band(4.0, 4.9), _band(18.0, 22.0)]
 _FIVE = [_band(0.9, 1.1), _band(2.7, 3.3), _band(5.4, 6.6), _band(10.8, 13.2), _band(18.0, 22.0)]
+# Issue 24: the newcomer's three bands (14 impulses at the optimum), and four modes a decade
+# apart with damping ranges, each mode its own tolerance.
+_NEW = [_band(1.0, 1.4), _band(5.0, 7.0), _band(15.0, 20.0)]
+
+
+def _damped(lo, hi, z_lo, z_hi, tol):
+    damping = {"min": z_lo, "max": z_hi} if z_hi > z_lo else z_lo
+    return {"frequency": {"min": lo, "max": hi}, "damping_ratio": damping, "tolerance": tol}
+
+
+_FOUR = [
+    _damped(0.1955, 0.2788, 0.0245, 0.0852, 0.0208),
+    _damped(0.5616, 0.7312, 0.111, 0.1565, 0.086),
+    _damped(1.998, 2.875, 0.0, 0.0, 0.0197),
+    _damped(5.734, 6.713, 0.0091, 0.0876, 0.0686),
+]
 
 #: name -> (problem, goal text, goal: max seconds, max impulses, max MB or None)
 CASES = {
@@ -64,13 +82,23 @@ CASES = {
     # the goal's impulse count; the baseline runs the unlimited design (the duration floor).
     "three-max-12": (
         {"modes": _THREE, "max_impulses": 12},
-        "max_impulses 12 (no goal)",
-        (None, 12, 400),
+        "max_impulses 12: <=5 s",
+        (5.0, 12, 400),
     ),
     "five-max-20": (
         {"modes": _FIVE, "max_impulses": 20},
-        "max_impulses 20 (no goal)",
-        (None, 20, 500),
+        "max_impulses 20: <=10 s",
+        (10.0, 20, 500),
+    ),
+    "new-max-12": (
+        {"modes": _NEW, "max_impulses": 12},
+        "12 or not-found, <=30 s",
+        (30.0, 12, 500),
+    ),
+    "four-modes": (
+        {"modes": _FOUR},
+        "<=15 s (issue 24)",
+        (15.0, None, 500),
     ),
     "crane-1ms": (
         {"modes": [_band(0.16, 0.24, damping=_DAMPED)], "sample_time": 0.001},
@@ -156,29 +184,53 @@ def main(argv=None):
         new = measure(problem, args.tree, reps, args.timeout, args.memory_limit)
         base = None
         if args.baseline is not None:
-            floor = {k: v for k, v in problem.items() if k != "max_impulses"}
-            base = measure(floor, args.baseline, reps, args.timeout, args.memory_limit)
-        ratio = "-"
-        durations = ""
-        if base is not None and base.get("outcome") == "ok" and new.get("outcome") == "ok":
-            ratio = f"{new['time'] / base['time']:.3f}"
-            if new.get("times") and base.get("times"):
-                t_new, t_base = new["times"][-1], base["times"][-1]
-                durations = (
-                    f"duration {t_new:.7g} s, baseline {t_base:.7g} s, ratio {t_new / t_base:.6f}"
-                )
+            base = measure(problem, args.baseline, reps, args.timeout, args.memory_limit)
         check_new = dense_check(problem, new, args.verify_factor)
         check_base = dense_check(problem, base, args.verify_factor) if base else None
         print(
             f"{name:<12} {goal:<26} | {_cell(new, check_new)} | {_cell(base, check_base)} | "
-            f"{ratio:>6}"
+            f"{_ratio(new, base):>6}"
         )
-        if durations:
-            print(f"{'':<12}   {durations}")
+        if "max_impulses" in problem:
+            floor = {k: v for k, v in problem.items() if k != "max_impulses"}
+            free = measure(floor, args.tree, 1, args.timeout, args.memory_limit)
+            print(f"{'':<12}   {_limit_line(new, base, free)}")
+        elif _durations(new, base):
+            print(f"{'':<12}   {_durations(new, base)}")
         for label, run, check in (("this", new, check_new), ("base", base, check_base)):
-            if run is not None and check[2]:
-                print(f"{'':<12}   {label}: {check[2]} {run.get('message', '')[:80]}")
+            if run is not None and (check[2] or not run.get("success", True)):
+                print(f"{'':<12}   {label}: {check[2]} {run.get('status', '')}: "
+                      f"{run.get('message', '')[:150]}")  # fmt: skip
         sys.stdout.flush()
+
+
+def _ok(run):
+    return run is not None and run.get("outcome") == "ok"
+
+
+def _ratio(new, base):
+    return f"{new['time'] / base['time']:.3f}" if _ok(new) and _ok(base) else "-"
+
+
+def _durations(new, base):
+    if not (_ok(new) and _ok(base) and new.get("times") and base.get("times")):
+        return ""
+    t_new, t_base = new["times"][-1], base["times"][-1]
+    return f"duration {t_new:.7g} s, baseline {t_base:.7g} s, ratio {t_new / t_base:.6f}"
+
+
+def _limit_line(new, base, free):
+    """A ``max_impulses`` case against the unlimited design of its bands (this checkout)."""
+    if not (_ok(free) and free.get("times")):
+        return f"unlimited (this checkout): {free.get('outcome')}"
+    floor = free["times"][-1]
+    count = len(free["amplitudes"])
+    text = f"unlimited (this checkout) {free['time']:.3f} s, {count} imp, {floor:.7g} s"
+    for label, run in (("this", new), ("baseline", base)):
+        if _ok(run) and run.get("times"):
+            t = run["times"][-1]
+            text += f"; {label} {run.get('status')} {t:.7g} s (+{100 * (t / floor - 1):.3g} %)"
+    return text
 
 
 if __name__ == "__main__":
