@@ -32,6 +32,14 @@ DISK = "disk_drive_fixed_duration"  # min-vibration: 88-132 Hz, zeta 0.02, withi
 PRINTER = "printer_axis_spectrum"  # min-weighted-vibration: Ender 3 X spectrum, within 25 ms
 
 
+def slot_shaper(pairs, step):
+    """A positive shaper from ``(weight, slot)`` pairs on a grid of ``step`` s (slot 0 weighs 1
+    unless given; a repeated slot keeps its last weight), normalised to unit sum."""
+    slots = {0: 1.0, **{k: w for w, k in pairs}}
+    a = np.array([slots[k] for k in sorted(slots)])
+    return sd.Shaper(a / a.sum(), np.array(sorted(slots)) * step)
+
+
 def test_the_shipped_objective_only_problems_are_found():
     assert {DISK, PRINTER, "printer_y_axis_rrf"} <= set(OBJECTIVE_ONLY)
 
@@ -113,10 +121,7 @@ def test_weighted_bound_is_tight_against_a_fine_grid_solved_independently():
 def test_no_positive_shaper_within_the_duration_beats_the_minimax_bound(pairs):
     # Impulses anywhere in [0, 12 ms] on a 10 us grid (the bound's own grid is 120 us).
     spec = sd.load_problem(DISK)
-    slots = {0: 1.0, **{k: w for w, k in pairs}}
-    times = np.array(sorted(slots)) * 1e-5
-    amplitudes = np.array([slots[k] for k in sorted(slots)])
-    shaper = sd.Shaper(amplitudes / amplitudes.sum(), times)
+    shaper = slot_shaper(pairs, 1e-5)
     freqs = np.linspace(88.0, 132.0, 2001)
     worst = float(np.max(residual_vibration(shaper, freqs, 0.02)))
     assert worst >= objective_bound(spec).lower
@@ -273,12 +278,17 @@ MULTI = {
 }
 
 
-def test_several_inputs_are_certified_jointly():
-    spec = parse_problem(MULTI)
+def designed_check(data):
+    """Design the problem ``data``: its spec, the design's optimality check and the bound."""
+    spec = parse_problem(data)
     result = sd.design(spec)
     check = result.verification.check("optimality")
-    assert result.success and check.passed, check.detail
-    bound = objective_bound(spec).lower
+    assert result.success and check.passed, (result.message, check.detail)
+    return spec, check, objective_bound(spec).lower
+
+
+def test_several_inputs_are_certified_jointly():
+    spec, check, bound = designed_check(MULTI)
     assert bound <= check.value <= bound * 1.01
     # ZV on both inputs fits in the duration and leaves 20 % or more somewhere: it fails.
     report = sd.verify([sd.library.zv(5.0), sd.library.zv(10.0)], spec)
@@ -295,10 +305,38 @@ def test_several_inputs_are_certified_jointly():
 )
 def test_no_pair_of_positive_shapers_beats_the_joint_bound(inputs):
     spec = parse_problem(MULTI)
-    shapers = []
-    for pairs in inputs:
-        slots = {0: 1.0, **{k: w for w, k in pairs}}
-        a = np.array([slots[k] for k in sorted(slots)])
-        shapers.append(sd.Shaper(a / a.sum(), np.array(sorted(slots)) * 1e-3))
+    shapers = [slot_shaper(pairs, 1e-3) for pairs in inputs]
     value = verify_inputs(shapers, spec, simulate=False).check("optimality").value
     assert value >= objective_bound(spec).lower
+
+
+ZERO_VIBRATION = {
+    "modes": [
+        {"frequency": {"min": 0.8, "max": 1.2}},
+        {"frequency": 1.6, "zero_vibration": True, "derivatives": 1},
+    ],
+    "objective": "min-vibration",
+    "max_duration": 1.2,
+}
+
+
+def test_zero_vibration_conditions_are_part_of_the_bound():
+    _, check, bound = designed_check(ZERO_VIBRATION)
+    # Without the ZVD condition at 1.6 Hz the band alone reaches 0.036; with it 0.079, and the
+    # bound follows it (a relaxation dropping the condition would fail this design by +120 %).
+    band_only = objective_bound(
+        parse_problem({**ZERO_VIBRATION, "modes": [ZERO_VIBRATION["modes"][0]]})
+    )
+    assert band_only.lower < 0.5 * bound
+    assert bound <= check.value <= bound * 1.005
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(st.lists(st.tuples(st.floats(0.01, 1.0), st.integers(0, 57)), min_size=1, max_size=8))
+def test_no_zvd_shaper_within_the_duration_beats_the_zero_vibration_bound(pairs):
+    # Any positive shaper convolved with ZVD at 1.6 Hz (0.625 s) meets the ZVD conditions.
+    spec = parse_problem(ZERO_VIBRATION)
+    shaper = slot_shaper(pairs, 0.01) * sd.library.zvd(1.6)
+    report = sd.verify(shaper, spec)
+    assert report.check("mode[1].zero_vibration").passed
+    assert report.check("optimality").value >= objective_bound(spec).lower

@@ -67,10 +67,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sensitivity import vibration_kernels
 from ..spec import ShaperSpec
 from ..spec.objective import Objective
 from .checks import dense_grid, is_objective_mode
+from .duality import KernelPoints, dual_bound
 
 __all__ = [
     "GRID_SLOTS_PER_PERIOD",
@@ -89,11 +89,6 @@ GRID_SLOTS_RANGE = (100, 400)
 #: Longest sample grid solved as such; a longer one (positive amplitudes) uses the continuous
 #: relaxation, which also bounds the shapers on it.
 MAX_SAMPLE_SLOTS = 1000
-# The between-samples dip allowance is kept below this fraction of the grid objective, with at
-# most _FINE_MAX fine-grid times (evaluated _CHUNK at a time).
-_DIP_FRACTION = 1e-4
-_FINE_MAX = 200_000
-_CHUNK = 4096
 # Points per mode of the minimax bound: the design grid's count times this, within the dense
 # grid, at most _MAX_POINTS frequencies.
 _POINT_FACTOR = 2
@@ -258,16 +253,17 @@ def _compute_bound(spec: ShaperSpec) -> ObjectiveBound:
             "signed amplitudes with continuous impulse times: no convex relaxation bounds "
             "them (per-impulse bounds do not bound the number of impulses)"
         )
-    groups = [_Points(*objective_points(spec), times)]
+    groups = [KernelPoints(*objective_points(spec), times)]
     weights = groups[0].weights
     if spec.inputs > 1:
         groups[0].inputs = _input_weights(spec)
     if weights is not None:
-        groups += [_Points(*hard, None, times) for hard in _hard_points(spec)]
-    program = _program(groups, times, spec, relaxed=positive)
-    from ..solvers import get  # the solver layer, loaded only when a bound is needed
-
-    solution = get("clarabel")(program)
+        groups += [KernelPoints(*hard, None, times) for hard in _hard_points(spec)]
+    zeros = list(_zero_points(spec, times))
+    program, solution = _solve(groups, zeros, times, spec, positive)
+    if not solution.ok and zeros:  # exact zeros out of the grid's reach: a looser bound
+        zeros = []
+        program, solution = _solve(groups, zeros, times, spec, positive)
     if not solution.ok:
         raise BoundError(f"the bound's grid program ended {solution.status.value}")
     minimax = weights is None
@@ -275,8 +271,10 @@ def _compute_bound(spec: ShaperSpec) -> ObjectiveBound:
     lower = value
     if positive:
         a, dual = program.amplitudes(solution.x), solution.dual
+        # Clarabel's rows: the lifted L x (weighted), then the unit sums, then the zero rows.
+        first_zero = (0 if program.L is None else program.L.shape[0]) + spec.inputs
         reference = value if minimax else value * value
-        square = _dual_bound(a, dual, groups, on_samples, reference)
+        square = dual_bound(a, dual, groups, zeros, first_zero, on_samples, reference)
         lower = square if minimax else math.sqrt(max(square, 0.0))
     return ObjectiveBound(
         lower=max(lower, 0.0),
@@ -294,30 +292,24 @@ class NotCertified(ValueError):
     """The problem admits no lower bound this module can certify (the check says why)."""
 
 
-@dataclass
-class _Points:
-    """Mode points of the bound: the objective's, or a tolerance band's (``weights`` None).
+def _solve(groups, zeros, times, spec, positive):
+    """The bound's program and its Clarabel solution."""
+    from ..solvers import get  # the solver layer, loaded only when a bound is needed
 
-    ``c``, ``s`` are the kernels at the grid times measured from the grid's end, divided by the
-    points' ``scale`` (a band's tolerance, or 1).
-    """
+    program = _program(groups, zeros, times, spec, relaxed=positive)
+    return program, get("clarabel")(program)
 
-    frequency: np.ndarray
-    damping_ratio: np.ndarray
-    scale: np.ndarray
-    weights: np.ndarray | None
-    times: np.ndarray
-    inputs: np.ndarray | None = None  # (P, n_inputs) input weights; None: one input
 
-    def __post_init__(self):
-        if self.inputs is None:
-            self.inputs = np.ones((self.frequency.size, 1))
-        c, s = vibration_kernels(self.times, self.frequency, self.damping_ratio, self.times[-1])
-        self.c, self.s = c / self.scale[:, None], s / self.scale[:, None]
-
-    @property
-    def size(self) -> int:
-        return int(self.frequency.size)
+def _zero_points(spec: ShaperSpec, times):
+    """The zero-vibration moments ``k = 0..derivatives`` of each such mode, one point each."""
+    for i, mode in enumerate(spec.modes):
+        if mode.zero_vibration:
+            f, z = mode.nominal
+            weights = np.array([spec.input_weights(i)])
+            for k in range(mode.derivatives + 1):
+                yield KernelPoints(
+                    np.array([f]), np.array([z]), np.ones(1), None, times, weights, power=k
+                )
 
 
 def _hard_points(spec: ShaperSpec):
@@ -335,14 +327,16 @@ def _what(minimax: bool, scale: np.ndarray) -> str:
     return "worst vibration" if np.all(scale == 1.0) else "worst V / tolerance"
 
 
-def _program(groups, times, spec: ShaperSpec, relaxed: bool):
+def _program(groups, zeros, times, spec: ShaperSpec, relaxed: bool):
     """The grid program, a :class:`~shapedesign.solvers.ConeProgram` over ``(a, [v])``.
 
     Minimax (the objective's ``weights`` None): ``min v`` with ``||K_p a|| <= v`` at its
     points. Weighted: ``min sum_p w_p ||K_p a||^2`` with ``||K_q a|| <= 1`` at the band points
     (kernels divided by the tolerance). ``relaxed`` keeps only ``a >= 0, sum a = 1`` (the
     probability vectors of the continuous bound); otherwise the problem's amplitude bounds and
-    partial sums hold on the grid. The cones come last, in ``groups`` order (for the duals).
+    partial sums hold on the grid. The equalities are each input's unit sum, then the real
+    and imaginary row of each zero-vibration moment in ``zeros`` (joint over the inputs); the
+    cones come last, in ``groups`` order (for the duals).
     """
     from scipy import sparse
 
@@ -354,16 +348,16 @@ def _program(groups, times, spec: ShaperSpec, relaxed: bool):
     m = n_a + 1 if minimax else n_a
     lo, hi = (0.0, np.inf) if relaxed else (spec.amplitudes.min, spec.amplitudes.max)
     lower, upper, q = np.full(m, lo), np.full(m, hi), np.zeros(m)
-    a_eq = np.zeros((inputs, m))
-    a_eq[:, :n_a] = np.kron(np.eye(inputs), np.ones(times.size))
+    a_eq = np.zeros((inputs + 2 * len(zeros), m))
+    a_eq[:inputs, :n_a] = np.kron(np.eye(inputs), np.ones(times.size))
+    for i, g in enumerate(zeros):
+        a_eq[inputs + 2 * i : inputs + 2 * i + 2, :n_a] = _joint(g, ("c", "s"))
     cones = groups if minimax else groups[1:]
     k = sum(g.size for g in cones)
     head, offset, body = np.zeros((k, m)), np.zeros(k), np.zeros((k, 2, m))
     if cones:
-        w = np.vstack([g.inputs for g in cones])  # (k, inputs)
         for part, kernel in enumerate(("c", "s")):
-            block = np.vstack([getattr(g, kernel) for g in cones])
-            body[:, part, :n_a] = (w[:, :, None] * block[:, None, :]).reshape(k, n_a)
+            body[:, part, :n_a] = np.vstack([_joint(g, (kernel,)) for g in cones])
     matrix, index = None, {}
     if minimax:
         lower[n_a], upper[n_a], q[n_a], index = 0.0, np.inf, 1.0, {"v": n_a}
@@ -378,86 +372,18 @@ def _program(groups, times, spec: ShaperSpec, relaxed: bool):
         sums = sparse.hstack([tril, sparse.csr_matrix((n_a, m - n_a))])
         a_ub = sparse.vstack([sums, -sums]).tocsr()
         b_ub = np.r_[np.full(n_a, spec.partial_sums.max), np.full(n_a, -spec.partial_sums.min)]
+    b_eq = np.r_[np.ones(inputs), np.zeros(2 * len(zeros))]
     return ConeProgram(
-        q=q, A_eq=a_eq, b_eq=np.ones(inputs), A_ub=a_ub, b_ub=b_ub, lower=lower, upper=upper,
-        head=head, offset=offset, body=body, times=np.tile(times, inputs), L=matrix, index=index,
+        q=q, A_eq=a_eq, b_eq=b_eq, A_ub=a_ub, b_ub=b_ub, lower=lower, upper=upper, head=head,
+        offset=offset, body=body, times=np.tile(times, inputs), L=matrix, index=index,
         kind="minimax" if minimax else "weighted",
     )  # fmt: skip
 
 
-def _dual_bound(a, dual, groups, on_samples, reference) -> float:
-    """The weak-duality bound: the worst ``V / s`` (minimax) or the weighted mean square.
-
-    ``phi(t) = sum over terms of (coef_re . c(t) + coef_im . s(t))``: for each cone ``p`` with
-    multiplier ``(z0, z1, z2)`` the term ``-(z1, z2)`` and the constant ``-z0`` times its right
-    side; for the weighted square its gradient at the probability vector ``a`` and the constant
-    ``F(a) - <grad, a>``. The minimax multipliers are normalised to ``sum z0 = 1``.
-    ``reference`` is the grid optimum, the scale of the between-samples allowance.
-    """
-    objective = groups[0]
-    minimax = objective.weights is None
-    cones = groups if minimax else groups[1:]
-    k = sum(g.size for g in cones)
-    z = np.zeros((k, 3)) if dual is None or k == 0 else np.asarray(dual[-3 * k :]).reshape(k, 3)
-    # Into the dual cone (z0 >= ||(z1, z2)||) whatever the solver's round-off: the bound then
-    # holds exactly for these multipliers.
-    z[:, 0] = np.maximum(z[:, 0], np.hypot(z[:, 1], z[:, 2]))
-    if minimax:
-        total = z[:, 0].sum()
-        z = z / total if total > 0 else z * 0.0
-    terms, constant, offset = [], 0.0, 0
-    if not minimax:
-        a = np.clip(np.asarray(a, dtype=float), 0.0, None)
-        a = a / a.sum()
-        re, im = objective.c @ a, objective.s @ a
-        square = float(objective.weights @ (re * re + im * im))
-        g_re, g_im = 2.0 * objective.weights * re, 2.0 * objective.weights * im
-        terms.append((objective, g_re, g_im))
-        constant = square - 2.0 * square  # F(a) - <grad F(a), a>, and <grad F(a), a> = 2 F(a)
-        constant -= float(z[:, 0].sum())  # each band's right side is 1 (scaled kernels)
-    for group in cones:
-        block = z[offset : offset + group.size]
-        offset += group.size
-        terms.append((group, -block[:, 1], -block[:, 2]))
-    # Each input's shaper is a probability measure of its own: one least value per input, of
-    # the terms weighted by that input's share of each point.
-    return constant + sum(
-        _least(
-            [(g, cr * g.inputs[:, j], ci * g.inputs[:, j]) for g, cr, ci in terms],
-            on_samples,
-            reference,
-        )
-        for j in range(objective.inputs.shape[1])
-    )
-
-
-def _least(terms, on_samples: bool, reference: float) -> float:
-    """A lower bound on ``min_t phi(t)`` over the grid's interval (or its sample times).
-
-    ``terms`` are ``(points, coef_re, coef_im)``; ``phi(t) = sum coef_re . c(t) + coef_im .
-    s(t)`` with each group's scaled kernels. Off the samples the least value on a fine grid of
-    step ``h`` less ``h^2 M / 8``, ``M = sum |coef| omega^2 / scale`` bounding ``|phi''|``: the
-    kernel's magnitude ``exp(-zeta omega (t_end - t))`` is at most 1 on the interval, and
-    differentiating ``exp(s t)`` twice multiplies it by ``|s|^2 = omega^2``. The fine grid is
-    chosen so that allowance is at most :data:`_DIP_FRACTION` of ``reference``.
-    """
-    times = terms[0][0].times
-    if on_samples:
-        return float(np.min(sum(cr @ g.c + ci @ g.s for g, cr, ci in terms)))
-    t_end = float(times[-1])
-    curvature = sum(
-        float(np.sum(np.hypot(cr, ci) * (2.0 * np.pi * g.frequency) ** 2 / g.scale))
-        for g, cr, ci in terms
-    )
-    wanted = math.sqrt(8.0 * _DIP_FRACTION * max(reference, 1e-12) / max(curvature, 1e-300))
-    count = int(min(_FINE_MAX, max(times.size, math.ceil(t_end / wanted) + 1)))
-    fine = np.linspace(0.0, t_end, count)
-    least = math.inf
-    for lo in range(0, count, _CHUNK):
-        phi = 0.0
-        for g, cr, ci in terms:
-            cf, sf = vibration_kernels(fine[lo : lo + _CHUNK], g.frequency, g.damping_ratio, t_end)
-            phi = phi + (cr / g.scale) @ cf + (ci / g.scale) @ sf
-        least = min(least, float(np.min(phi)))
-    h = t_end / (count - 1)
-    return least - h * h * curvature / 8.0
+def _joint(points, kernels) -> np.ndarray:
+    """Rows over every input's amplitudes: each named kernel times the input's weight."""
+    rows = []
+    for name in kernels:
+        block = getattr(points, name)  # (P, n)
+        rows.append((points.inputs[:, :, None] * block[:, None, :]).reshape(block.shape[0], -1))
+    return np.vstack(rows)
