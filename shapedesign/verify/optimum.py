@@ -52,11 +52,13 @@ tolerance. **Signed amplitudes with continuous times** have no bound: per-impuls
 not bound the number of impulses, and no convex relaxation bounds what they reach; the check
 then reports the objective for information and says that it is not certified.
 
-Left out of the relaxation (they can only raise the optimum, so the bound stays a bound, but a
-shaper that meets them sits above it by what they cost): zero-vibration conditions, for
-positive shapers ``amplitudes.max < 1`` and ``partial_sums``, and the firmware and
-``max_impulses`` limits (the impulse count is not convex). A problem where one binds widens
-its ``optimality_margin`` (``printer_y_axis_rrf``: five impulses cost 5.6 %).
+Zero-vibration conditions (``M_k = sum A t^k exp(s t) = 0``, joint over the inputs) are
+equalities of the program and their multipliers terms of ``phi``; when the grid cannot meet
+them exactly the bound is computed without them. Left out of the relaxation (they can only
+raise the optimum, so the bound stays a bound, but a shaper that meets them sits above it by
+what they cost): for positive shapers ``amplitudes.max < 1`` and ``partial_sums``, and the
+firmware and ``max_impulses`` limits (the impulse count is not convex). A problem where one
+binds widens its ``optimality_margin`` (``printer_y_axis_rrf``: five impulses cost 5.6 %).
 """
 
 from __future__ import annotations
