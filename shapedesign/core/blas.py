@@ -17,8 +17,16 @@ __all__ = ["limit_blas_threads", "blas_threads"]
 def limit_blas_threads(n: int = 1) -> list[str]:
     """Set every loaded BLAS library to ``n`` threads, unless the user chose a count.
 
-    Returns the paths of the libraries changed (empty when ``OPENBLAS_NUM_THREADS`` or
-    ``OMP_NUM_THREADS`` is set: the user's choice wins).
+    Parameters
+    ----------
+    n : int
+        Threads per BLAS library.
+
+    Returns
+    -------
+    list of str
+        The paths of the libraries changed (empty when ``OPENBLAS_NUM_THREADS`` or
+        ``OMP_NUM_THREADS`` is set: the user's choice wins).
     """
     if os.environ.get("OPENBLAS_NUM_THREADS") or os.environ.get("OMP_NUM_THREADS"):
         return []
@@ -36,6 +44,11 @@ def blas_threads(n: int = 1):
     For library entry points (``sd.tune``, identification) that cannot assume the console
     script set the count; a no-op when the user set ``OPENBLAS_NUM_THREADS`` or
     ``OMP_NUM_THREADS``.
+
+    Parameters
+    ----------
+    n : int
+        Threads per BLAS library inside the block.
     """
     import contextlib
 
