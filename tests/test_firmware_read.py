@@ -99,8 +99,10 @@ def test_the_same_m593_line_means_two_shapers():
     line = 'M593 P"custom" H0.25:0.5 T0.0125:0.025 ; a 3.5 user writes running sums'
     v35 = firmware.parse(line, "rrf-3.5")
     v36 = firmware.parse(line, "rrf-3.6")
-    assert v35.isclose(Shaper([0.25, 0.25, 0.5], [0.0, 0.0125, 0.0375]), atol=1e-12)
+    # RRF stores H and T as 32-bit floats: 0.0125 s is 0.012500000186 s (to 1e-9 here).
+    assert v35.isclose(Shaper([0.25, 0.25, 0.5], [0.0, 0.0125, 0.0375]), atol=1e-9)
     assert v36.isclose(Shaper([0.25, 0.5, 0.25], [0.0, 0.0125, 0.025]), atol=1e-12)
+    assert not v35.isclose(Shaper([0.25, 0.25, 0.5], [0.0, 0.0125, 0.0375]), atol=1e-12)
     # The numbers: a 3.5 EI / ZVD line read by 3.6 leaves 39 % / 42 % at 40 Hz.
     for shaper, expected in ((library.ei(40.0, 0.1), 0.389), (library.zvd(40.0, 0.1), 0.422)):
         text = firmware.emit(shaper, "rrf-3.5") if shaper.name == "EI" else None
@@ -126,9 +128,9 @@ def test_m593_named_state_and_rejections(target):
             firmware.parse('M593 P"custom" H0.5 T0.0125', target)
     else:
         two = firmware.parse('M593 P"custom" H0.5 T0.0125', target)
-        assert two.isclose(Shaper([0.5, 0.5], [0.0, 0.0125]), atol=1e-15)
+        assert two.isclose(Shaper([0.5, 0.5], [0.0, 0.0125]), atol=1e-9)
         three = firmware.parse('M593 P"custom" H0.25:0.75 T0.01', target)
-        assert three.isclose(Shaper([0.25, 0.5, 0.25], [0.0, 0.01, 0.02]), atol=1e-15)
+        assert three.isclose(Shaper([0.25, 0.5, 0.25], [0.0, 0.01, 0.02]), atol=1e-9)
     # RRF lower-cases the type and drops '-', '_' and spaces; H/T need F, S or P on the line.
     assert firmware.parse('M593 P"EI-3" F30', target).isclose(
         firmware.parse('M593 P"ei3" F30', target), atol=0
@@ -155,7 +157,7 @@ def test_m593_custom_without_t_spaces_impulses_half_a_damped_period():
     half = 0.5 / (40.0 * np.sqrt(1 - 0.1**2))
     s35 = firmware.parse('M593 P"custom" H0.4 F40 S0.1', "rrf-3.5")
     s36 = firmware.parse('M593 P"custom" H0.4 F40 S0.1', "rrf-3.6")
-    assert s35.isclose(Shaper([0.4, 0.6], [0.0, half]), atol=1e-12)
+    assert s35.isclose(Shaper([0.4, 0.6], [0.0, half]), atol=1e-8)  # H0.4 as a 32-bit float
     assert s36.amplitudes == pytest.approx([0.4, 0.6]) and abs(s36.times[1] - half) < 2e-6
 
 

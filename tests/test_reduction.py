@@ -153,5 +153,6 @@ def test_a_few_impulse_firmware_limit_keeps_the_polished_starts():
     bands = [dict(_band(lo, hi), damping_ratio=0.05) for lo, hi in ((25, 35), (50, 65), (90, 110))]
     result = sd.design(parse_problem({"modes": bands, "firmware": "rrf-3.6"}))
     assert result.success, result.message
-    assert result.shaper.n_impulses <= 5 and result.shaper.duration <= 0.10576
+    # 0.10577 s: solved 0.1 % inside the tolerances so that it passes on RRF's 750 kHz clock.
+    assert result.shaper.n_impulses <= 5 and result.shaper.duration <= 0.10578
     sd.firmware.emit(result.shaper, "rrf-3.6")  # loads

@@ -12,6 +12,8 @@ firmware's own arithmetic asks for:
   it is re-solved with its tolerances tightened by a margin (and ``max_duration`` by one clock
   period), the margin growing fourfold from 0.01 % until the executed form passes. The
   measured cost on three at-tolerance RRF 3.6 problems is in ``benchmarks/firmware_releases.py``.
+- :func:`search_spec`: the fewer-impulse search on such a target solves the problem 0.1 %
+  inside its tolerances, for the same reason.
 - :func:`family_candidates`: Klipper master's parameterised types, ``mzv(n, t)`` for every
   ``n`` its table holds and ``ei(v_tol)``, searched over (type, n, t or v_tol, frequency,
   damping ratio) for the best member on the design points (the shortest that meets the spec,
@@ -34,10 +36,14 @@ __all__ = [
     "on_clock_result",
     "family_candidates",
     "tightened",
+    "search_spec",
 ]
 
 #: First relative margin on the tolerances of the on-clock re-solve, its growth, its tries.
 MARGIN_START, MARGIN_GROWTH, MARGIN_TRIES = 1e-4, 4.0, 6
+#: Relative margin of the fewer-impulse search on a clocked custom target (its candidates are
+#: polished to the tolerance and have no re-solve of their own).
+SEARCH_MARGIN = 1e-3
 #: The family search's grid: frequency factors of the reference, damping ratios, spans.
 _FACTORS = np.geomspace(0.6, 1.8, 31)
 _ZETAS = 4
@@ -122,6 +128,15 @@ def tightened(spec, margin: float, clock: float | None):
     if spec.max_duration is not None and clock:
         update["max_duration"] = spec.max_duration - clock
     return spec.model_copy(update=update)
+
+
+def search_spec(spec, target):
+    """The spec the fewer-impulse search solves for ``target``: ``spec`` itself, or, on a
+    target with a clock and a custom list, :func:`tightened` by :data:`SEARCH_MARGIN` and one
+    clock period, so that its candidates still pass once the firmware has rounded them."""
+    if target is None or not target.clock or not target.accepts_custom:
+        return spec
+    return tightened(spec, SEARCH_MARGIN, target.clock)
 
 
 def on_clock_result(spec, base, target, backend, options, say=None):

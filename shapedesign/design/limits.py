@@ -217,19 +217,23 @@ def _fewer_impulses(spec, base, limit: int, backend, options, progress=None) -> 
     solve = solvers.get(backend or spec.solver.backend)
     # A context per search: each has the polish budget of a design.
     ctx = Context(spec, solve, dict(options), True)
-    reduced, above = _reduced(ctx, req, base, limit, options, progress)
+    reduced, above, ran = _reduced(ctx, req, base, limit, options, progress)
     if reduced and limit > _FEW_IMPULSES:
         return reduced, above
-    if progress is not None:
-        progress(f"max_impulses {limit}: polishing starts of at most {limit} impulses")
     ctx = Context(spec, solve, dict(options), True)
-    return reduced + _polished_starts(ctx, req, base, limit), above
+    # Above the few, the starts' continuations cost minutes and verify nothing where the
+    # reduction ran (bands 1-1.4, 5-7, 15-20 Hz to 12 impulses: 470 s of the 602 s, loaded):
+    # only their unpolished forms, so the result still has a shaper within the limit.
+    polish = not (ran and limit > _FEW_IMPULSES)
+    if progress is not None and polish:
+        progress(f"max_impulses {limit}: polishing starts of at most {limit} impulses")
+    return reduced + _polished_starts(ctx, req, base, limit, polish), above
 
 
 def _reduced(ctx, req, base, limit: int, options, progress=None) -> tuple:
     """The shortest verified shaper the reduction (:mod:`.reduction`) finds within ``limit``
-    impulses, as a one-pair list (empty when it does not apply or finds none), and the
-    shortest it found at the fewest impulses above ``limit`` (else ``None``)."""
+    impulses, as a one-pair list (empty when it does not apply or finds none), the shortest
+    it found at the fewest impulses above ``limit`` (else ``None``), and whether it ran."""
     from .formulation import base_time_step
     from .reduction import reduce_impulses
     from .search import GridSolver
@@ -242,21 +246,22 @@ def _reduced(ctx, req, base, limit: int, options, progress=None) -> tuple:
     polishes = bool(options.get("polish", spec.solver.polish)) and not custom
     polishes = polishes and spec.sample_time is None and spec.inputs == 1
     if not (time_optimal and req.positive and polishes and base.success):
-        return [], None
+        return [], None, False
     if not base.shaper.n_impulses > limit >= 2:
-        return [], None
+        return [], None, False
     solver = GridSolver(req, ctx.backend, ctx.backend_options)
     dt = base_time_step(spec)
     found = reduce_impulses(ctx, solver, base.shaper, limit, dt, progress)
     within = [found[n] for n in found if n <= limit]
     above = [n for n in found if n > limit]
     nearest = found[min(above)][0] if above else None
-    return ([min(within, key=lambda r: r[0].duration)] if within else []), nearest
+    return ([min(within, key=lambda r: r[0].duration)] if within else []), nearest, True
 
 
-def _polished_starts(ctx, req, base, limit: int) -> list:
+def _polished_starts(ctx, req, base, limit: int, polish_them: bool = True) -> list:
     """Starts of at most ``limit`` impulses (the optimum merged down, closed forms), each with
-    its polished form when that verifies (see the module docstring)."""
+    its polished form when that verifies (see the module docstring); with ``polish_them``
+    false the starts alone."""
     from .finish import polish_exchange as polish
 
     spec = ctx.spec
@@ -272,7 +277,7 @@ def _polished_starts(ctx, req, base, limit: int) -> list:
     out = []
     for start in starts:
         out.append((start, None))  # unpolished, so an infeasible limit still has a shaper
-        if start.n_impulses < 2 or n_equalities > 2 * start.n_impulses - 1:
+        if not polish_them or start.n_impulses < 2 or n_equalities > 2 * start.n_impulses - 1:
             continue  # too few impulses for the zero-vibration equalities: nothing to polish
         if time_optimal:
             start = _feasible_start(req, start, shortest, longest)
@@ -396,7 +401,8 @@ def design_within_limits(
         return replace(base, message=base.message + note, solve_time=time.perf_counter() - start)
     candidates, above = [], None
     if limit is not None and limit >= 2 and (target is None or target.accepts_custom):
-        found, above = _fewer_impulses(free, base, limit, backend, options, progress)
+        search = firmware_forms.search_spec(free, target)  # inside a margin on a clock
+        found, above = _fewer_impulses(search, base, limit, backend, options, progress)
         candidates += [s for s, _ in found]
     if target is not None:
         candidates += _named_candidates(free, target)

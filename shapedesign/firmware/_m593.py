@@ -53,7 +53,8 @@ def cubic_fit(rows, z):
 
 
 def float_array(text: str, letter: str, pad: bool) -> np.ndarray:
-    """RRF's reading of a ``:``-separated list: at most four values, one value padded if ``pad``."""
+    """RRF's reading of a ``:``-separated list: at most four values, one value padded if
+    ``pad``, each rounded to a 32-bit float as the firmware stores it."""
     values = numbers(text, ":", letter)
     if values.size > MAX_IMPULSES - 1:
         raise FirmwareConfigError(
@@ -62,7 +63,7 @@ def float_array(text: str, letter: str, pad: bool) -> np.ndarray:
         )
     if pad and values.size == 1:
         values = np.full(MAX_IMPULSES - 1, values[0])
-    return values
+    return values.astype(np.float32).astype(float)  # the firmware's 32-bit floats
 
 
 def custom_t(

@@ -4,7 +4,8 @@ Model of ``src/Movement/AxisShaper.cpp`` of RRF 3.6-dev 8875b7ec (shared facts i
 :mod:`._m593`); power-on ``S`` is 0.05:
 
 - ``P"custom"``: ``H`` = the amplitudes of impulses 1..N-1 (the last is ``1 - sum(H)``), ``T`` =
-  each impulse's delay from the first in seconds, converted with ``lrintf(T * StepClockRate)``.
+  each impulse's delay from the first in seconds, converted with ``lrintf(T * StepClockRate)``
+  (32-bit floats throughout, as the firmware computes).
   Without ``T`` impulse ``i`` comes ``(dampedPeriod * i) / 2`` clocks after the first. A single
   ``T`` value is padded to all four slots, so a line with one ``H`` and one ``T`` (a two-impulse
   shaper) is rejected ("Number of delays must be same as number of amplitudes"): the writer
@@ -142,10 +143,11 @@ class RRF36(Target):
         amps = m.float_array(state["H"], "H", pad=False)
         same = "Number of delays must be same as number of amplitudes"
         raw = m.custom_t(state, amps.size, same, "delays")
-        if raw is not None:
-            delays = np.rint(raw * m.STEP_CLOCK_RATE)
+        if raw is not None:  # lrintf(T * StepClockRate), in 32-bit floats
+            delays = np.rint(raw.astype(np.float32) * np.float32(m.STEP_CLOCK_RATE)).astype(float)
         else:
             dp = int(np.rint(m.damped(f, z)[1]))
             delays = np.array([(dp * i) // 2 for i in range(1, amps.size + 1)], dtype=float)
-        a, t = m.impulses_from(np.append(amps, 1.0 - amps.sum()), np.append(0.0, delays))
+        last = float(np.float32(1.0) - amps.astype(np.float32).sum(dtype=np.float32))
+        a, t = m.impulses_from(np.append(amps, last), np.append(0.0, delays))
         return Shaper.from_impulses(a, t, name="custom")
