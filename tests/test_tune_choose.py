@@ -63,10 +63,12 @@ def test_nothing_within_the_bound_is_a_failure_with_the_reason():
 
 
 def test_max_vibrations_is_the_least_smoothing_within_it():
-    # A custom list here; Klipper master's family in tests/test_tune_cli.py.
+    # A custom list on RRF 3.6's 750 kHz clock (the design sits on the bound, and the clock's
+    # rounding must not push it over); Klipper master's family in tests/test_tune_cli.py.
     bound = 0.02
-    result = sd.tune(DATA / "ender3_x.csv", firmware="kalico-bleeding-edge", max_vibrations=bound)
-    assert result.success, result.message
+    result = sd.tune(DATA / "ender3_x.csv", firmware="rrf-3.6", max_vibrations=bound)
+    assert result.success and not result.message, result.message
+    assert result.best.kind == "designed"
     assert result.vibrations <= bound * (1 + 1e-9)
     assert result.max_smoothing == result.smoothing
     # At least the max_accel of every built-in that keeps the bound (theirs at damping 0.1 are

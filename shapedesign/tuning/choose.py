@@ -251,8 +251,9 @@ def loaded_best(target, spectrum, question, scv, fits, axis, say):
     """``(candidate, message)``: the best shaper as the firmware executes it, for ``question``.
 
     A firmware that rounds times to its clock executes a shaper a little off the design; when
-    that pushes it over the bound, the design is redone with the bound tightened by twice the
-    excess (at most :data:`_CLOCK_RETRIES` times).
+    that pushes it over the bound, a smoothing bound is first met by scaling the times, else the
+    design is redone for the bound less twice what the clock added to the design's own target
+    (at most :data:`_CLOCK_RETRIES` times).
 
     Parameters
     ----------
@@ -287,8 +288,10 @@ def loaded_best(target, spectrum, question, scv, fits, axis, say):
             tighter = _shrunk(shaper, cand, spectrum, scv, target, axis, name, point, question)
             if tighter is not None:
                 return tighter, ""
+        # What the clock added to the design's own target, taken off twice over.
+        shift = max(question.figure(cand) - bound, excess)
         say(f"the firmware's clock moves the design {excess:.2g} over the bound: again")
-        bound -= 2.0 * excess
+        bound = question.bound - 2.0 * shift
     return cand, (
         f"{target.name} executes the design with {question.figure(cand):.6g}, over the bound "
         f"{question.bound:.6g}"
