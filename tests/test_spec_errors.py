@@ -146,3 +146,19 @@ def test_load_problem_names_what_it_cannot_find_or_read(tmp_path, monkeypatch):
         sd.load_problem("nonesuch")
     with pytest.raises(ProblemError, match=r"kind: a kind: command problem; load_problem reads"):
         sd.load_problem("crane_move")
+
+
+def test_command_files_get_the_same_suggestion(tmp_path):
+    from shapedesign.spec.command import load_command_problem
+
+    text = find("crane_move").read_text()
+    for typo, key, meant in (
+        (text.replace("distance:", "distanse:"), "distanse", "distance"),
+        (text.replace("cable_length", "cable_lenght"), "plant.cable_lenght", "cable_length"),
+    ):
+        path = tmp_path / "move.yaml"
+        path.write_text(typo)
+        with pytest.raises(ProblemError) as info:
+            load_command_problem(path)
+        assert info.value.field == key
+        assert str(info.value).endswith(f"did you mean {meant!r}?")

@@ -131,7 +131,7 @@ def parse_command_problem(data, path=None, node=None) -> CommandSpec:
             raise ProblemError(message, path=path, field="plant", line=line) from None
         # pydantic puts the plant's tag into the location (plant.two_mass.m1); the file has not.
         tags = {"plant": ("two_mass", "spring_mass", "crane")}
-        raise problem_error(exc, path, node, drop_after=tags) from None
+        raise problem_error(exc, path, node, drop_after=tags, model=CommandSpec) from None
 
 
 def load_command_problem(path) -> CommandSpec:

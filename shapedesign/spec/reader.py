@@ -318,12 +318,9 @@ def _models_at(model, loc) -> list:
     for part in loc[:-1]:
         if not isinstance(part, str) or _is_branch(part):
             continue  # a list index or a union member: the same models hold the next key
-        found = []
-        for m in models:
-            field = m.model_fields.get(part)
-            if field is not None:
-                found += _annotation_models(field.annotation)
-        models = found
+        fields = [m.model_fields[part] for m in models if part in m.model_fields]
+        if fields:  # else a discriminated union's tag (plant.two_mass): the same models
+            models = [n for field in fields for n in _annotation_models(field.annotation)]
     return models
 
 
