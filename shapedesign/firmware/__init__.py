@@ -1,10 +1,21 @@
 """Firmware targets: every exported shaper loads on the real firmware and runs as designed.
 
-One target per firmware release (:mod:`.klipper`, :mod:`.kalico`, :mod:`.rrf35`,
-:mod:`.rrf36`, :mod:`.marlin`), each a small model of that firmware: the forms it loads (its
-named types, built by its own formulas, and a custom impulse list with its limits), a writer,
-and a reader that rebuilds the shaper the firmware executes. Facts and sources:
-``shared/reference/firmware.md`` and the module docstrings.
+One target per firmware release, each a small model of that release: the forms it loads (its
+named types, built by its own formulas, Klipper master's parameterised types, a custom impulse
+list with its limits), a writer, and a reader that rebuilds the shaper the release executes
+(its formulas, normalisation, clock and float32 arithmetic):
+
+- ``klipper``: Klipper master 84104bbb (2026-08-07), :mod:`.klipper`;
+- ``klipper-0.13``: Klipper v0.13.0 61c0c8d2 (2025-04-11), :mod:`.klipper`;
+- ``kalico``: Kalico main f2532ee3 (2026-07-19), named types only, :mod:`.kalico`;
+- ``kalico-bleeding-edge``: Kalico bleeding-edge-v2 e0a57a0b (2026-06-19), custom of at most
+  5 pulses, :mod:`.kalico`;
+- ``rrf-3.5``: RepRapFirmware 3.5.3, :mod:`.rrf35`;
+- ``rrf-3.6``: RepRapFirmware 3.6-dev 8875b7ec (2024-10-24), :mod:`.rrf36`;
+- ``marlin-ft``: Marlin FT_MOTION, FTM V2 ``M493``, :mod:`.marlin`.
+
+Facts and sources: ``shared/reference/firmware.md`` and the module docstrings; the Klipper and
+Kalico releases' own numbers are checked in ``tests/test_firmware_conformance.py``.
 
 >>> import shapedesign as sd
 >>> line = sd.firmware.emit(sd.library.zvd(40.0, 0.1), "rrf-3.6")
@@ -76,8 +87,9 @@ def get_target(target: str | Target) -> Target:
     Parameters
     ----------
     target : str or Target
-        A key of :data:`TARGETS` (case-insensitive: ``klipper``, ``kalico``, ``rrf-3.5``,
-        ``rrf-3.6``, ``marlin-ft``), or a :class:`Target`, returned as it is. The bare ``rrf``
+        A key of :data:`TARGETS` (case-insensitive: ``klipper``, ``klipper-0.13``,
+        ``kalico``, ``kalico-bleeding-edge``, ``rrf-3.5``, ``rrf-3.6``, ``marlin-ft``), or a
+        :class:`Target`, returned as it is. The bare ``rrf``
         is refused: RepRapFirmware 3.5 and 3.6 read the same ``M593`` line as different
         shapers, so the release must be named.
 
@@ -134,7 +146,7 @@ def emit(shaper: Shaper, target: str | Target, axis: str = "x") -> str:
     shaper : Shaper
         The intended shaper (unity DC gain).
     target : str or Target
-        ``klipper``, ``kalico``, ``rrf-3.5``, ``rrf-3.6`` or ``marlin-ft``.
+        A key of :data:`TARGETS` (:func:`get_target`).
     axis : str
         Axis the config addresses (``x``/``y``; RRF applies one shaper to all axes).
 
@@ -257,7 +269,8 @@ def named(target: str | Target, name: str, frequency: float, damping_ratio: floa
         The damping ratio the config writes (dimensionless).
     **extra : float
         Further parameters of the type: Marlin's ``vtol`` (``M493 Q``, 0 to 1) for its EI
-        types.
+        types; Klipper master's ``n``, ``t``, ``tau`` for ``mzv`` (``named("klipper", "mzv",
+        50, 0.1, n=5, t=1.0)``) and ``v_tol`` for ``ei``, checked by master's own rules.
 
     Returns
     -------
