@@ -105,7 +105,21 @@ def verified_as_executed(candidates, spec, target, fits) -> list:
 
 
 def passes_as_executed(shaper: Shaper | None, spec, target) -> bool:
-    """True when the shaper ``target`` runs for ``shaper`` passes ``spec`` (no target: True)."""
+    """True when the shaper ``target`` runs for ``shaper`` passes ``spec`` (no target: True).
+
+    Parameters
+    ----------
+    shaper : Shaper or None
+        The design (``None``: False).
+    spec : ShaperSpec
+        The problem without its limits.
+    target : shapedesign.firmware.Target or None
+        The release.
+
+    Returns
+    -------
+    bool
+    """
     from ..verify.single import verify
 
     if target is None or shaper is None:
@@ -116,8 +130,22 @@ def passes_as_executed(shaper: Shaper | None, spec, target) -> bool:
 
 def tightened(spec, margin: float, clock: float | None):
     """``spec`` with every mode tolerance scaled by ``1 - margin`` and ``max_duration`` less
-    one ``clock`` period (s), so that a design at the tightened limits meets the original ones
-    after the firmware's rounding."""
+    one ``clock`` period, so that a design at the tightened limits meets the original ones
+    after the firmware's rounding.
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem.
+    margin : float
+        Relative margin on the tolerances (dimensionless).
+    clock : float or None
+        The firmware's clock period, s.
+
+    Returns
+    -------
+    ShaperSpec
+    """
     modes = [
         m.model_copy(update={"tolerance": m.tolerance * (1.0 - margin)})
         if m.tolerance is not None
@@ -133,7 +161,19 @@ def tightened(spec, margin: float, clock: float | None):
 def search_spec(spec, target):
     """The spec the fewer-impulse search solves for ``target``: ``spec`` itself, or, on a
     target with a clock and a custom list, :func:`tightened` by :data:`SEARCH_MARGIN` and one
-    clock period, so that its candidates still pass once the firmware has rounded them."""
+    clock period, so that its candidates still pass once the firmware has rounded them.
+
+    Parameters
+    ----------
+    spec : ShaperSpec
+        The problem without its limits.
+    target : shapedesign.firmware.Target or None
+        The release.
+
+    Returns
+    -------
+    ShaperSpec
+    """
     if target is None or not target.clock or not target.accepts_custom:
         return spec
     return tightened(spec, SEARCH_MARGIN, target.clock)

@@ -58,7 +58,17 @@ class VibrationChange:
     band: tuple[float, float]
 
     def message(self, tolerance: float = VIBRATION_TOLERANCE) -> str:
-        """A refusal naming the executed ``V``, the given one and the difference."""
+        """A refusal naming the executed ``V``, the given one and the difference.
+
+        Parameters
+        ----------
+        tolerance : float
+            The limit the difference broke (dimensionless).
+
+        Returns
+        -------
+        str
+        """
         return (
             f"as executed it leaves V = {100 * self.executed:.2f} % at {self.frequency:.4g} Hz "
             f"(damping {self.damping_ratio:g}) where the given shaper leaves "

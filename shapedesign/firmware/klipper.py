@@ -208,7 +208,13 @@ class Klipper(Target):
         return a, t
 
     def check_kind(self, kind: str) -> None:
-        """``FirmwareConfigError`` unless ``kind`` is one of the release's type names."""
+        """``FirmwareConfigError`` unless ``kind`` is one of the release's type names.
+
+        Parameters
+        ----------
+        kind : str
+            The type name as read (the release's case rule applied).
+        """
         if kind not in self.named_types:
             raise FirmwareConfigError(
                 f"{self.name}: unsupported shaper type {kind!r}; it loads "
@@ -236,7 +242,18 @@ class Klipper(Target):
             )
 
     def type_text(self, form: NamedForm) -> str:
-        """The ``shaper_type`` value for ``form``: the name, or master's parameterised form."""
+        """The ``shaper_type`` value for ``form``: the name, or master's parameterised form.
+
+        Parameters
+        ----------
+        form : NamedForm
+            The type and its parameters (``t`` of the ``mzv(n, t)`` family, ``v_tol``).
+
+        Returns
+        -------
+        str
+            ``mzv``, ``mzv(n=5, t=1.5)``, ``ei(v_tol=0.1)``, ...
+        """
         name, extra = form.type.name, dict(form.extra)
         if "t" in extra:
             t = extra.get("t", defs.MZV_T_DEFAULT)
@@ -261,7 +278,21 @@ class Klipper(Target):
         )
 
     def axis_of(self, entries: dict, axis: str | None, keys=("shaper_type",)) -> str:
-        """``axis`` checked, or the first axis ``entries`` configures (x when only axis-less)."""
+        """``axis`` checked, or the first axis ``entries`` configures (x when only axis-less).
+
+        Parameters
+        ----------
+        entries : dict
+            :func:`.klipper_config.config_entries`.
+        axis : str or None
+            The axis asked for.
+        keys : tuple of str
+            Keys whose ``<key>_<axis>`` entry marks an axis as configured.
+
+        Returns
+        -------
+        str
+        """
         if axis is not None:
             return self.check_axis(axis)
         for a in self.axes:
@@ -272,7 +303,19 @@ class Klipper(Target):
         raise FirmwareConfigError("no shaper_type_x or shaper_type_y entry found ([input_shaper])")
 
     def type_value(self, entries: dict, axis: str) -> str:
-        """The ``shaper_type`` value for ``axis`` after the release's case rule (default mzv)."""
+        """The ``shaper_type`` value for ``axis`` after the release's case rule (default mzv).
+
+        Parameters
+        ----------
+        entries : dict
+            :func:`.klipper_config.config_entries` (command values already lower-cased).
+        axis : str
+            ``x`` or ``y``.
+
+        Returns
+        -------
+        str
+        """
         key = f"shaper_type_{axis}" if f"shaper_type_{axis}" in entries else "shaper_type"
         value = entries.get(key, "mzv")
         return value.lower() if self.config_lowercase else value

@@ -156,7 +156,20 @@ def _mzv3(f, z):
 
 
 def mzv_t_from_tau(n: int, tau: float) -> float:
-    """``t`` of ``mzv(n, tau=...)``: ``tau (n-1) / (n + 2 tau - 2)`` (Klipper master)."""
+    """``t`` of ``mzv(n, tau=...)``: ``tau (n-1) / (n + 2 tau - 2)`` (Klipper master).
+
+    Parameters
+    ----------
+    n : int
+        Pulses.
+    tau : float
+        Master's ``tau`` parameter.
+
+    Returns
+    -------
+    float
+        The span in damped periods.
+    """
     return tau * (n - 1) / (n + 2.0 * tau - 2.0)
 
 

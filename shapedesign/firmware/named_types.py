@@ -20,7 +20,19 @@ __all__ = ["NamedType", "NamedForm", "fit_named", "printed_form", "mismatch", "n
 
 
 def number(x: float, digits: int = 9) -> str:
-    """Fixed-point text without exponent (G-code and config parsers do not all read ``1e-5``)."""
+    """Fixed-point text without exponent (G-code and config parsers do not all read ``1e-5``).
+
+    Parameters
+    ----------
+    x : float
+        The value.
+    digits : int
+        Decimals at most; trailing zeros are dropped.
+
+    Returns
+    -------
+    str
+    """
     text = f"{x:.{digits}f}".rstrip("0").rstrip(".")
     return "0" if text in ("-0", "") else text
 
@@ -229,7 +241,21 @@ def _distance(a: Shaper, b: Shaper) -> float:
 def mismatch(
     executed: Shaper, intended: Shaper, amplitude_tolerance: float, time_tolerance: float
 ) -> str | None:
-    """Why ``executed`` is not ``intended`` within the tolerances (``None`` when it is)."""
+    """Why ``executed`` is not ``intended`` within the tolerances (``None`` when it is).
+
+    Parameters
+    ----------
+    executed, intended : Shaper
+        What the firmware runs, and what was asked for.
+    amplitude_tolerance : float
+        Largest amplitude difference accepted.
+    time_tolerance : float
+        Largest impulse-time difference accepted, s.
+
+    Returns
+    -------
+    str or None
+    """
     if executed.n_impulses != intended.n_impulses:
         return (
             f"the firmware would execute {executed.n_impulses} impulses, "
