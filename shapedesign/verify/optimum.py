@@ -98,6 +98,9 @@ _MAX_POINTS = 160
 # Bounds kept per process, keyed by the problem's JSON: the designer verifies many candidates
 # of one problem.
 _CACHE: dict[str, ObjectiveBound] = {}
+# Fields the bound does not read (the designer's limits search verifies without the firmware).
+_NOT_IN_BOUND = {"name", "description", "firmware", "max_impulses", "optimality_margin"}
+_NOT_IN_BOUND |= {"max_weighted_vibration", "solver", "resources"}
 _CACHE_SIZE = 32
 
 
@@ -224,7 +227,7 @@ def objective_bound(spec: ShaperSpec) -> ObjectiveBound:
     BoundError
         When the bound's program does not solve.
     """
-    key = spec.model_dump_json()
+    key = spec.model_dump_json(exclude=_NOT_IN_BOUND)
     bound = _CACHE.get(key)
     if bound is None:
         bound = _compute_bound(spec)
