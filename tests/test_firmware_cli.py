@@ -2,7 +2,7 @@
 
 import pytest
 
-from shapedesign import firmware, residual_vibration
+from shapedesign import Shaper, firmware, residual_vibration
 from tests.cli_helpers import assert_bad_input, run, write
 
 PROBLEM = """\
@@ -78,3 +78,20 @@ def test_verify_firmware_reads_every_release_and_names_only_firmware_on_error(tm
     assert "json" not in bad.output and "csv" not in bad.output
     help_text = run("export", "--help").stdout
     assert "Klipper master 84104bbb (2026-08-07)" in " ".join(help_text.replace("│", " ").split())
+
+
+def test_custom_pulse_limits_on_the_command_line(tmp_path):
+    five = tmp_path / "five.json"
+    five.write_text(Shaper([0.1, 0.3, 0.2, 0.3, 0.1], [0, 0.004, 0.009, 0.013, 0.02]).to_json())
+    ok = run("export", five, "--format", "kalico-bleeding-edge")
+    assert ok.exit_code == 0 and "shaper_type_x: custom" in ok.stdout
+    back = firmware.parse(ok.stdout, "kalico-bleeding-edge")
+    assert back.isclose(Shaper.from_json(five.read_text()), atol=1e-15)  # A / sum(A) in doubles
+    six = tmp_path / "six.json"
+    six.write_text(
+        Shaper([0.1, 0.2, 0.1, 0.3, 0.2, 0.1], [0, 0.004, 0.008, 0.012, 0.016, 0.02]).to_json()
+    )
+    for target in ("kalico-bleeding-edge", "kalico", "klipper"):
+        out = tmp_path / f"{target}.cfg"
+        refused = run("export", six, "--format", target, "-o", out)
+        assert refused.exit_code == 1 and refused.stdout == "" and not out.exists(), target

@@ -223,3 +223,37 @@ def test_two_axes_are_written_as_the_firmware_runs_them_together():
     assert firmware.parse(text, "marlin-ft", "y").isclose(same, atol=1e-9)
     with pytest.raises(FirmwareLimitError, match="one setting serves several axes"):
         firmware.emit_axes({"x": zvd, "y": library.zvd(45.0, 0.1)}, "rrf-3.6")
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    n=st.integers(3, 10),
+    fraction=st.floats(0.0, 1.0),
+    f=st.floats(15.0, 150.0),
+    z=st.floats(0.0, 0.5),
+)
+def test_master_generalised_mzv_off_the_grid(n, fraction, f, z):
+    # Any accepted mzv(n, t) cancels its own mode exactly (an independent check of the pulse
+    # formula by the sensitivity module) and goes through emit and parse as master runs it.
+    from shapedesign.firmware.klipper_defs import MZV_T_SINGULAR_FROM
+
+    top = min(MZV_T_SINGULAR_FROM[n], 0.5 * (n - 1) - 1e-3)
+    t = round(0.5 + fraction * (top - 0.5), 4)
+    shaper = firmware.named("klipper", "mzv", f, z, n=n, t=t)
+    assert shaper.n_impulses == n and residual_vibration(shaper, f, z) < 1e-9
+    text = firmware.emit(shaper, "klipper")
+    assert "shaper_type_x: mzv" in text
+    assert firmware.parse(text, "klipper").isclose(shaper, atol=1e-6)
+
+
+def test_library_shapers_reach_each_release_as_designed_or_are_refused():
+    ei3 = library.ei3(40.0, 0.2)
+    text, executed = round_trip(ei3, "kalico-bleeding-edge")
+    assert "shaper_type_x: custom" in text  # its own 3hump_ei is another shaper
+    assert executed.isclose(ei3, atol=1e-12)
+    assert "shaper_type_x: 3hump_ei" in round_trip(ei3, "klipper")[0]
+    for target in ("klipper-0.13", "kalico"):  # the new EI forms are not passed off there
+        with pytest.raises(FirmwareLimitError, match="only its named shapers"):
+            firmware.emit(ei3, target)
+        with pytest.raises(FirmwareLimitError):
+            firmware.emit(library.ei(40.0, 0.1), target)
