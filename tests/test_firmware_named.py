@@ -69,7 +69,8 @@ def test_marlin_ei_types_are_k_scaled_undamped_formulas_on_the_clock():
     s = firmware.named("marlin-ft", "ei", 40.0, 0.1, vtol=0.05)
     k = np.exp(-0.1 * np.pi / np.sqrt(0.99))
     raw = np.array([0.2625, 0.475 * k, 0.2625 * k * k])
-    assert s.amplitudes == pytest.approx(raw / raw.sum(), abs=1e-12)
+    assert s.amplitudes == pytest.approx(raw / raw.sum(), abs=1e-7)  # Marlin's 32-bit floats
+    assert not np.allclose(s.amplitudes, raw / raw.sum(), rtol=0, atol=1e-12)
     assert s.times * 1000 == pytest.approx([0.0, 13.0, 26.0])  # round(12.56 ms) = 13, then 2x
     s3 = firmware.named("marlin-ft", "3hei", 40.0, 0.1)
     assert s3.times[-1] * 1000 == pytest.approx(52.0)  # spacing rounded once, multiplied by 4

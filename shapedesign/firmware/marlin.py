@@ -19,7 +19,7 @@ Model of Marlin bugfix-2.1.x (2025, "FTM V2": ``Marlin/src/gcode/feature/ft_moti
 - Impulse ``i`` is ``i * N1`` samples of the trajectory clock ``FTM_FS`` = 1000 Hz after the
   first, with ``N1 = round(base * T_d * FTM_FS)``, ``base`` 0.5 (0.375 for MZV). The spacing is
   rounded once and multiplied, so the last impulse of a long shaper can be off by up to
-  ``i / 2`` ms — which is what the machine runs.
+  ``i / 2`` ms — which is what the machine runs. The amplitudes are 32-bit floats there.
 """
 
 from __future__ import annotations
@@ -73,8 +73,9 @@ def _build(kind: str, fs: float):
     def build(frequency, damping_ratio, clocked, **extra):
         a = _amplitudes(kind, damping_ratio, extra.get("vtol", DEFAULT_VTOL))
         spacing = base / (frequency * np.sqrt(1.0 - damping_ratio**2))
-        if clocked:
+        if clocked:  # as the machine runs it: its clock, and its 32-bit float amplitudes
             spacing = np.rint(spacing * fs) / fs
+            a = a.astype(np.float32).astype(float)
         return a, spacing * np.arange(a.size)
 
     return build
@@ -162,7 +163,7 @@ class MarlinFT(Target):
         nt = self.named_types[kind]
         extra = {"vtol": state["Q"]} if nt.extra else {}
         amps, times = nt.build(state["A"], state["I"], True, **extra)
-        return Shaper.from_impulses(amps, times, name=kind)
+        return Shaper.from_impulses(amps, times, name=kind).normalized()
 
     def _apply(self, line: str, axis: str, state: dict) -> None:
         words = dict((k.upper(), v) for k, v in re.findall(r"([A-Za-z])\s*([-+0-9.eE]*)", line[4:]))
