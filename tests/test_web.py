@@ -277,14 +277,29 @@ def test_another_host_is_warned_about_before_serving(monkeypatch):
     class Server:
         started, should_exit, servers = False, True, []
 
-        def run(self):
-            said.append("ran")
+        def run(self, sockets):
+            said.append(("ran", sockets))
 
     monkeypatch.setattr(web_server, "_server", lambda app, host, port: Server())
+    monkeypatch.setattr(web_server, "listen", lambda host, port: f"socket {host}:{port}")
     app = web.create_app()
     web_server.run(app, host="0.0.0.0", port=8123, say=said.append)
-    assert said[0] == web_server.exposure_warning("0.0.0.0", 8123) and "ran" in said
+    assert said[0] == web_server.exposure_warning("0.0.0.0", 8123)
+    assert said[1] == ("ran", ["socket 0.0.0.0:8123"])
     assert not app.state.uploads.root.exists()
+
+
+def test_a_taken_port_is_bad_input_and_leaves_no_upload_folder(tmp_path, monkeypatch):
+    import socket
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    with socket.create_server(("127.0.0.1", 0)) as taken:
+        port = taken.getsockname()[1]
+        result = runner.invoke(cli_app, ["serve", "--port", str(port)])
+    assert result.exit_code == 2, result.output
+    assert f"error: --host 127.0.0.1 --port {port}: cannot listen there" in result.stderr
+    assert list(tmp_path.glob("shapedesign-serve-*")) == []
 
 
 def test_the_tradeoff_is_the_tune_at_each_bound(page, tmp_path, monkeypatch):

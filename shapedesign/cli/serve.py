@@ -43,7 +43,13 @@ def serve(
                 f"serve needs the web extra ({exc.name} is missing): pip install 'shapedesign[web]'"
             ) from None
         preload = None if problem is None else _preload(problem)
-        run(create_app(preload), host, port, open_browser, say=lambda t: err.print(t))
+        try:
+            run(create_app(preload), host, port, open_browser, say=lambda t: err.print(t))
+        except OSError as exc:
+            reason = exc.strerror or str(exc)
+            raise InputError(
+                f"--host {host} --port {port}: cannot listen there ({reason})"
+            ) from None
 
 
 def _preload(problem: Path) -> dict:

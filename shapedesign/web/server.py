@@ -7,7 +7,7 @@ import ipaddress
 import threading
 import webbrowser
 
-__all__ = ["is_loopback", "exposure_warning", "run", "serving"]
+__all__ = ["is_loopback", "exposure_warning", "listen", "run", "serving"]
 
 
 def is_loopback(host: str) -> bool:
@@ -48,6 +48,34 @@ def _server(app, host: str, port: int):
 
     config = uvicorn.Config(app, host=host, port=int(port), log_level="warning", lifespan="on")
     return uvicorn.Server(config)
+
+
+def listen(host: str, port: int):
+    """A TCP socket bound to ``host:port``, for the server to listen on.
+
+    Binding before the server starts turns a taken port or an unknown host into an
+    :class:`OSError` here, which the command reports as bad input, instead of uvicorn's exit.
+
+    Parameters
+    ----------
+    host : str
+        Interface: a name or an address.
+    port : int
+        TCP port (0: any free one).
+    """
+    import socket
+
+    family, kind, proto, _, address = socket.getaddrinfo(
+        host, int(port), type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE
+    )[0]
+    sock = socket.socket(family, kind, proto)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(address)
+    except OSError:
+        sock.close()
+        raise
+    return sock
 
 
 def _url(server, host: str, timeout: float | None = None) -> str | None:
@@ -93,9 +121,10 @@ def run(
             if open_browser:
                 webbrowser.open(url)
 
-    threading.Thread(target=announce, daemon=True).start()
     try:
-        server.run()
+        sock = listen(host, port)
+        threading.Thread(target=announce, daemon=True).start()
+        server.run(sockets=[sock])
     finally:
         app.state.jobs.close()
         app.state.uploads.close()
@@ -124,16 +153,20 @@ def serving(app, host: str = "127.0.0.1", port: int = 0, timeout: float = 30.0):
     str
         ``http://host:port/``.
     """
-    server = _server(app, host, port)
-    thread = threading.Thread(target=server.run, name="shapedesign-serve", daemon=True)
-    thread.start()
+    server, thread = _server(app, host, port), None
     try:
+        sock = listen(host, port)
+        thread = threading.Thread(
+            target=server.run, kwargs={"sockets": [sock]}, name="shapedesign-serve", daemon=True
+        )
+        thread.start()
         url = _url(server, host, timeout)
         if url is None:
             raise RuntimeError(f"the page's server did not start on {host}:{port}")
         yield url
     finally:
         server.should_exit = True
-        thread.join(timeout)
+        if thread is not None:
+            thread.join(timeout)
         app.state.jobs.close()
         app.state.uploads.close()
