@@ -11,7 +11,8 @@ recommendation made), Klipper master and v0.13.0. The measurements: the four shi
 CC0 resonance test of the same Ender 3 from bassco/klipper-configs). Ratios are skipped where
 the built-in leaves under 0.1 % (nothing left to halve). Run by hand:
 ``python benchmarks/tune.py [--quick]``; timings on a shared machine are noisy, so read times as
-ratios to the baseline of the same run.
+ratios to the baseline of the same run. Then the other question: max_accel at vibrations <= 2 %
+(``max_vibrations``), as a ratio to the best built-in's at those vibrations.
 """
 
 from __future__ import annotations
@@ -91,5 +92,23 @@ def main(quick: bool = False) -> None:
         )
 
 
+def gains(bound: float = 0.02) -> None:
+    """The other question: max_accel at vibrations <= ``bound``, over the best built-in's."""
+    print(f"\nmax_accel at vibrations <= {100 * bound:g} %: the answer over the best built-in")
+    found = {t: [] for t in TARGETS}
+    for label, path in FILES.items():
+        for target in TARGETS:
+            r, wall, cpu = timed(sd.tune, path, firmware=target, max_vibrations=bound)
+            gain = r.extra.get("max_accel_gain", float("nan"))
+            found[target].append(gain)
+            print(
+                f"{label:14} {target:20} {r.max_accel:7.0f} mm/s² = {gain:.3f} x "
+                f"{r.extra.get('reference', '-')}  ({wall:.2f} s wall, {cpu:.2f} s cpu)"
+            )
+    for target, values in found.items():
+        print(f"{target:20}: gain median {np.nanmedian(values):.3f}, least {np.nanmin(values):.3f}")
+
+
 if __name__ == "__main__":
     main(quick="--quick" in sys.argv)
+    gains()

@@ -59,9 +59,11 @@ def test_max_vibrations_returns_the_least_smoothing_within_it(tmp_path):
     # No built-in at damping 0.1 keeps 3 % with less smoothing: the gain is at least 1.
     assert data["max_accel_gain"] >= 1.0 - 1e-9
     assert data["max_accel"] == pytest.approx(data["max_accel_gain"] * data["reference_max_accel"])
-    # Every built-in that keeps 3 % smooths at least as much as the answer.
+    # Every built-in that keeps 3 % (the calibration's, and each type at its least smoothing
+    # within 3 %) is at most as fast as the answer.
     kept = [c for c in data["candidates"] if c["vibrations"] <= 0.03]
-    assert all(c["smoothing"] >= data["smoothing"] - 1e-12 for c in kept)
+    assert any(c["name"].endswith("<=3%") for c in kept)
+    assert all(c["max_accel"] <= data["max_accel"] * (1 + 1e-9) for c in kept)
 
 
 @pytest.mark.parametrize(

@@ -20,7 +20,7 @@ import numpy as np
 from ..firmware import emit, parse
 from ..firmware.base import FirmwareLimitError
 from ..shaper import Shaper
-from .builtins import LOWEST_FREQUENCY, named_scan
+from .builtins import LOWEST_FREQUENCY, Fit, named_scan
 from .calibration import scan_frequencies
 from .family import best_form
 from .optimize import Limits, design_shaper
@@ -34,6 +34,7 @@ __all__ = [
     "loaded_best",
     "against_builtins",
     "max_accel_gain",
+    "equal_vibration_fits",
 ]
 
 # Designs redone when the firmware's clock rounding pushes a figure over the bound.
@@ -219,7 +220,7 @@ class Question:
         return self.figure(c) <= self.bound * (1.0 + _SLACK)
 
     def key(self, c):
-        """Sort key: least objective, then least bounded figure.
+        """Sort key: least vibrations then smoothing, or highest max_accel then least smoothing.
 
         Parameters
         ----------
@@ -227,7 +228,9 @@ class Question:
         """
         if self.max_vibrations is None:
             return (c.vibrations, c.smoothing)
-        return (c.smoothing, c.vibrations)
+        # The faster printer: the highest max_accel (least smoothing at 5000 mm/s² ranks the
+        # same but for the scv term, which can order two shapes the other way).
+        return (-c.max_accel, c.smoothing)
 
     def smoothing_bound(self, best) -> float:
         """The smoothing bound in force (the answer's own smoothing for a vibrations bound).
@@ -378,41 +381,63 @@ def against_builtins(best, message, builtins, question):
     return best, message
 
 
-def max_accel_gain(best, spectrum, scv, target, question) -> dict:
-    """For a vibrations bound: the max_accel gain over the built-ins at equal vibrations.
+def equal_vibration_fits(target, spectrum, scv, max_vibrations, keep=2) -> list:
+    """The built-ins at their least smoothing within a vibrations bound, best first.
 
-    The reference is the calibration's types at damping_ratio 0.1, each at the highest
-    frequency of the calibration's scan whose vibrations keep the bound (the least smoothing
-    a built-in reaches at that quality).
+    Each named type at damping_ratio 0.1 at the highest frequency of the calibration's scan
+    whose vibrations, as the firmware executes the shaper, keep the bound: what the built-ins
+    reach at that quality, the reference of the max_accel gain and a start of the search.
+
+    Parameters
+    ----------
+    target : shapedesign.firmware.Target
+    spectrum : PrinterSpectrum
+    scv : float
+        Square-corner velocity, mm/s.
+    max_vibrations : float
+        The vibrations bound (a fraction).
+    keep : int
+        How many to return (the highest max_accel first).
+
+    Returns
+    -------
+    list of Fit
+    """
+    out = []
+    for name in target.named_types:
+        freqs = scan_frequencies(LOWEST_FREQUENCY.get(name, 20.0))
+        v, s = named_scan(target, name, spectrum, freqs, 0.1, scv)
+        ok = np.flatnonzero(v <= max_vibrations)
+        for i in ok[np.argsort(s[ok])][:3]:  # the clock may lift the least-smoothing few
+            shaper = target.named(name, freqs[i], 0.1)
+            left = vibrations(shaper, spectrum)
+            if left <= max_vibrations:
+                f = float(freqs[i])
+                out.append(Fit(name, f, 0.1, shaper, left, smoothing(shaper, scv=scv)))
+                break
+    return sorted(out, key=lambda f: f.smoothing)[:keep]
+
+
+def max_accel_gain(best, references, scv) -> dict:
+    """For a vibrations bound: the answer's max_accel over the best built-in's at that bound.
 
     Parameters
     ----------
     best : Candidate or None
-    spectrum : PrinterSpectrum
+    references : list of Fit
+        The built-ins within the bound (:func:`equal_vibration_fits`).
     scv : float
         Square-corner velocity, mm/s.
-    target : shapedesign.firmware.Target
-    question : Question
 
     Returns
     -------
     dict
         ``{"reference": name, "reference_max_accel": mm/s², "max_accel_gain": ratio}`` or ``{}``.
     """
-    if question.max_vibrations is None or best is None:
+    if best is None or not references:
         return {}
-    ref = None
-    for name in target.named_types:
-        freqs = scan_frequencies(LOWEST_FREQUENCY.get(name, 20.0))
-        v, s = named_scan(target, name, spectrum, freqs, 0.1, scv)
-        ok = np.flatnonzero(v <= question.max_vibrations)
-        if ok.size:
-            i = ok[np.argmin(s[ok])]
-            shaper = target.named(name, freqs[i], 0.1)
-            accel = max_accel(shaper, scv=scv)
-            if ref is None or accel > ref[1]:
-                ref = (f"{name} @ {freqs[i]:.1f} Hz", accel)
-    if ref is None:
-        return {}
-    gain = best.max_accel / ref[1] if ref[1] > 0 else float("inf")
-    return {"reference": ref[0], "reference_max_accel": ref[1], "max_accel_gain": gain}
+    ref = max(references, key=lambda f: max_accel(f.shaper, scv=scv))
+    accel = max_accel(ref.shaper, scv=scv)
+    gain = best.max_accel / accel if accel > 0 else float("inf")
+    label = f"{ref.name} @ {ref.frequency:.1f} Hz"
+    return {"reference": label, "reference_max_accel": accel, "max_accel_gain": gain}

@@ -14,7 +14,15 @@ from ..firmware import get_target
 from ..measure.read import PowerSpectrum, TimeResponse, read_measurement
 from .builtins import calibrate, recommend
 from .calibration import rules_for
-from .choose import Candidate, Question, against_builtins, candidate, loaded_best, max_accel_gain
+from .choose import (
+    Candidate,
+    Question,
+    against_builtins,
+    candidate,
+    equal_vibration_fits,
+    loaded_best,
+    max_accel_gain,
+)
 from .score import PrinterSpectrum
 
 __all__ = ["Candidate", "TuneResult", "TuneError", "tune", "printer_spectrum"]
@@ -183,8 +191,9 @@ def tune(
     designed optimum (:mod:`.optimize`) within its limits follows; for a named-only firmware,
     the best named shaper over type, every parameter the release takes, frequency and
     damping_ratio (:mod:`.family`: Klipper master's ``mzv(n, t)`` and ``ei(v_tol)``). With
-    ``max_vibrations`` the question turns round: the least smoothing (highest max_accel) whose
-    vibrations stay at or under it. Every figure is that of the shaper the firmware executes
+    ``max_vibrations`` the question turns round: the highest max_accel whose vibrations stay at
+    or under it (searched as the least smoothing within it; the built-ins at their least
+    smoothing within it compete by max_accel). Every figure is that of the shaper the firmware executes
     for the config text (read back through :mod:`shapedesign.firmware`), and a built-in that
     does better at the bound, or that loads where the design cannot, is returned instead, with
     the reason in ``message``.
@@ -265,15 +274,23 @@ def _tune(data, firmware, max_smoothing, scv, axis, progress, max_vibrations) ->
     fits = calibrate(target, spectrum, scv, max_vibrations=max_vibrations)
     pick = recommend(fits, target, max_vibrations)
     question = Question.of(max_smoothing, max_vibrations, pick)
+    # For a vibrations bound, the built-ins at their least smoothing within it compete too.
+    refs = []
+    if question.max_vibrations is not None:
+        refs = equal_vibration_fits(target, spectrum, scv, question.max_vibrations)
+    label = "" if question.max_vibrations is None else f" <={100 * question.max_vibrations:g}%"
     candidates = [
         candidate(f.shaper, spectrum, scv, target, config_axis, f.name, "built-in", f) for f in fits
+    ] + [
+        candidate(f.shaper, spectrum, scv, target, config_axis, f.name + label, "built-in", f)
+        for f in refs
     ]
-    best, message = loaded_best(target, spectrum, question, scv, fits, config_axis, say)
+    best, message = loaded_best(target, spectrum, question, scv, fits + refs, config_axis, say)
     best, message = against_builtins(best, message, candidates, question)
     if best is not None and best.kind == "designed":
         candidates.append(best)
     extra = {"calibration": rules.release, "note": rules.note}
-    extra.update(max_accel_gain(best, spectrum, scv, target, question))
+    extra.update(max_accel_gain(best, refs, scv))
     return TuneResult(
         success=bool(best is not None and best.config and question.met(best)),
         message=message,
