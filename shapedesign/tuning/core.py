@@ -193,10 +193,10 @@ def tune(
     damping_ratio (:mod:`.family`: Klipper master's ``mzv(n, t)`` and ``ei(v_tol)``). With
     ``max_vibrations`` the question turns round: the highest max_accel whose vibrations stay at
     or under it (searched as the least smoothing within it; the built-ins at their least
-    smoothing within it compete by max_accel). Every figure is that of the shaper the firmware executes
-    for the config text (read back through :mod:`shapedesign.firmware`), and a built-in that
-    does better at the bound, or that loads where the design cannot, is returned instead, with
-    the reason in ``message``.
+    smoothing within it compete by max_accel). Every figure is that of the shaper the firmware
+    executes for the config text (read back through :mod:`shapedesign.firmware`), and a built-in
+    that does better at the bound, or that loads where the design cannot, is returned instead,
+    with the reason in ``message``.
 
     Parameters
     ----------
