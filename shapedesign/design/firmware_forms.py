@@ -45,7 +45,7 @@ MARGIN_START, MARGIN_GROWTH, MARGIN_TRIES = 1e-4, 4.0, 6
 #: polished to the tolerance and have no re-solve of their own).
 SEARCH_MARGIN = 1e-3
 #: The family search's grid: frequency factors of the reference, damping ratios, spans.
-_FACTORS = np.geomspace(0.6, 1.8, 31)
+_FACTORS = np.geomspace(0.6, 1.8, 25)
 _ZETAS = 4
 _SPANS = 4
 
@@ -249,7 +249,7 @@ def _search(cost, lows, highs, grid) -> tuple[float, np.ndarray] | None:
             return cost(p) if np.all(p >= lows) and np.all(p <= highs) else 1e6
 
         fit = minimize(scaled, grid[k] / scale, method="Nelder-Mead",
-                       options={"xatol": 1e-7, "fatol": 1e-10, "maxiter": 250})  # fmt: skip
+                       options={"xatol": 1e-7, "fatol": 1e-10, "maxiter": 200})  # fmt: skip
         c, p = (fit.fun, fit.x * scale) if fit.fun <= values[k] else (values[k], grid[k])
         if best is None or c < best[0]:
             best = (float(c), np.asarray(p, dtype=float))
