@@ -3,8 +3,10 @@
 # data/ender3_x.csv is a Creality Ender 3's X-axis resonance test as Klipper's TEST_RESONANCES
 # wrote it (CC0; source in data/README.md). The tune fits Kalico's built-in shapers to it the
 # way its calibration does, takes the smoothing of the one it would recommend as the bound,
-# and designs the custom shaper (at most 25 impulses within 0.2 s) of least vibrations at that
-# smoothing; every figure is that of the shaper Kalico executes for the printed config text.
+# and tunes the shaper of least vibrations at that smoothing among what Kalico main loads: its
+# named types only (no custom type on main; --firmware kalico-bleeding-edge loads custom lists
+# of at most 5 pulses within 0.2 s). Every figure is that of the shaper Kalico executes for the
+# printed config text.
 #   shapedesign solve problems/tunes/ender3_x_kalico.yaml --json x.json --plot x.png
 # is the same run as
 #   shapedesign tune problems/data/ender3_x.csv --firmware kalico --json x.json --plot x.png
