@@ -95,3 +95,19 @@ def test_custom_pulse_limits_on_the_command_line(tmp_path):
         out = tmp_path / f"{target}.cfg"
         refused = run("export", six, "--format", target, "-o", out)
         assert refused.exit_code == 1 and refused.stdout == "" and not out.exists(), target
+
+
+def test_an_rrf36_design_verifies_after_export_and_verify_firmware(tmp_path):
+    # The free optimum of this band sits at its tolerance and fails on RRF 3.6's step clock;
+    # the design with firmware: rrf-3.6 is made for the clock, so the exported line verifies.
+    problem = write(
+        tmp_path / "p.yaml",
+        "modes:\n  - frequency: {min: 35, max: 45}\n    damping_ratio: 0.1\n"
+        "    tolerance: 0.05\nfirmware: rrf-3.6\n",
+    )
+    solved = tmp_path / "s.json"
+    assert run("solve", problem, "--json", solved).exit_code == 0
+    line = tmp_path / "shaper.g"
+    assert run("export", solved, "--format", "rrf-3.6", "-o", line).exit_code == 0
+    checked = run("verify", "--firmware", "rrf-3.6", line, problem)
+    assert checked.exit_code == 0, checked.output
