@@ -418,7 +418,9 @@ def design_within_limits(
         above = base.shaper  # the verified unlimited optimum, when nothing nearer was found
     parts = (f"with at most {limit} impulses" if limit else "", f"that loads{where}" * bool(where))
     limits = " ".join(x for x in parts if x)
-    searched = ["impulses dropped from the verified optimum, polished starts"] * bool(limit)
+    searched = ["impulses dropped from the verified optimum, merged and closed-form starts"] * (
+        bool(limit)
+    )
     searched += ["the firmware's named types"] * bool(target is not None and target.named_types)
     outcome = (limits, proof(free, base, limit), above, ", ".join(searched))
     return limited_result(reports, free, base, outcome, time.perf_counter() - start, stats)
