@@ -167,7 +167,7 @@ class TuneKind(ProblemKind):
     summary = "printer tune"
     verb = "tuning"
     folder = "tunes"
-    spec_source = ("shapedesign.tuning.problem", "TuneSpec", "parse_tune_problem")
+    spec_source = ("shapedesign.spec.tune", "TuneSpec", "parse_tune_problem")
 
     def from_options(self, data, firmware, max_smoothing=None, scv=5.0, axis="xyz"):
         """The spec of ``shapedesign tune``'s arguments; :class:`InputError` names the option.
@@ -177,12 +177,12 @@ class TuneKind(ProblemKind):
         data : str or Path
             The measurement file (the ``DATA`` argument).
         firmware, max_smoothing, scv, axis
-            The options, as :class:`~shapedesign.tuning.problem.TuneSpec` fields.
+            The options, as :class:`~shapedesign.spec.tune.TuneSpec` fields.
         """
         from pydantic import ValidationError
 
         from ..spec.reader import problem_error
-        from ..tuning.problem import TuneSpec
+        from ..spec.tune import TuneSpec
 
         options = {"firmware": firmware, "max_smoothing": max_smoothing, "scv": scv}
         options.update(axis=axis, measurement=str(data))
