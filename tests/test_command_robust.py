@@ -56,6 +56,10 @@ def test_campaign_commands_are_refined_verified_and_no_longer(campaign):
     bounds = time_bounds(TwoMass(*params), distance, u_max, fuel_bound=fuel)
     assert res.final_time >= max(bounds.rigid, bounds.fuel)
     assert res.final_time <= res.grid_final_time
+    # The last stretch ends at final_time to the ulp (a running sum of the durations could end
+    # one ulp later, and a simulation read out at final_time then saw the last level).
+    assert res.input(res.final_time) == res.u_final
+    assert res.input(np.nextafter(res.final_time, 0.0)) == res.levels[-1]
     assert np.all(np.isin(res.levels, [-u_max, 0.0, u_max] if fuel else [-u_max, u_max]))
     assert res.verification.terminal_error <= 1e-6 * max(1.0, distance)
     if fuel is not None:

@@ -34,6 +34,8 @@ def _assert_consistent(res):
         assert res.verification is not None
         assert res.verification.passed == (res.status == "optimal")
         assert np.isfinite(res.input(np.linspace(0.0, res.final_time, 7))).all()
+        # The command ends at final_time exactly: from there on it holds the goal.
+        assert res.input(res.final_time) == res.u_final
     else:
         assert np.isnan(res.final_time) and res.message
 

@@ -153,6 +153,9 @@ class TimeOptimalResult:
             raise ValueError(f"no command: status is {self.status.value!r}")
         if self.refined:
             edges = np.concatenate([[0.0], np.cumsum(self.durations)])
+            # The command ends at final_time exactly (a sum, which can differ from the running
+            # sum by an ulp): input(final_time) is u_final, as breakpoints say.
+            edges[-1] = self.final_time
             values = self.levels
         else:
             edges = np.arange(self.grid_input.size + 1) * self.sample_time
