@@ -18,7 +18,7 @@ from shapedesign.problems import FOLDER
 from shapedesign.sensitivity import residual_vibration, weighted_vibration
 from shapedesign.spec import ProblemError, parse_problem
 from shapedesign.verify.multi import verify_inputs
-from shapedesign.verify.optimality import DEFAULT_MARGIN
+from shapedesign.verify.optimality import ABSOLUTE_ALLOWANCE, DEFAULT_MARGIN
 from shapedesign.verify.optimum import objective_bound
 
 #: Every shipped single-input problem without a duration objective.
@@ -59,7 +59,7 @@ def test_designed_shapers_pass_the_optimality_check(designed):
     # A lower bound: no shaper of the problem, the designed one included, goes below it.
     assert bound.lower <= check.value
     margin = spec.optimality_margin or DEFAULT_MARGIN
-    assert check.value <= (1 + margin) * bound.lower + 1e-6
+    assert check.value <= (1 + margin) * bound.lower + ABSOLUTE_ALLOWANCE
     # The grid solution's own value sits between the bound and (about) the designed shaper's.
     assert bound.lower <= bound.grid_value <= check.value * 1.01
 
@@ -200,7 +200,7 @@ def test_the_margin_field_decides():
     shaper = sd.design(spec.model_copy(update={"max_duration": 0.011})).shaper
     gap = sd.verify(shaper, spec).check("optimality").value / objective_bound(spec).lower - 1
     assert 0.3 < gap < 0.5
-    for margin, passed in ((gap - 0.01, False), (gap + 0.01, True), (None, False)):
+    for margin, passed in ((gap - 0.02, False), (gap + 0.02, True), (None, False)):
         check = sd.verify(shaper, spec.model_copy(update={"optimality_margin": margin})).check(
             "optimality"
         )

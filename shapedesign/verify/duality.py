@@ -60,6 +60,20 @@ class KernelPoints:
     def size(self) -> int:
         return int(self.frequency.size)
 
+    def subset(self, index) -> KernelPoints:
+        """The points at ``index`` (with their input weights), on the same grid.
+
+        Parameters
+        ----------
+        index : array_like of int
+            Positions of the points to keep.
+        """
+        weights = None if self.weights is None else self.weights[index]
+        return KernelPoints(
+            self.frequency[index], self.damping_ratio[index], self.scale[index], weights,
+            self.times, self.inputs[index], self.power,
+        )  # fmt: skip
+
     def kernels(self, t) -> tuple[np.ndarray, np.ndarray]:
         """The scaled kernels ``(c, s)`` at times ``t`` (s), shape ``(P, t.size)`` each.
 

@@ -23,8 +23,12 @@ __all__ = [
 #: How far above the lower bound the verifier accepts a shaper's objective, as a fraction of
 #: the bound, when the problem gives no ``optimality_margin``.
 DEFAULT_MARGIN = 0.05
-#: Absolute allowance: a bound of 0 (a zero-vibration shaper fits) accepts round-off.
-ABSOLUTE_ALLOWANCE = 1e-6
+#: Absolute allowance on top of the margin, in the objective's units (a fraction of an unshaped
+#: step's vibration): 1e-4, i.e. 0.01 % vibration, which no measurement tells apart. Near a
+#: bound of 0 (a problem a zero-vibration shaper fits, or levels of 1e-3 and below, where the
+#: grid's discretisation is a few per cent of the level) the relative margin alone would
+#: judge round-off.
+ABSOLUTE_ALLOWANCE = 1e-4
 
 
 def optimality_check(spec: ShaperSpec, value: float) -> Check:

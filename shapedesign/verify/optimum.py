@@ -95,6 +95,8 @@ MAX_SAMPLE_SLOTS = 1000
 # grid, at most _MAX_POINTS frequencies.
 _POINT_FACTOR = 2
 _MAX_POINTS = 160
+# The minimax's exchange: points of the first solve, added per round, rounds.
+_START_POINTS, _ADD_POINTS, _ROUNDS = 48, 32, 12
 # Bounds kept per process, keyed by the problem's JSON: the designer verifies many candidates
 # of one problem.
 _CACHE: dict[str, ObjectiveBound] = {}
@@ -265,10 +267,10 @@ def _compute_bound(spec: ShaperSpec) -> ObjectiveBound:
     if weights is not None:
         groups += [KernelPoints(*hard, None, times) for hard in _hard_points(spec)]
     zeros = list(_zero_points(spec, times))
-    program, solution = _solve(groups, zeros, times, spec, positive)
+    groups, program, solution = _solve(groups, zeros, times, spec, positive)
     if not solution.ok and zeros:  # exact zeros out of the grid's reach: a looser bound
         zeros = []
-        program, solution = _solve(groups, zeros, times, spec, positive)
+        groups, program, solution = _solve(groups, zeros, times, spec, positive)
     if not solution.ok:
         raise BoundError(f"the bound's grid program ended {solution.status.value}")
     minimax = weights is None
@@ -278,7 +280,9 @@ def _compute_bound(spec: ShaperSpec) -> ObjectiveBound:
         a, dual = program.amplitudes(solution.x), solution.dual
         # Clarabel's rows: the lifted L x (weighted), then the unit sums, then the zero rows.
         first_zero = (0 if program.L is None else program.L.shape[0]) + spec.inputs
-        reference = value if minimax else value * value
+        # The scale of the between-samples allowance, floored far below the check's absolute
+        # allowance (a level near 0 would ask for a needlessly fine grid).
+        reference = max(value, 1e-4) if minimax else max(value * value, 1e-8)
         square = dual_bound(a, dual, groups, zeros, first_zero, on_samples, reference)
         lower = square if minimax else math.sqrt(max(square, 0.0))
     return ObjectiveBound(
@@ -298,11 +302,35 @@ class NotCertified(ValueError):
 
 
 def _solve(groups, zeros, times, spec, positive):
-    """The bound's program and its Clarabel solution."""
+    """``(groups, program, solution)``: the bound's program and its Clarabel solution.
+
+    A minimax over many points is solved on a subset first and the worst of the others added
+    until none is above the level (an exchange, as the designer's): a subset's program is a
+    relaxation, so its bound is valid at every round, and the returned ``groups`` hold the
+    points solved.
+    """
     from ..solvers import get  # the solver layer, loaded only when a bound is needed
 
-    program = _program(groups, zeros, times, spec, relaxed=positive)
-    return program, get("clarabel")(program)
+    full = groups[0]
+    if full.weights is not None or full.size <= _START_POINTS:
+        program = _program(groups, zeros, times, spec, relaxed=positive)
+        return groups, program, get("clarabel")(program)
+    index = _subset(np.arange(full.size), _START_POINTS)
+    joint = [_joint(full, (kernel,)) for kernel in ("c", "s")]
+    for _ in range(_ROUNDS):
+        part = full.subset(index)
+        program = _program([part], zeros, times, spec, relaxed=positive)
+        solution = get("clarabel")(program)
+        if not solution.ok:
+            break
+        a = np.asarray(solution.x)[: joint[0].shape[1]]
+        v = np.hypot(joint[0] @ a, joint[1] @ a)
+        level = solution.objective * (1.0 + 1e-6) + 1e-7  # below the check's allowance
+        above = np.setdiff1d(np.flatnonzero(v > level), index)
+        if above.size == 0:
+            break
+        index = np.union1d(index, above[np.argsort(-v[above])][:_ADD_POINTS])
+    return [part], program, solution
 
 
 def _zero_points(spec: ShaperSpec, times):
