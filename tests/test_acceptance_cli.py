@@ -52,7 +52,9 @@ def test_typed_numbers_are_the_rrf_zvd():
 def test_verify_a_hand_typed_rrf_shaper(tmp_path):
     typed = tmp_path / "zvd40.g"
     typed.write_text(RRF_TYPED)
-    expected = Shaper([0.3344, 0.8222 - 0.3344, 1 - 0.8222], [0.0, 0.012563, 0.025126])
+    # RepRapFirmware reads H and T as 32-bit floats: the running sums and intervals it executes.
+    h1, h2, dt = (float(np.float32(x)) for x in (0.3344, 0.8222, 0.012563))
+    expected = Shaper([h1, h2 - h1, 1 - h2], [0.0, dt, 2 * dt])
     narrow = write(tmp_path / "narrow.yaml", PRINTER.format(lo=36, hi=44))
     report = tmp_path / "narrow.json"
     # Running sums and intervals: what RepRapFirmware 3.5 reads (3.6 reads another shaper).

@@ -1,5 +1,5 @@
-"""The documentation a newcomer follows: install lines that work from a clone, the same two
-first commands in the README and on the site, every problem kind in the YAML reference, a
+"""The documentation a newcomer follows: install lines that work from a clone, the same main
+job command in the README and on the site, every problem kind in the YAML reference, a
 figure in the from-a-model guide, and the C generator described as what it is.
 
 The pages are checked as the site builds them: the Markdown sources and the pages the docs
@@ -53,14 +53,14 @@ def test_wheel_line_names_the_file_the_build_writes():
     assert "pip wheel --no-deps -w dist ." in text and f"pip install {wheel}" in text
 
 
-def test_readme_and_getting_started_give_the_same_two_commands_and_they_run():
+def test_readme_and_getting_started_give_the_same_main_job_and_it_runs():
     readme = first_bash_block((ROOT / "README.md").read_text(encoding="utf-8"), "## Quick start")
     site = first_bash_block(
         (ROOT / "docs" / "getting-started.md").read_text(encoding="utf-8"), "## Install"
     )
-    assert readme == site == ["pip install -e .", "shapedesign solve problems/crane.yaml"]
-    # The package is installed here; the second command, from the clone's root, as typed.
-    argv = site[1].split()[1:]
+    assert readme == site == ["pip install -e . && shapedesign solve problems/crane.yaml"]
+    # The package is installed here; the command after the install, from the clone's root.
+    argv = site[0].split(" && ")[1].split()[1:]
     env = {**os.environ, "MPLBACKEND": "Agg"}
     done = subprocess.run(
         [sys.executable, "-m", "shapedesign", *argv],
