@@ -24,6 +24,11 @@ _SLOTS = 24
 #: Merged grid impulses closer than this fraction of the shortest period start the polish as
 #: one impulse (:func:`polish_grid`).
 CLOSE_PERIODS = 0.1
+#: When the polish from that start fails, positive impulses closer than this fraction start it
+#: as one in a second try (four modes over 0.2-6.7 Hz: the coarse vertex splits impulses into
+#: pairs 6-8 grid steps apart, 0.12 periods of 6.7 Hz; 31 merged impulses leave IPOPT at its
+#: iteration limit, 24 polish to the 21-impulse optimum, which the certificate then proves).
+WIDE_CLOSE_PERIODS = 0.15
 
 
 def _clean(shaper: Shaper) -> Shaper:
@@ -188,7 +193,8 @@ def polish_grid(ctx, req, grid, objective):
     Conversely, a grid vertex may split one impulse over slots a few steps apart (five modes
     over 1-20 Hz: pairs 2 and 4 steps apart, one of the pair nearly zero), a degenerate start
     IPOPT does not settle; positive impulses closer than :data:`CLOSE_PERIODS` of the shortest
-    period start as one.
+    period start as one; when that polish fails, those closer than :data:`WIDE_CLOSE_PERIODS`
+    start a second one.
 
     Parameters
     ----------
@@ -201,11 +207,11 @@ def polish_grid(ctx, req, grid, objective):
     objective : Objective or str
         What the polish minimises.
     """
-    start = merge_runs(grid.amplitudes, grid.times)
+    merged = start = merge_runs(grid.amplitudes, grid.times)
     if req.positive:
         # Only positive impulses: close signed ones are the structure of a signed shaper
         # (a +1 beside a -1 of a unity-magnitude shaper is two impulses, not one of 0).
-        start = collapse(start, CLOSE_PERIODS / ctx.spec.highest_frequency)
+        start = collapse(merged, CLOSE_PERIODS / ctx.spec.highest_frequency)
     if start.n_impulses < 2:
         return None
     if req.outside_bounds(start.amplitudes):
@@ -215,6 +221,12 @@ def polish_grid(ctx, req, grid, objective):
     polished = polish_exchange(ctx, req, start, objective, ctx.spec.max_duration)
     if polished is not None:
         return polished
+    if req.positive:
+        wider = collapse(merged, WIDE_CLOSE_PERIODS / ctx.spec.highest_frequency)
+        if 2 <= wider.n_impulses < start.n_impulses:
+            polished = polish_exchange(ctx, req, wider, objective, ctx.spec.max_duration)
+            if polished is not None:
+                return polished
     best = None
     if start.n_impulses > RETRY_IMPULSES:
         return None  # fail fast: splits of a many-impulse start fail as it did
