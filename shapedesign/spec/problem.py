@@ -20,7 +20,24 @@ __all__ = ["Objective", "ShaperSpec"]
 Objective = Literal["min-duration", "min-vibration", "min-weighted-vibration"]
 
 
-class ShaperSpec(ProblemModel):
+if TYPE_CHECKING:  # type checkers see pydantic's own metaclass, and its typed __init__
+    from pydantic._internal._model_construction import ModelMetaclass as _ReadableErrors
+else:
+
+    class _ReadableErrors(type(ProblemModel)):
+        """Built in Python (``ShaperSpec(...)``), a bad field reads as a problem file's error
+        would (the field and what was expected), not as pydantic's union members
+        (``function-after[_ordered(), Range]``). Only the direct call: validation of plain data
+        (:func:`~shapedesign.spec.parse_problem`) reports with the file's lines itself."""
+
+        def __call__(cls, *args, **kwargs):
+            try:
+                return super().__call__(*args, **kwargs)
+            except ValidationError as exc:
+                raise problem_error(exc, model=cls) from None
+
+
+class ShaperSpec(ProblemModel, metaclass=_ReadableErrors):
     """A shaper-design problem (the YAML problem file, design.md §3).
 
     ``amplitudes`` bounds every *impulse* of the shaper. With a ``sample_time`` (or the polish
@@ -44,18 +61,6 @@ class ShaperSpec(ProblemModel):
     >>> spec.modes[0].frequency_range
     (0.8, 1.2)
     """
-
-    if not TYPE_CHECKING:  # type checkers keep pydantic's typed __init__ of the fields
-
-        def __init__(self, /, **data):
-            # Built in Python (ShaperSpec(...)), a bad field reads as a problem file's error
-            # would (the field and what was expected), not as pydantic's union members
-            # (function-after[_ordered(), Range]). Only the direct call: validation of plain
-            # data (parse_problem) reports with the file's lines itself.
-            try:
-                super().__init__(**data)
-            except ValidationError as exc:
-                raise problem_error(exc, model=type(self)) from None
 
     kind: Literal["shaper"] = "shaper"
     name: str = ""
