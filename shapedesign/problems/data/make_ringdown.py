@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from shapedesign.sensitivity.kernel import kernel_parts, mode_rates
+
 #: (frequency Hz, damping ratio, amplitude mm, phase rad) of each mode.
 MODES = ((1.2, 0.02, 2.0, 0.0), (4.8, 0.01, 0.5, -math.pi / 3))
 OFFSET = 0.05  # mm
@@ -48,9 +50,11 @@ def model(t) -> np.ndarray:
     t = np.asarray(t, dtype=float)
     y = np.full_like(t, OFFSET)
     for f, zeta, amplitude, phase in MODES:
-        w = 2.0 * math.pi * f
-        pole = w * complex(-zeta, math.sqrt(1.0 - zeta**2))
-        y += np.real(amplitude * np.exp(1j * phase) * np.exp(pole * t))
+        # e^{s t} = e^{-zeta w t} (cos + j sin)(w_d t): the vibration kernel with decay rate
+        # -zeta w measured from t = 0 (the one formula, shapedesign.sensitivity.kernel).
+        rate, damped = mode_rates(np.array([f]), np.array([zeta]))
+        c, s = kernel_parts(t, -rate, damped, 0.0)
+        y += amplitude * (math.cos(phase) * c[0] - math.sin(phase) * s[0])
     return y
 
 
