@@ -16,13 +16,13 @@ checks it.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..core.ranges import MAX_POINTS, parse_range
+from ..plotting.sweep import plot_sweep
 
 __all__ = [
     "PARAMETERS",
@@ -40,19 +40,9 @@ __all__ = [
 #: +1 non-decreasing, -1 non-increasing.
 PARAMETERS = {"insensitivity": +1, "tolerance": -1, "damping_range": +1, "max_duration": -1}
 
-_LABELS = {
-    "insensitivity": "Insensitivity I = (f_high - f_low) / f_nominal",
-    "tolerance": "Vibration tolerance Vtol",
-    "damping_range": "Damping-ratio range width",
-    "max_duration": "Maximum shaper duration (s)",
-}
-
 
 class SweepError(ValueError):
     """A sweep that cannot be set up: unknown parameter, no band mode, a value out of range."""
-
-
-_LIBRARY_LABELS = {"zvd": "ZVD", "ei": "EI", "ei2": "two-hump EI", "ei3": "three-hump EI"}
 
 
 def _target_mode(spec, parameter: str) -> int:
@@ -332,44 +322,3 @@ def _point(row: dict, spec, index: int) -> dict:
     point.update(message=row["message"] or row["error"] or "", shaper=row["shaper"])
     point["insensitivity"] = row["insensitivity"]
     return point
-
-
-def plot_sweep(result: SweepResult, ax=None):
-    """Duration (or worst vibration) against the swept parameter, library shapers overlaid.
-
-    Parameters
-    ----------
-    result : SweepResult
-        The sweep.
-    ax : matplotlib Axes, optional
-        Axes to draw on (default: a new figure).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 4.5))
-    else:
-        fig = ax.figure
-    x, y = result.series()
-    ax.plot(x, y, "o-", label="optimal design")
-    failed = [v for v, p in zip(result.values, result.points, strict=True) if not p["success"]]
-    if failed:
-        top = float(np.max(y)) if y.size else 1.0
-        ax.plot(failed, [top] * len(failed), "x", color="C3", label="infeasible / failed")
-    for k, lib in enumerate(result.library):
-        label = _LIBRARY_LABELS.get(lib["name"], lib["name"])
-        ax.plot(lib["insensitivity"], lib["duration"], "s", color=f"C{k + 2}", label=label)
-    ax.set_xlabel(_LABELS[result.parameter])
-    ax.set_ylabel(
-        "Worst residual vibration" if result.quantity == "worst_vibration" else "Duration (s)"
-    )
-    ax.set_title(f"Robustness-duration tradeoff: {result.problem}")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    if math.isfinite(ax.get_ylim()[0]):
-        ax.set_ylim(bottom=0.0)
-    return fig

@@ -17,6 +17,7 @@ from .figures import (
     plot_shaped_response,
     plot_tune,
 )
+from .sweep import plot_sweep
 
 __all__ = [
     "plot_sensitivity",
@@ -27,4 +28,5 @@ __all__ = [
     "plot_command",
     "plot_inputs",
     "plot_tune",
+    "plot_sweep",
 ]
