@@ -83,7 +83,7 @@ __all__ = [
 # new ones (with a DeprecationWarning on first use) so that code written against 0.2 still runs.
 _MOVED_MODULES = {
     "atomic": "shapedesign.core.atomic",
-    "command_spec": "shapedesign.spec.command",  # its solve: shapedesign.command.problem
+    "command_spec": "shapedesign.spec.command",
     "discretize": "shapedesign.core.discretize",
     "objective": "shapedesign.spec.objective",
     "problem_file": "shapedesign.spec.reader",
@@ -95,6 +95,11 @@ _MOVED_MODULES = {
     "verify_multi": "shapedesign.verify.multi",
     "verify_report": "shapedesign.verify.report",
 }
+# Names that moved on from their module's new room to another one.
+_MOVED_NAMES = {
+    ("command_spec", "build_plant"): "shapedesign.command.problem",
+    ("command_spec", "solve_command"): "shapedesign.command.problem",
+}
 
 
 class _MovedModule(types.ModuleType):
@@ -102,14 +107,12 @@ class _MovedModule(types.ModuleType):
 
     def __init__(self, old: str, new: str):
         super().__init__(f"shapedesign.{old}", f"Moved to :mod:`{new}`.")
-        self.__new_location = new
+        self.__old, self.__new_location = old, new
 
     def __getattr__(self, name: str):
         if name.startswith("__"):
             raise AttributeError(name)
-        new = self.__new_location
-        if self.__name__ == "shapedesign.command_spec" and name in ("build_plant", "solve_command"):
-            new = "shapedesign.command.problem"
+        new = _MOVED_NAMES.get((self.__old, name), self.__new_location)
         warnings.warn(
             f"{self.__name__} moved to {new}; import from there", DeprecationWarning, stacklevel=2
         )
