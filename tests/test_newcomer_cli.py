@@ -180,7 +180,6 @@ def test_sweep_files_are_listed_named_and_pointed_at(tmp_path, listed):
 
 
 def test_sweep_finds_a_shipped_sweep_by_name(tmp_path):
-    pytest.importorskip("pandas")
     done = shapedesign("sweep", "crane_schedule", "--jobs", "1", "--out", "t.parquet", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     import pandas as pd

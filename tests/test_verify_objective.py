@@ -101,7 +101,8 @@ def test_the_issues_zv_scores_as_the_spectrum_says():
 
 
 def test_weighted_bound_is_tight_against_a_fine_grid_solved_independently():
-    cp = pytest.importorskip("cvxpy")
+    import cvxpy as cp  # a dependency of the package: never skipped
+
     spec = sd.load_problem(PRINTER)
     f = np.asarray(spec.spectrum.frequencies)
     w = np.asarray(spec.spectrum.weights) / np.sum(spec.spectrum.weights)
@@ -182,7 +183,6 @@ def test_signed_continuous_times_are_reported_as_not_certified():
 
 
 def test_a_design_with_custom_terms_is_not_certified_against_the_problem():
-    pytest.importorskip("cvxpy")
     spec = parse_problem(
         {"modes": [{"frequency": {"min": 0.8, "max": 1.2}}], "objective": "min-vibration",
          "max_duration": 1.0}
