@@ -189,8 +189,10 @@ def test_mzv_validity_grid_on_master():
 def test_parameters_are_refused_where_the_release_has_none(release):
     for probe in DATA["parameterised"]["releases"][release]["probes"]:
         assert not probe["accepted"]
-        with pytest.raises(FirmwareConfigError):
+        with pytest.raises(FirmwareConfigError) as refused:
             sd.firmware.parse(section(probe["config"], 40.0, 0.1), TARGET[release])
+        if "(" in probe["config"]:  # the message says where parameterised types load
+            assert "parameterised types load on klipper, master, only" in str(refused.value)
     with pytest.raises(ValueError, match="no shaper parameters"):
         sd.firmware.named(TARGET[release], "mzv", 40, 0.1, n=4)
 

@@ -216,8 +216,10 @@ class Klipper(Target):
             The type name as read (the release's case rule applied).
         """
         if kind not in self.named_types:
+            # A parameterised type ("ei(v_tol=0.1)") reaching a release that reads none.
+            hint = " (parameterised types load on klipper, master, only)" if "(" in kind else ""
             raise FirmwareConfigError(
-                f"{self.name}: unsupported shaper type {kind!r}; it loads "
+                f"{self.name}: unsupported shaper type {kind!r}{hint}; it loads "
                 f"{', '.join(self.named_types)} (names are case-sensitive in the config)"
             )
 
