@@ -14,11 +14,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from shapedesign import Shaper, residual_vibration
 from shapedesign.firmware import get_target
 from shapedesign.measure import read_measurement
 from shapedesign.tuning.builtins import calibrate, named_scan, recommend
 from shapedesign.tuning.calibration import LEGACY, MASTER, rules_for, scan_frequencies, select
-from shapedesign.tuning.score import PrinterSpectrum, smoothing, vibrations
+from shapedesign.tuning.score import (
+    PrinterSpectrum,
+    scaled_smoothing,
+    scaled_vibrations,
+    smoothing,
+    vibrations,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = json.loads((ROOT / "tests" / "data" / "firmware_conformance.json").read_text())
@@ -105,3 +112,42 @@ def test_select_follows_the_scan_rules():
     assert select(np.array([0.1105, 0.1]), np.array([0.05, 0.06]), MASTER, max_vibrations=0.01) == 0
     # The older rules ignore max_vibrations.
     assert select(np.array([0.1105, 0.1]), np.array([0.05, 0.06]), LEGACY, max_vibrations=0.01) == 1
+
+
+@pytest.mark.parametrize(
+    "shape",
+    [
+        Shaper([0.5, 0.5], [0.0, 0.0125]),  # ZV at 40 Hz
+        Shaper([0.25, 0.5, 0.25], [0.0, 0.0125, 0.025]),  # ZVD at 40 Hz
+        Shaper([1.2, -0.4, 0.2], [0.0, 0.006, 0.02]),  # signed: bins under the threshold count
+    ],
+)
+def test_one_evaluation_of_the_score_matches_the_sensitivity_module_at_every_scale(shape):
+    """``scaled_vibrations`` / ``scaled_smoothing`` (the one evaluation, vectorised over a
+    frequency scan) against each scaled shaper scored from scratch: V from
+    :func:`shapedesign.residual_vibration`, the calibration's excess-power fraction and Klipper's
+    corner offsets written out here."""
+    spectrum = SPECTRA["ender3_x"]
+    scales = np.array([0.5, 0.8, 1.0, 1.7])
+    f, p, thr = spectrum.frequencies, spectrum.weights, spectrum.threshold
+    unit = shape.normalized()
+    for s, v, smooth in zip(
+        scales,
+        scaled_vibrations(shape, scales, spectrum),
+        scaled_smoothing(shape, scales, 5.0),
+        strict=True,
+    ):
+        scaled = Shaper(unit.amplitudes, unit.times * s)
+        left = []
+        for z in spectrum.damping_ratios:
+            vz = np.ones_like(f)
+            vz[f > 0] = residual_vibration(scaled, f[f > 0], z)
+            left.append(np.maximum(vz * p - thr, 0.0).sum())
+        assert v == pytest.approx(max(left) / np.maximum(p - thr, 0.0).sum(), rel=1e-12)
+        a, t = scaled.amplitudes, scaled.times
+        d = t - a @ t
+        ahead = d >= 0
+        r90 = np.sqrt(2.0) * (a[ahead] @ ((5.0 + 2500.0 * d[ahead]) * d[ahead]))
+        assert smooth == pytest.approx(max(r90, a @ (2500.0 * d**2)), rel=1e-12)
+        assert smoothing(scaled) == pytest.approx(smooth, rel=1e-12)
+        assert vibrations(scaled, spectrum) == pytest.approx(v, rel=1e-12)

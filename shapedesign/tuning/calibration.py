@@ -32,8 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sensitivity import NUMPY, mode_rates, squared_vibration
-from .score import SMOOTHING_ACCEL, PrinterSpectrum
+from .score import PrinterSpectrum, scaled_smoothing, scaled_vibrations
 
 __all__ = [
     "Rules",
@@ -43,8 +42,6 @@ __all__ = [
     "rules_for",
     "scan_frequencies",
     "scaled_figures",
-    "scaled_smoothing",
-    "scaled_vibrations",
     "select",
     "klipper_score",
 ]
@@ -189,56 +186,6 @@ def scaled_figures(shaper, scales, spectrum: PrinterSpectrum, scv=5.0):
         Exactly :func:`.score.vibrations` and :func:`.score.smoothing` of each scaled shaper.
     """
     return scaled_vibrations(shaper, scales, spectrum), scaled_smoothing(shaper, scales, scv)
-
-
-def scaled_smoothing(shaper, scales, scv=5.0) -> np.ndarray:
-    """:func:`.score.smoothing` of ``shaper`` with its times scaled by each of ``scales`` (mm).
-
-    Parameters
-    ----------
-    shaper : Shaper
-        The shape (normalised to unit sum here).
-    scales : array_like, shape (m,)
-        Time scale factors (> 0).
-    scv : float
-        Square-corner velocity, mm/s.
-    """
-    unit = shaper.normalized()
-    a, t = unit.amplitudes, unit.times
-    s = np.asarray(scales, dtype=float)
-    d = t - float(a @ t)
-    ahead = d >= 0
-    half = 0.5 * SMOOTHING_ACCEL
-    lead, spread = a[ahead] @ d[ahead], a[ahead] @ d[ahead] ** 2
-    r90 = np.sqrt(2.0) * (scv * s * lead + half * s * s * spread)
-    return np.maximum(r90, half * s * s * (a @ d**2))
-
-
-def scaled_vibrations(shaper, scales, spectrum: PrinterSpectrum) -> np.ndarray:
-    """:func:`.score.vibrations` of ``shaper`` with its times scaled by each of ``scales``.
-
-    Parameters
-    ----------
-    shaper : Shaper
-        The shape (normalised to unit sum here).
-    scales : array_like, shape (m,)
-        Time scale factors (> 0).
-    spectrum : PrinterSpectrum
-    """
-    unit = shaper.normalized()
-    a, t = unit.amplitudes, unit.times
-    s = np.asarray(scales, dtype=float)
-    f, p, thr = spectrum.frequencies, spectrum.weights, spectrum.threshold
-    # V <= sum |A| = 1 for a positive shaper: bins at or under the threshold leave nothing.
-    pos = (f > 0) & ((p > thr) | bool(np.any(a < 0)))
-    rest = np.maximum(p[f <= 0] - thr, 0.0).sum()
-    worst = np.zeros(s.size)
-    for z in spectrum.damping_ratios:
-        rate, omega_d = mode_rates(s[:, None] * f[pos][None, :], z)
-        v2 = squared_vibration(a, t, rate, omega_d, t[-1], NUMPY)
-        left = np.maximum(np.sqrt(np.maximum(v2, 0.0)) * p[pos] - thr, 0.0).sum(axis=1)
-        worst = np.maximum(worst, left + rest)
-    return worst / spectrum.excess.sum()
 
 
 def select(vibrations, smoothing, rules: Rules, max_smoothing=None, max_vibrations=None) -> int:

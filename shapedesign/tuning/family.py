@@ -8,7 +8,7 @@ Klipper master's parameterised ``mzv(n, t)`` (``n`` pulses spanning ``t`` damped
 
 1. a coarse search: for each type, a few values of each parameter and of ``damping_ratio``, and
    every frequency from 10 to 150 Hz in 1 Hz steps, scored in one vectorised evaluation per
-   shape (:func:`.calibration.scaled_vibrations`; the type's formula, before any clock);
+   shape (:func:`.score.scaled_vibrations`; the type's formula, before any clock);
 2. Nelder-Mead from the best few coarse points over frequency, damping and the parameters,
    each point scored as the firmware executes it (its own formula and clock), only points
    within the bound counting.
@@ -27,8 +27,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..firmware import get_target
-from .calibration import scaled_smoothing, scaled_vibrations
-from .score import PrinterSpectrum, smoothing, vibrations
+from .score import PrinterSpectrum, scaled_smoothing, scaled_vibrations, smoothing, vibrations
 
 __all__ = ["NamedPoint", "best_form", "search_space"]
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ..sensitivity import residual_vibration
+from ..sensitivity import NUMPY, mode_rates, residual_vibration, squared_vibration
 
 __all__ = [
     "TEST_DAMPING_RATIOS",
@@ -35,6 +35,8 @@ __all__ = [
     "vibration_curve",
     "smoothing",
     "smoothing_rows",
+    "scaled_vibrations",
+    "scaled_smoothing",
     "max_accel",
 ]
 
@@ -159,13 +161,7 @@ def vibrations(shaper, spectrum: PrinterSpectrum) -> float:
     float
         0.05 means 5 % of the vibration left.
     """
-    f, p, thr = spectrum.frequencies, spectrum.weights, spectrum.threshold
-    total = spectrum.excess.sum()
-    v = np.ones((len(spectrum.damping_ratios), f.size))
-    pos = f > 0
-    z = np.asarray(spectrum.damping_ratios, dtype=float)[:, None]
-    v[:, pos] = residual_vibration(shaper.normalized(), f[pos][None, :], z)
-    return float(np.max(np.maximum(v * p - thr, 0.0).sum(axis=1)) / total)
+    return float(scaled_vibrations(shaper, [1.0], spectrum)[0])
 
 
 def smoothing_rows(times, centroid, accel=SMOOTHING_ACCEL, scv=5.0):
@@ -215,10 +211,66 @@ def smoothing(shaper, accel=SMOOTHING_ACCEL, scv=5.0) -> float:
     float
         mm.
     """
+    return float(scaled_smoothing(shaper, [1.0], scv, accel)[0])
+
+
+def scaled_smoothing(shaper, scales, scv=5.0, accel=SMOOTHING_ACCEL) -> np.ndarray:
+    """:func:`smoothing` of ``shaper`` with its times scaled by each of ``scales`` (mm).
+
+    The one evaluation of the smoothing (``smoothing`` is its ``scales = [1]``): the rows of
+    :func:`smoothing_rows` scale as ``s`` (the scv term) and ``s^2``.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The shape (normalised to unit sum here).
+    scales : array_like, shape (m,)
+        Time scale factors (> 0).
+    scv : float
+        Square-corner velocity, mm/s.
+    accel : float
+        Acceleration in mm/s² (the calibration uses 5000).
+    """
     unit = shaper.normalized()
     a, t = unit.amplitudes, unit.times
-    r90, r180 = smoothing_rows(t, float(a @ t), accel, scv)
-    return float(max(r90 @ a, r180 @ a))
+    s = np.asarray(scales, dtype=float)
+    d = t - float(a @ t)
+    ahead = d >= 0
+    half = 0.5 * accel
+    lead, spread = a[ahead] @ d[ahead], a[ahead] @ d[ahead] ** 2
+    r90 = np.sqrt(2.0) * (scv * s * lead + half * s * s * spread)
+    return np.maximum(r90, half * s * s * (a @ d**2))
+
+
+def scaled_vibrations(shaper, scales, spectrum: PrinterSpectrum) -> np.ndarray:
+    """:func:`vibrations` of ``shaper`` with its times scaled by each of ``scales``.
+
+    The one evaluation of the score (``vibrations`` is its ``scales = [1]``): ``V`` of the
+    scaled shaper at ``f_k`` is ``V`` of the shaper at ``s f_k``, so a whole frequency scan of a
+    named type is one call of :func:`shapedesign.sensitivity.squared_vibration`.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The shape (normalised to unit sum here).
+    scales : array_like, shape (m,)
+        Time scale factors (> 0).
+    spectrum : PrinterSpectrum
+    """
+    unit = shaper.normalized()
+    a, t = unit.amplitudes, unit.times
+    s = np.asarray(scales, dtype=float)
+    f, p, thr = spectrum.frequencies, spectrum.weights, spectrum.threshold
+    # V <= sum |A| = 1 for a positive shaper: bins at or under the threshold leave nothing.
+    pos = (f > 0) & ((p > thr) | bool(np.any(a < 0)))
+    rest = np.maximum(p[f <= 0] - thr, 0.0).sum()
+    worst = np.zeros(s.size)
+    for z in spectrum.damping_ratios:
+        rate, omega_d = mode_rates(s[:, None] * f[pos][None, :], z)
+        v2 = squared_vibration(a, t, rate, omega_d, t[-1], NUMPY)
+        left = np.maximum(np.sqrt(np.maximum(v2, 0.0)) * p[pos] - thr, 0.0).sum(axis=1)
+        worst = np.maximum(worst, left + rest)
+    return worst / spectrum.excess.sum()
 
 
 def max_accel(shaper, scv=5.0, target=TARGET_SMOOTHING) -> float:
